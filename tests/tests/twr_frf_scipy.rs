@@ -1,10 +1,10 @@
-//! rr_twr's Welch H1 and multiple coherence against the same estimate built from scipy.signal.csd
+//! twr's Welch H1 and multiple coherence against the same estimate built from scipy.signal.csd
 //! on the same records (6 noise drives, 12 responses of the reference modal plant with 2 % noise).
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use rr_twr::excitation::{noise, NoiseSettings};
-use rr_twr::frf::{estimate, WelchSettings};
-use rr_twr::plant::ModalPlant;
+use twr::excitation::{noise, NoiseSettings};
+use twr::frf::{estimate, WelchSettings};
+use twr::plant::ModalPlant;
 use std::process::Command;
 
 fn write_f64(p: &std::path::Path, chans: &[Vec<f64>]) {
@@ -46,7 +46,7 @@ fn h1_matches_scipy_csd() {
         }
         lines += 1;
         for o in 0..12 {
-            let row: Vec<rr_twr::C64> = (0..6).map(|i| { let j = ((k * 12 + o) * 6 + i) * 2; rr_twr::C64::new(v[j], v[j + 1]) }).collect();
+            let row: Vec<twr::C64> = (0..6).map(|i| { let j = ((k * 12 + o) * 6 + i) * 2; twr::C64::new(v[j], v[j + 1]) }).collect();
             let norm = row.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
             for (i, z) in row.iter().enumerate() {
                 worst_h = worst_h.max((frf.at(k, o, i) - z).norm() / norm);

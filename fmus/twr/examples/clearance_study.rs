@@ -1,11 +1,11 @@
 //! Clearance-plant study: FRF identified at a low level, then fixed β = 1, back-off, fixed β = 0.5.
-//! Run: cargo run --release -p rr_twr --example clearance_study -- GAP_M ID_RMS_M
-use rr_twr::excitation::{noise, NoiseSettings};
-use rr_twr::frf::{estimate, WelchSettings};
-use rr_twr::inverse::{invert, InverseSettings, Regularisation};
-use rr_twr::iterate::{IterSettings, Iteration, Plant};
-use rr_twr::plant::{ClearancePlant, ModalPlant};
-use rr_twr::TwrError;
+//! Run: cargo run --release -p twr --example clearance_study -- GAP_M ID_RMS_M
+use twr::excitation::{noise, NoiseSettings};
+use twr::frf::{estimate, WelchSettings};
+use twr::inverse::{invert, InverseSettings, Regularisation};
+use twr::iterate::{IterSettings, Iteration, Plant};
+use twr::plant::{ClearancePlant, ModalPlant};
+use twr::TwrError;
 use signals::preprocess::BandPass;
 use rand::SeedableRng; use rand_distr::Distribution;
 struct P(ClearancePlant);
@@ -33,7 +33,7 @@ fn main() {
         let st = IterSettings { alpha: 0.7, beta, passes: 12, tol: 0.0, ramp_s: 2.0, backoff, ..IterSettings::default() };
         let mut it = Iteration::new(&inv, &target, st).unwrap();
         let mut errs = vec![];
-        let r = it.run(&mut P(cp.clone()), |p| errs.push(format!("{:.4}{}", p.worst_rms_error, match p.action { rr_twr::iterate::Action::Reverted => "R", _ => "" })));
+        let r = it.run(&mut P(cp.clone()), |p| errs.push(format!("{:.4}{}", p.worst_rms_error, match p.action { twr::iterate::Action::Reverted => "R", _ => "" })));
         println!("beta {beta} backoff {backoff}: {:?} {}", r, errs.join(" "));
     }
 }

@@ -1,5 +1,5 @@
-//! `rr_twr`: time waveform replication (TWR) for the virtual rig — the algorithms as a plain library
-//! (used by the `railrig` master with `default-features = false`) and, later, the `rr_twr` FMU.
+//! `twr`: time waveform replication (TWR) for the virtual rig — the algorithms as a plain library,
+//! used by the `railrig` master and by the `rr_twr` FMU (`fmus/twr/fmu`).
 //!
 //! | module | what |
 //! |---|---|

@@ -1,13 +1,13 @@
 //! Bad inputs give clear errors or logged, handled conditions.
 mod common;
 use common::*;
-use rr_twr::frf::{estimate, Frf};
-use rr_twr::inverse::{invert, InverseSettings, Regularisation};
-use rr_twr::iterate::{Action, IterSettings, Iteration, Plant};
-use rr_twr::plant::ModalPlant;
-use rr_twr::{TwrError, C64};
+use twr::frf::{estimate, Frf};
+use twr::inverse::{invert, InverseSettings, Regularisation};
+use twr::iterate::{Action, IterSettings, Iteration, Plant};
+use twr::plant::ModalPlant;
+use twr::{TwrError, C64};
 
-fn exact_inverse(p: &ModalPlant) -> rr_twr::Inverse {
+fn exact_inverse(p: &ModalPlant) -> twr::Inverse {
     let frf = Frf::from_fn(DT, 4096, 6, 12, |f| p.frf(f));
     invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-6 }, ..InverseSettings::default() }).unwrap()
 }
@@ -111,14 +111,14 @@ fn frf_file_round_trip_and_corruption() {
     let dir = std::env::temp_dir().join(format!("rr_twr_files_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("plant.frf");
-    rr_twr::files::write_frf(&path, &frf).unwrap();
-    assert_eq!(rr_twr::files::read_frf(&path).unwrap(), frf);
+    twr::files::write_frf(&path, &frf).unwrap();
+    assert_eq!(twr::files::read_frf(&path).unwrap(), frf);
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
-    let e = rr_twr::files::read_frf(&path).err().unwrap();
+    let e = twr::files::read_frf(&path).err().unwrap();
     assert!(e.to_string().contains("plant.frf") && e.to_string().contains("body"), "{e}");
     std::fs::write(&path, b"hello\n").unwrap();
-    assert!(rr_twr::files::read_frf(&path).err().unwrap().to_string().contains("not an FRF file"));
-    assert!(rr_twr::files::read_frf(&dir.join("missing.frf")).is_err());
+    assert!(twr::files::read_frf(&path).err().unwrap().to_string().contains("not an FRF file"));
+    assert!(twr::files::read_frf(&dir.join("missing.frf")).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }

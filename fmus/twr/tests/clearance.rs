@@ -2,12 +2,12 @@
 //! 30 % of the operating level (0.3 mm vs 1 mm RMS). Fixed β = 1 diverges; back-off converges.
 mod common;
 use common::*;
-use rr_twr::excitation::noise;
-use rr_twr::frf::estimate;
-use rr_twr::inverse::{invert, InverseSettings, Regularisation};
-use rr_twr::iterate::{Action, IterSettings, Iteration, Plant};
-use rr_twr::plant::ClearancePlant;
-use rr_twr::TwrError;
+use twr::excitation::noise;
+use twr::frf::estimate;
+use twr::inverse::{invert, InverseSettings, Regularisation};
+use twr::iterate::{Action, IterSettings, Iteration, Plant};
+use twr::plant::ClearancePlant;
+use twr::TwrError;
 
 struct P(ClearancePlant);
 impl Plant for P {

@@ -1,12 +1,12 @@
 //! Identification on the exact 6 × 12 modal plant: H1 / H2 / Hv against the analytic FRF.
 mod common;
 use common::*;
-use rr_twr::frf::{estimate, Estimator};
+use twr::frf::{estimate, Estimator};
 
 /// |Ĥ| vs |H| over lines in [f1, f2] Hz and outputs with coherence > 0.95, for the elements
 /// carrying ≥ 25 % of their row's largest magnitude: (worst element error, elements checked,
 /// elements over 2 %, worst row error ‖Ĥᵢ − Hᵢ‖/‖Hᵢ‖).
-fn compare(frf: &rr_twr::Frf, p: &rr_twr::plant::ModalPlant, f1: f64, f2: f64) -> (f64, usize, usize, f64) {
+fn compare(frf: &twr::Frf, p: &twr::plant::ModalPlant, f1: f64, f2: f64) -> (f64, usize, usize, f64) {
     let (mut worst, mut checked, mut over, mut row_worst) = (0.0f64, 0, 0, 0.0f64);
     for k in 0..frf.n_lines() {
         let f = frf.freq(k);
@@ -92,7 +92,7 @@ fn h2_hv_match_analytic_noise_free() {
 fn condition_number_matches_analytic() {
     let p = plant();
     let frf = identify(&p, 60, 0.0, 5);
-    let exact = rr_twr::Frf::from_fn(DT, frf.nfft, 6, 12, |f| p.frf(f));
+    let exact = twr::Frf::from_fn(DT, frf.nfft, 6, 12, |f| p.frf(f));
     let mut worst = 0.0f64;
     for k in 0..frf.n_lines() {
         let f = frf.freq(k);

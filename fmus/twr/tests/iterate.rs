@@ -2,10 +2,10 @@
 //! unreachable ones (the least-squares optimum, computed here independently per DFT line).
 mod common;
 use common::*;
-use rr_twr::inverse::{invert, InverseSettings, Regularisation};
-use rr_twr::iterate::{IterSettings, Iteration, Plant, Stop};
-use rr_twr::plant::ModalPlant;
-use rr_twr::{TwrError, C64};
+use twr::inverse::{invert, InverseSettings, Regularisation};
+use twr::iterate::{IterSettings, Iteration, Plant, Stop};
+use twr::plant::ModalPlant;
+use twr::{TwrError, C64};
 use rustfft::FftPlanner;
 
 struct Exact<'a>(&'a ModalPlant);

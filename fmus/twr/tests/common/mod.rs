@@ -2,9 +2,9 @@
 #![allow(dead_code)]
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use rr_twr::excitation::{noise, NoiseSettings};
-use rr_twr::frf::{estimate, Frf, WelchSettings};
-use rr_twr::plant::ModalPlant;
+use twr::excitation::{noise, NoiseSettings};
+use twr::frf::{estimate, Frf, WelchSettings};
+use twr::plant::ModalPlant;
 use signals::preprocess::BandPass;
 
 pub const FS: f64 = 200.0;

@@ -1,11 +1,11 @@
 //! Benchmarks (notes §9): one drive update, 6 drives × 16 responses × 650 k samples (≤ 1 s), and
 //! the FRF estimate from a 30-min 500 Hz noise record, 6 × 16 (≤ 2 s). Single thread.
-//! Run: CARGO_TARGET_DIR=/work/target-twr cargo bench -p rr_twr --bench twr
+//! Run: CARGO_TARGET_DIR=/work/target-twr cargo bench -p twr --bench speed
 use criterion::{criterion_group, criterion_main, Criterion};
-use rr_twr::excitation::{noise, NoiseSettings};
-use rr_twr::frf::{estimate, WelchSettings};
-use rr_twr::inverse::{invert, Applier, InverseSettings};
-use rr_twr::plant::ModalPlant;
+use twr::excitation::{noise, NoiseSettings};
+use twr::frf::{estimate, WelchSettings};
+use twr::inverse::{invert, Applier, InverseSettings};
+use twr::plant::ModalPlant;
 use std::time::Duration;
 
 fn setup() -> (ModalPlant, Vec<Vec<f64>>, Vec<Vec<f64>>, f64) {
