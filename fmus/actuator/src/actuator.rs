@@ -71,13 +71,37 @@ impl StepInputs {
     }
 }
 
-/// Chamber volumes [m³] and `β ln(V_i/V_mid)` [Pa] at one rod position.
+/// What a derivative needs of one rod position and velocity, computed once per point of the substep grid
+/// (RK4 evaluates the midpoint twice and hands the end point on to the next substep): the reciprocal chamber
+/// volumes [1/m³] (a multiply instead of a divide per derivative), `β ln(V_i/V_mid)` [Pa], and in force
+/// control the non-hydraulic part of F (friction and end stop) [N].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometry {
-    pub v1: f64,
-    pub v2: f64,
+    pub inv_v1: f64,
+    pub inv_v2: f64,
     pub l1: f64,
     pub l2: f64,
+    pub f_ext: f64,
+}
+
+/// `ln(1 + x)` for |x| ≤ 0.01 by its series to x⁷ (truncation ≤ x⁸/8 ≈ 1.3e-17, below rounding): a
+/// fraction of the cost of a libm `ln`. A chamber volume changes by at most ~1 % within a communication step
+/// (A·v·h/V_min = 0.03 m² · 1 m/s · 0.25 ms / 8e-4 m³ ≈ 0.9 % for the vertical actuator at full speed), so
+/// the logarithms of a step's substep grid follow from the exact ones at the step start.
+#[inline]
+fn ln1p_small(x: f64) -> f64 {
+    x * (1.0 + x * (-0.5 + x * (1.0 / 3.0 + x * (-0.25 + x * (0.2 + x * (-1.0 / 6.0 + x * (1.0 / 7.0)))))))
+}
+
+/// The exact chamber logarithms at the start of a communication step, from which [`Actuator::point`] expands
+/// the grid points of that step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    yp: f64,
+    inv_v1: f64,
+    inv_v2: f64,
+    l1: f64,
+    l2: f64,
 }
 
 /// What the actuator shows at an instant.
@@ -129,6 +153,7 @@ impl Actuator {
             kdp: p.kdp,
             kpf: p.kpf,
             kif: p.kif,
+            kvf: p.kvf,
             w_d: 2.0 * std::f64::consts::PI * p.f_d,
             w_hp: 2.0 * std::f64::consts::PI * p.f_hp,
             v_max: kv * (0.5 * dp_max).sqrt() / p.area,
@@ -170,51 +195,80 @@ impl Actuator {
         let (psi1, psi2) = self.cyl.potentials(pm + 0.5 * dp, pm - 0.5 * dp, y);
         let mut s = State { xv: 0.0, vv: 0.0, psi1, psi2, ctrl: CtrlState::default() };
         let o = self.outputs(&s, y, 0.0);
-        s.ctrl = self.ctrl.at_rest(&Measured { r, x: y, force: o.force, dp: o.p1 - o.p2 });
+        s.ctrl = self.ctrl.at_rest(&Measured { r, x: y, v: 0.0, force: o.force, dp: o.p1 - o.p2 });
         s
     }
 
-    /// Chamber geometry at rod position y (the logarithms are the costly part of a derivative; RK4 evaluates
-    /// each position of a substep grid once through this).
+    /// The exact chamber logarithms at rod position y.
     #[inline]
-    pub fn geometry(&self, y: f64) -> Geometry {
+    pub fn anchor(&self, y: f64) -> Anchor {
         let (v1, v2) = self.cyl.volumes(y);
         let vm = self.cyl.v_mid();
-        Geometry { v1, v2, l1: self.cyl.beta * (v1 / vm).ln(), l2: self.cyl.beta * (v2 / vm).ln() }
+        let b = self.cyl.beta;
+        Anchor { yp: self.cyl.piston(y), inv_v1: 1.0 / v1, inv_v2: 1.0 / v2, l1: b * (v1 / vm).ln(), l2: b * (v2 / vm).ln() }
+    }
+
+    /// Everything a derivative needs at rod position/velocity `d.y`, `d.v`, expanded from the step's anchor:
+    /// `ln(V/V_mid) = ln(V0/V_mid) + ln(1 + ΔV/V0)` with the short series while |ΔV/V0| ≤ 0.01 (always, within
+    /// a step, short of a rod faster than 1 m/s), else the exact logarithm.
+    #[inline]
+    pub fn point(&self, an: &Anchor, d: &Drive) -> Geometry {
+        let c = &self.cyl;
+        let dv = c.area * (c.piston(d.y) - an.yp);
+        let (x1, x2) = (dv * an.inv_v1, -dv * an.inv_v2);
+        let (l1, l2, inv_v1, inv_v2) = if x1.abs() <= 0.01 && x2.abs() <= 0.01 {
+            (an.l1 + c.beta * ln1p_small(x1), an.l2 + c.beta * ln1p_small(x2), an.inv_v1 / (1.0 + x1), an.inv_v2 / (1.0 + x2))
+        } else {
+            let a = self.anchor(d.y);
+            (a.l1, a.l2, a.inv_v1, a.inv_v2)
+        };
+        let f_ext = if self.ctrl.mode == Mode::Force {
+            let stop = c.stop(d.y, d.v);
+            stop.force - c.friction(d.v).0
+        } else {
+            0.0
+        };
+        Geometry { inv_v1, inv_v2, l1, l2, f_ext }
+    }
+
+    /// Everything a derivative needs at rod motion `d`, from scratch.
+    #[inline]
+    pub fn geometry(&self, d: &Drive) -> Geometry {
+        self.point(&self.anchor(d.y), d)
     }
 
     /// Time derivative of the state for the rod motion and command `d`.
     #[inline]
     pub fn derivative(&self, s: &State, d: &Drive) -> State {
-        self.derivative_in(s, d, &self.geometry(d.y))
+        self.derivative_in(s, d, &self.geometry(d))
     }
 
-    /// [`Actuator::derivative`] with the chamber geometry at `d.y` already computed.
+    /// [`Actuator::derivative`] with the grid point's [`Geometry`] already computed.
     #[inline]
     pub fn derivative_in(&self, s: &State, d: &Drive, g: &Geometry) -> State {
         let (p1, p2) = (s.psi1 - g.l1, s.psi2 - g.l2);
         let dp = p1 - p2;
         // The force (friction, stops) is only measured by the force loop.
-        let force = if self.ctrl.mode == Mode::Force { self.outputs(s, d.y, d.v).force } else { 0.0 };
-        let m = Measured { r: d.r, x: d.y, force, dp };
+        let force = self.cyl.area * dp + g.f_ext;
+        let m = Measured { r: d.r, x: d.y, v: d.v, force, dp };
         let u = self.ctrl.command(&s.ctrl, &m);
         let (q1, q2) = self.valve.flows(s.xv, p1, p2, self.p.p_s, self.p.p_t);
         let ql = self.cyl.c_leak * dp;
         State {
             xv: s.vv,
             vv: self.valve.spool_accel(u, s.xv, s.vv),
-            psi1: self.cyl.beta * (q1 - ql) / g.v1,
-            psi2: self.cyl.beta * (ql - q2) / g.v2,
+            psi1: self.cyl.beta * (q1 - ql) * g.inv_v1,
+            psi2: self.cyl.beta * (ql - q2) * g.inv_v2,
             ctrl: self.ctrl.derivative(&s.ctrl, &m, u),
         }
     }
 
-    /// One classical RK4 step of size h from τ0 along the step inputs; `g0` is the geometry at τ0, the
-    /// geometry at τ0 + h is returned with the new state for the next substep.
+    /// One classical RK4 step of size h from τ0 along the step inputs; `g0` is the grid point at τ0, the one at
+    /// τ0 + h is returned with the new state for the next substep.
     #[inline]
-    pub fn rk4(&self, s: &State, inp: &StepInputs, tau0: f64, h: f64, g0: &Geometry) -> (State, Geometry) {
+    pub fn rk4(&self, s: &State, inp: &StepInputs, an: &Anchor, tau0: f64, h: f64, g0: &Geometry) -> (State, Geometry) {
         let (d0, dm, d1) = (inp.at(tau0), inp.at(tau0 + 0.5 * h), inp.at(tau0 + h));
-        let (gm, g1) = (self.geometry(dm.y), self.geometry(d1.y));
+        let (gm, g1) = (self.point(an, &dm), self.point(an, &d1));
         let k1 = self.derivative_in(s, &d0, g0);
         let k2 = self.derivative_in(&s.axpy(0.5 * h, &k1), &dm, &gm);
         let k3 = self.derivative_in(&s.axpy(0.5 * h, &k2), &dm, &gm);
@@ -250,9 +304,11 @@ impl Actuator {
         let n = self.substeps(s, inp, h);
         let dt = h / n as f64;
         let mut x = *s;
-        let mut g = self.geometry(inp.y);
+        let d0 = inp.at(0.0);
+        let an = self.anchor(d0.y);
+        let mut g = self.point(&an, &d0);
         for i in 0..n {
-            (x, g) = self.rk4(&x, inp, i as f64 * dt, dt, &g);
+            (x, g) = self.rk4(&x, inp, &an, i as f64 * dt, dt, &g);
         }
         x
     }

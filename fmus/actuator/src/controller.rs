@@ -7,8 +7,11 @@
 //! `kff = 1` is the ideal no-load velocity feed-forward (`K_ff = A/(K_v √((p_s−p_t)/2))`), and `kdp` is the
 //! spool opening per supply-pressure-worth of high-passed Δp (acts like extra valve leakage, damping the oil
 //! column without fighting static loads).
-//! Force control (`cmd` = force F_ref [N] on the attached body): `u = (kpf·e_F + kif·∫e_F)/F_max`,
-//! e_F = F_ref − F, `F_max = (p_s − p_t)·A`.
+//! Force control (`cmd` = force F_ref [N] on the attached body): `u = (kpf·e_F + kif·∫e_F)/F_max + kvf·ẏ/v_max`,
+//! e_F = F_ref − F, `F_max = (p_s − p_t)·A`. The last term is rod-velocity compensation: the spool opening
+//! that supplies the flow A·ẏ the moving load displaces, so the force loop sees the oil column alone (the
+//! same loop gain on any load, rather than a gain that jumps ~5× from a compliant load's low frequencies to
+//! the blocked rod above its resonance — what destabilised the uncompensated coupler loop on 2 t / 5e8 N/m).
 //! Open loop (`cmd` = spool command u, ±1): for identification and tests.
 //! ė_f and ṙ_f are first-order filtered derivatives (corner `f_d`), HP a first-order high pass (corner `f_hp`).
 
@@ -40,9 +43,10 @@ pub struct Controller {
     pub kd: f64,
     pub kff: f64,
     pub kdp: f64,
-    /// Force loop: kpf [-], kif [1/s].
+    /// Force loop: kpf [-], kif [1/s], rod-velocity compensation kvf [-].
     pub kpf: f64,
     pub kif: f64,
+    pub kvf: f64,
     /// Derivative / reference-rate filter corner [rad/s] and Δp high-pass corner [rad/s].
     pub w_d: f64,
     pub w_hp: f64,
@@ -68,6 +72,8 @@ pub struct CtrlState {
 pub struct Measured {
     pub r: f64,
     pub x: f64,
+    /// Rod velocity [m/s].
+    pub v: f64,
     pub force: f64,
     pub dp: f64,
 }
@@ -95,7 +101,7 @@ impl Controller {
                 (self.kp * e + self.ki * s.integral + self.kd * de + self.kff * dr) / self.v_max
                     - self.kdp * (m.dp - s.dp_lp) / self.dp_max
             }
-            Mode::Force => (self.kpf * e + self.kif * s.integral) / self.f_max,
+            Mode::Force => (self.kpf * e + self.kif * s.integral) / self.f_max + self.kvf * m.v / self.v_max,
         }
     }
 

@@ -41,6 +41,8 @@ pub mod vr {
     pub const P2: u32 = 17;
     /// Integer output: alarm bits.
     pub const ALARM: u32 = 18;
+    /// Rod velocity F, K, C refer to.
+    pub const V_MEAS: u32 = 19;
     /// Integer parameter.
     pub const CONTROL: u32 = crate::params::VR_CONTROL;
     pub const V_MAX: u32 = 200;
@@ -130,6 +132,7 @@ impl RrActuator {
         io.set_real(vr::K, o.k);
         io.set_real(vr::C, o.c);
         io.set_real(vr::X_MEAS, y);
+        io.set_real(vr::V_MEAS, v);
         io.set_real(vr::DP, o.p1 - o.p2);
         io.set_real(vr::XV, self.state.xv);
         io.set_real(vr::P1, o.p1);
@@ -166,6 +169,7 @@ impl Model for RrActuator {
             Var::real("K", vr::K).output().unit("N/m").describe("Present stiffness seen from the rod, -dF/d(rod.x) (oil column + end stop)"),
             Var::real("C", vr::C).output().unit("N.s/m").describe("Present damping seen from the rod, -dF/d(rod.v) (friction + end stop)"),
             Var::real("x_meas", vr::X_MEAS).output().unit("m").describe("Measured rod position (LVDT): the position F, K, C refer to"),
+            Var::real("v_meas", vr::V_MEAS).output().unit("m/s").describe("Rod velocity F, K, C refer to (end of the step's extrapolation of rod.v)"),
             Var::real("dp", vr::DP).output().unit("Pa").describe("Differential pressure p1 - p2"),
             Var::real("xv", vr::XV).output().unit("1").describe("Spool position (1 = fully open toward extension)"),
             Var::real("p1", vr::P1).output().unit("Pa").describe("Pressure of chamber 1 (extends the rod)"),

@@ -35,6 +35,7 @@ pub struct Params {
     pub f_limit: f64,
     pub x_limit: f64,
     pub h_int: f64,
+    pub kvf: f64,
 }
 
 /// What a parameter must satisfy.
@@ -103,6 +104,7 @@ pub const PARAMS: &[ParamDecl] = &[
     decl!("F_limit", 127, f_limit, "N", Positive, "Force limit: alarm bit 1 when |F| exceeds it"),
     decl!("x_limit", 128, x_limit, "m", Positive, "Travel limit: alarm bit 2 when |x_meas| exceeds it"),
     decl!("h_int", 129, h_int, "s", Positive, "Largest internal integration step (RK4); a communication step is split evenly"),
+    decl!("kvf", 130, kvf, "1", NonNegative, "Force loop: rod-velocity compensation (1 = the flow the rod's motion displaces, at no load)"),
 ];
 
 impl Params {

@@ -83,14 +83,18 @@ impl Class {
             kd: 0.0,
             kff: 1.0,
             kdp: 0.08,
-            // Force loop: ≈ 30 Hz bandwidth on a 5e8 N/m load with the 80 Hz coupler valve (docs/actuator.md).
-            kpf: if self == Class::Coupler { 20.0 } else { 10.0 },
-            kif: if self == Class::Coupler { 200.0 } else { 100.0 },
+            // Force loop, coupler (docs/actuator.md "Force loop"): with 0.9 rod-velocity compensation the loop
+            // gain is that of the oil column on any load; kpf = 6, kif = 120 keep a gain margin ≥ 2.4 from
+            // 200 kg to 85 t and 1e8 N/m to a blocked rod, and track 5 Hz within +0.9 dB / −6° on 5e8 N/m.
+            kpf: if self == Class::Coupler { 6.0 } else { 10.0 },
+            kif: if self == Class::Coupler { 120.0 } else { 100.0 },
+            kvf: 0.9,
             f_d: 200.0,
             f_hp: 1.0,
             f_limit: f_rated,
             x_limit: 0.95 * stroke,
-            h_int: 62.5e-6,
+            // Two RK4 substeps per 0.25 ms: within 3.5e-5 of a 1 µs reference (docs/actuator.md).
+            h_int: 125e-6,
         }
     }
 

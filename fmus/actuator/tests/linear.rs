@@ -56,9 +56,14 @@ fn expected_force(p: &Params, m: f64, k: f64, f: f64) -> Cx {
     let a = p.area;
     let f_max = (p.p_s - p.p_t) * a;
     let zl = m * (s * s) + Cx::re(k); // load: Z_L·Y = F
-    // F = A P_L − b s Y, Y = F/Z_L, col·P_L = Kq X_v − A s Y  ⇒  F·[(1 + b s/Z_L)·col + A² s/Z_L] = A Kq X_v
+    // F = A P_L − b s Y, Y = F/Z_L, col·P_L = Kq X_v − A s Y, with the spool command
+    // u = C(s)(F_ref − F) + kvf·sY/v_max (rod-velocity compensation, X_v = G_v U):
+    // F·[(1 + b s/Z_L)·col + A² s (1 − ρ kvf G_v)/Z_L + A Kq G_v C] = A Kq G_v C F_ref, ρ = Kq/(A v_max) ≈ 1.
     let one = Cx::re(1.0);
-    let gf = Cx::re(a * kq) / ((one + p.b_visc * s / zl) * col + (a * a) * s / zl);
+    let kv = p.q_rated / (0.5 * p.dp_rated).sqrt();
+    let v_max = kv * (0.5 * (p.p_s - p.p_t)).sqrt() / a;
+    let rho = kq / (a * v_max);
+    let gf = Cx::re(a * kq) / ((one + p.b_visc * s / zl) * col + (a * a) * s * (one - (rho * p.kvf) * gv) / zl);
     let c = (1.0 / f_max) * (Cx::re(p.kpf) + Cx::re(p.kif) / s);
     let l = gf * gv * c;
     l / (one + l)
@@ -134,5 +139,116 @@ fn force_control_tracks_5hz_on_stiff_load() {
         let (dg, dph) = (h.db() - e.db(), wrap(h.arg() - e.arg()).to_degrees());
         eprintln!("force f={f} Hz: sim {:+.3} dB {:+.2}°, linear {:+.3} dB {:+.2}°", h.db(), h.arg().to_degrees(), e.db(), e.arg().to_degrees());
         assert!(dg.abs() < 0.5 && dph.abs() < 5.0, "f={f}: Δ {dg} dB {dph}°");
+    }
+}
+
+/// RMS residual of F after removing its 5 Hz component (and mean), as a fraction of `amp`, over the windows
+/// 1.2–1.6 s and 1.6–2.0 s of a run of the coupler's force loop with the command `amp·sin(2π·5 t)` on a mass m on
+/// a spring k to ground (m = 1e30: the rod is blocked). A stable loop leaves a decaying transient and the
+/// nonlinearity's harmonics; an unstable one a growing (then spool-limited) oscillation.
+fn force_residual(p: Params, m: f64, k: f64, amp: f64) -> (f64, f64) {
+    let w = 2.0 * PI * 5.0;
+    let dt = 2.5e-5;
+    let mut rig = Rig::new(p, m, k, 0.0);
+    let r = move |t: f64| amp * (w * t).sin();
+    let mut win: [(Vec<f64>, Vec<f64>); 2] = Default::default();
+    while rig.t < 2.0 {
+        rig.step(dt, &r);
+        if rig.t >= 1.2 {
+            let i = usize::from(rig.t >= 1.6);
+            win[i].0.push(rig.t);
+            win[i].1.push(rig.force());
+        }
+    }
+    let fit = |ts: &[f64], fs: &[f64]| {
+        // Least squares on [sin, cos, 1] (normal equations, 3×3 by Cramer's rule).
+        let basis = |t: f64| [(w * t).sin(), (w * t).cos(), 1.0];
+        let mut a = [[0.0; 3]; 3];
+        let mut b = [0.0; 3];
+        for (&t, &y) in ts.iter().zip(fs) {
+            let e = basis(t);
+            for i in 0..3 {
+                b[i] += e[i] * y;
+                for j in 0..3 {
+                    a[i][j] += e[i] * e[j];
+                }
+            }
+        }
+        let det = |m: &[[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(&a);
+        let c: Vec<f64> = (0..3)
+            .map(|k| {
+                let mut m = a;
+                for i in 0..3 {
+                    m[i][k] = b[i];
+                }
+                det(&m) / d
+            })
+            .collect();
+        let ss: f64 = ts
+            .iter()
+            .zip(fs)
+            .map(|(&t, &y)| {
+                let e = basis(t);
+                let r = y - (c[0] * e[0] + c[1] * e[1] + c[2] * e[2]);
+                r * r
+            })
+            .sum();
+        (ss / ts.len() as f64).sqrt() / amp
+    };
+    (fit(&win[0].0, &win[0].1), fit(&win[1].0, &win[1].1))
+}
+
+/// Stable: the residual is still decaying (by ≥ 20 % over 0.4 s), or it is steady (the periodic harmonics of
+/// the flow law's nonlinearity) and below 1 % of the amplitude.
+fn decaying((early, late): (f64, f64)) -> bool {
+    late < 0.8 * early || (late < 0.01 && late <= 1.05 * early)
+}
+
+#[test]
+fn coupler_force_loop_is_stable_with_gain_margin_on_stiff_loads() {
+    // Loads the coupler can see (docs/actuator.md "Force loop"): the 2 t / 5e8 N/m case that limit-cycled at
+    // 170 Hz with the former gains, the 450 kg draft gear on 1e9 N/m, the loaded body (85 t) on the
+    // compliance of body and load bar (4.5e8 N/m), and a blocked rod. The linear analysis of the preset
+    // (fmus/actuator/tools/force_loop_margin.py) gives a gain margin of 2.4, the least on the blocked rod and 85 t. Checked here on the
+    // nonlinear model with Coulomb friction off (the analysis leaves it out; it only adds damping): stable at
+    // the preset gains and with kpf and kif doubled, unstable on the blocked rod at 3×, and the former gains
+    // unstable on 2 t / 5e8 N/m. ±100 kN keeps the load pressure near null, where the analysis holds. Window
+    // 1.2–2.0 s, the transient of the 85 t mode (11.6 Hz, ζ ≈ 0.035) decays slowly: stable = still decaying.
+    let mut p = Class::Coupler.params();
+    p.f_coulomb = 0.0;
+    let amp = 1e5;
+    let scaled = |g: f64| {
+        let mut q = p;
+        q.kpf *= g;
+        q.kif *= g;
+        q
+    };
+    let loads: [(&str, f64, f64); 4] =
+        [("2 t on 5e8 N/m", 2000.0, 5e8), ("450 kg on 1e9 N/m", 450.0, 1e9), ("85 t on 4.5e8 N/m", 85_000.0, 4.5e8), ("blocked rod", 1e30, 0.0)];
+    for (label, m, k) in loads {
+        for g in [1.0, 2.0] {
+            let res = force_residual(scaled(g), m, k, amp);
+            eprintln!("coupler force loop, {label}, gains ×{g}: residual {:.2e} → {:.2e} of the 5 Hz amplitude", res.0, res.1);
+            assert!(decaying(res), "{label}, gains ×{g}: residual {res:?} (not decaying: unstable)");
+        }
+    }
+    let res = force_residual(scaled(3.0), 1e30, 0.0, amp).1;
+    eprintln!("coupler force loop, blocked rod, gains ×3 (beyond the 2.4 margin): residual {res:.2e}");
+    assert!(res > 0.1, "the linear analysis predicts instability at 3× on a blocked rod: residual {res}");
+    let mut old = p;
+    (old.kpf, old.kif, old.kvf) = (20.0, 200.0, 0.0);
+    let res = force_residual(old, 2000.0, 5e8, amp).1;
+    eprintln!("former coupler gains (kpf 20, kif 200, no compensation) on 2 t / 5e8 N/m: residual {res:.2e}");
+    assert!(res > 0.1, "the former gains are unstable here (gain margin 0.2): residual {res}");
+    // With Coulomb friction (preset): still stable at the preset gains; what remains are the harmonics of the
+    // friction reversal at each velocity zero crossing (F_c = 10.5 kN against the ±100 kN command).
+    for (label, m, k) in loads {
+        let res = force_residual(Class::Coupler.params(), m, k, amp).1;
+        eprintln!("coupler force loop with Coulomb friction, {label}: residual {res:.2e}");
+        assert!(res < 0.05, "{label} with friction: residual {res}");
     }
 }
