@@ -115,6 +115,40 @@ impl ModalPlant {
         h
     }
 
+    /// The direct feedthrough `D = Σ_r c_ir·b_rj`, row-major `n_out × n_in`.
+    pub fn feedthrough(&self) -> Vec<C64> {
+        let (n, m) = (self.n_out(), self.n_in());
+        (0..n * m).map(|idx| C64::from((0..self.modes.len()).map(|r| self.c[idx / m][r] * self.b[r][idx % m]).sum::<f64>())).collect()
+    }
+
+    /// Frequency response in the end-of-interval convention of a co-simulation step ([`PlantState::step_end`]):
+    /// from the drive sample `u_k`, held over `[t_k, t_k+1)`, to the output at `t_k+1` (left limit, still
+    /// under `u_k`): `z·C(zI − A_d)⁻¹B_d + D = z·(H(z) − D) + D` with `H` = [`ModalPlant::frf`].
+    pub fn frf_end(&self, f: f64) -> Vec<C64> {
+        let z = C64::from_polar(1.0, 2.0 * PI * f * self.dt);
+        self.frf(f).into_iter().zip(self.feedthrough()).map(|(h, d)| z * (h - d) + d).collect()
+    }
+
+    /// Response to the drives `u[j][k]` from rest, sample k at the end of the interval u_k is held over
+    /// (what a co-simulation master reads after each step): `y[i][k]` = output at `t_k+1`.
+    pub fn simulate_end(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let mut state = PlantState::new(self);
+        let n = u.first().map_or(0, Vec::len);
+        let mut y = vec![vec![0.0; n]; self.n_out()];
+        let mut uk = vec![0.0; self.n_in()];
+        let mut yk = vec![0.0; self.n_out()];
+        for k in 0..n {
+            for (j, v) in uk.iter_mut().enumerate() {
+                *v = u[j][k];
+            }
+            state.step_end(self, &uk, &mut yk);
+            for (i, v) in yk.iter().enumerate() {
+                y[i][k] = *v;
+            }
+        }
+        y
+    }
+
     /// Response to the drives `u[j][k]` from rest.
     pub fn simulate(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
         let mut state = PlantState::new(self);
@@ -163,6 +197,21 @@ impl PlantState {
             let x = self.x[r];
             let f = self.f[r];
             self.x[r] = [d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f, d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f];
+        }
+    }
+
+    /// Advance over one interval with `u` held, then the outputs at its end (left limit, still under
+    /// `u`): `y = C·x⁺ + D·u`. The co-simulation convention of the `rr_linplant` FMU.
+    pub fn step_end(&mut self, p: &ModalPlant, u: &[f64], y: &mut [f64]) {
+        for (r, d) in p.disc.iter().enumerate() {
+            let f: f64 = p.b[r].iter().zip(u).map(|(b, u)| b * u).sum();
+            let x = self.x[r];
+            let xn = [d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f, d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f];
+            self.x[r] = xn;
+            self.acc[r] = d.cr[0] * xn[0] + d.cr[1] * xn[1] + f;
+        }
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = p.c[i].iter().zip(&self.acc).map(|(c, a)| c * a).sum();
         }
     }
 
