@@ -71,7 +71,7 @@ pub fn model_description<M: Model>(resources: &Resources) -> Result<ModelDescrip
     units.sort();
     units.dedup();
     let model_variables: Vec<_> = vars.iter().map(Var::to_scalar_variable).collect();
-    let model_structure = ModelStructure::derive(&model_variables);
+    let model_structure = model_structure(&vars, &model_variables);
     let mut log_categories: Vec<LogCategory> = LAYER_LOG_CATEGORIES
         .iter()
         .chain(info.log_categories.iter())
@@ -120,6 +120,35 @@ pub fn model_description<M: Model>(resources: &Resources) -> Result<ModelDescrip
         model_variables,
         model_structure,
     })
+}
+
+/// ModelStructure as the standard requires it for these variables, with each variable's declared
+/// dependencies (`Var::depends_on` & co.) as 1-based variable indices in ascending order (§2.2.8). Undeclared
+/// lists stay absent ("depends on all knowns"). `vars` has passed `validate`, so every known resolves.
+fn model_structure(vars: &[Var], model_variables: &[modeldesc::ScalarVariable]) -> ModelStructure {
+    use std::collections::HashMap;
+    let index: HashMap<(crate::var::Kind, u32), u32> =
+        vars.iter().enumerate().map(|(i, v)| ((v.kind, v.vr), i as u32 + 1)).collect();
+    let mut ms = ModelStructure::derive(model_variables);
+    let encode = |list: &[crate::var::Dependency]| {
+        let mut deps: Vec<(u32, Option<modeldesc::DependencyKind>)> =
+            list.iter().map(|d| (index[&(d.on.kind, d.on.vr)], d.kind)).collect();
+        deps.sort_by_key(|d| d.0);
+        let kinds = deps.iter().map(|d| d.1).collect::<Option<Vec<_>>>().filter(|k| !k.is_empty());
+        (deps.into_iter().map(|d| d.0).collect::<Vec<_>>(), kinds)
+    };
+    for (i, v) in vars.iter().enumerate() {
+        let at = i as u32 + 1;
+        for (list, unknowns) in [(&v.dependencies, &mut ms.outputs), (&v.initial_dependencies, &mut ms.initial_unknowns)] {
+            let Some(list) = list else { continue };
+            if let Some(u) = unknowns.iter_mut().find(|u| u.index == at) {
+                let (deps, kinds) = encode(list);
+                u.dependencies = Some(deps);
+                u.dependencies_kind = kinds;
+            }
+        }
+    }
+    ms
 }
 
 /// All log category names of a model, layer's first.

@@ -34,7 +34,8 @@ pub use io::Io;
 pub use model::{DefaultExperiment, Log, Model, ModelError, ModelInfo, StepOutcome};
 pub use resources::Resources;
 pub use state::{Call, State};
-pub use var::{Kind, Value, Var};
+pub use modeldesc::DependencyKind;
+pub use var::{Dependency, Known, Kind, Value, Var};
 
 /// Re-exported so FMU crates need no direct dependency.
 pub use modeldesc;

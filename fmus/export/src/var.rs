@@ -3,8 +3,8 @@
 //! rules all come from that one list.
 use crate::state::State;
 use modeldesc::{
-    BooleanVariable, Causality, Initial, IntegerType, IntegerVariable, RealType, RealVariable, ScalarVariable,
-    StringVariable, Variability, VariableValue,
+    BooleanVariable, Causality, DependencyKind, Initial, IntegerType, IntegerVariable, RealType, RealVariable,
+    ScalarVariable, StringVariable, Variability, VariableValue,
 };
 
 /// The four FMI 2.0 base types this layer stores (Enumeration is not used by RailRig FMUs).
@@ -47,6 +47,43 @@ impl Value {
     }
 }
 
+/// A variable another one depends on, by base type and value reference (value references are per base type,
+/// so a bare `u32` means a Real: `depends_on(&[vr::F])`; others are `Known::boolean(vr::GRAVITY)` etc.).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Known {
+    pub kind: Kind,
+    pub vr: u32,
+}
+
+impl Known {
+    pub fn real(vr: u32) -> Known {
+        Known { kind: Kind::Real, vr }
+    }
+    pub fn integer(vr: u32) -> Known {
+        Known { kind: Kind::Integer, vr }
+    }
+    pub fn boolean(vr: u32) -> Known {
+        Known { kind: Kind::Boolean, vr }
+    }
+    pub fn string(vr: u32) -> Known {
+        Known { kind: Kind::String, vr }
+    }
+}
+
+impl From<u32> for Known {
+    fn from(vr: u32) -> Known {
+        Known::real(vr)
+    }
+}
+
+/// One entry of a declared dependency list: the known and, optionally, how it enters (`dependenciesKind`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dependency {
+    pub on: Known,
+    /// `None`: no `dependenciesKind` is written (the standard's meaning is then "dependent").
+    pub kind: Option<DependencyKind>,
+}
+
 /// One declared variable. Build with [`Var::real`] etc. and the builder methods.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Var {
@@ -62,6 +99,13 @@ pub struct Var {
     pub description: Option<String>,
     pub min: Option<f64>,
     pub max: Option<f64>,
+    /// Direct dependencies of an output at communication points (`ModelStructure/Outputs`): which inputs the
+    /// value read after a step depends on *directly*, i.e. without a step in between. `None` (not declared):
+    /// no `dependencies` attribute, which the standard reads as "depends on every input".
+    pub dependencies: Option<Vec<Dependency>>,
+    /// Dependencies at initialization (`ModelStructure/InitialUnknowns`): inputs, parameters and other
+    /// exact/approx variables the value computed in initialization mode depends on. `None`: depends on all.
+    pub initial_dependencies: Option<Vec<Dependency>>,
 }
 
 impl Var {
@@ -79,6 +123,8 @@ impl Var {
             description: None,
             min: None,
             max: None,
+            dependencies: None,
+            initial_dependencies: None,
         }
     }
     /// A Real, local and continuous until the builder says otherwise.
@@ -156,6 +202,52 @@ impl Var {
     }
     pub fn max(mut self, v: f64) -> Var {
         self.max = Some(v);
+        self
+    }
+
+    /// Declares that this output depends directly on these inputs (and on no other input). Each call adds to
+    /// the list. Checked when the variable list is validated (at packaging and at fmi2Instantiate): every known
+    /// must be a declared input (or the independent variable), else the model fails with a `ModelError`
+    /// naming the variable.
+    pub fn depends_on<K: Into<Known> + Copy>(mut self, knowns: &[K]) -> Var {
+        let list = self.dependencies.get_or_insert_with(Vec::new);
+        list.extend(knowns.iter().map(|&k| Dependency { on: k.into(), kind: None }));
+        self
+    }
+    /// Like [`Var::depends_on`] with `dependenciesKind` per input: `Fixed` when the output is `p·u` with `p`
+    /// fixed after initialization (e.g. `F = k·(x − u)`, `k` a fixed parameter), `Tunable`/`Discrete` for
+    /// factors that change at communication points, `Constant` for a literal factor, `Dependent` otherwise.
+    /// Either every entry of a variable has a kind or none has.
+    pub fn depends_on_as<K: Into<Known> + Copy>(mut self, knowns: &[(K, DependencyKind)]) -> Var {
+        let list = self.dependencies.get_or_insert_with(Vec::new);
+        list.extend(knowns.iter().map(|&(k, kind)| Dependency { on: k.into(), kind: Some(kind) }));
+        self
+    }
+    /// This output depends on no input directly (a state, or a function of states and parameters only):
+    /// `dependencies=""`. What lets a Gauss-Seidel master open a loop at this FMU. Replaces any list declared
+    /// before.
+    pub fn no_feedthrough(mut self) -> Var {
+        self.dependencies = Some(Vec::new());
+        self
+    }
+    /// Declares what this initial unknown (an output with initial calculated/approx, or a calculated
+    /// parameter) depends on during initialization: inputs, parameters and other variables with initial
+    /// exact/approx, or the independent variable. Each call adds to the list.
+    pub fn initial_depends_on<K: Into<Known> + Copy>(mut self, knowns: &[K]) -> Var {
+        let list = self.initial_dependencies.get_or_insert_with(Vec::new);
+        list.extend(knowns.iter().map(|&k| Dependency { on: k.into(), kind: None }));
+        self
+    }
+    /// Like [`Var::initial_depends_on`] with `dependenciesKind`; the standard allows only `Dependent` and
+    /// `Constant` for InitialUnknowns.
+    pub fn initial_depends_on_as<K: Into<Known> + Copy>(mut self, knowns: &[(K, DependencyKind)]) -> Var {
+        let list = self.initial_dependencies.get_or_insert_with(Vec::new);
+        list.extend(knowns.iter().map(|&(k, kind)| Dependency { on: k.into(), kind: Some(kind) }));
+        self
+    }
+    /// This initial unknown depends on nothing (e.g. a counter that starts at 0): `dependencies=""`.
+    pub fn no_initial_dependencies(mut self) -> Var {
+        self.initial_dependencies = Some(Vec::new());
         self
     }
 
@@ -305,6 +397,92 @@ pub fn validate(vars: &[Var]) -> Result<(), String> {
         }
         if v.kind != Kind::Real && v.variability == Variability::Continuous {
             return Err(format!("'{}': only Real variables can be continuous", v.name));
+        }
+    }
+    validate_dependencies(vars)
+}
+
+/// The declared dependency lists against the variable list: each known must be declared, of the right
+/// causality for its list, listed once, not the variable itself; `dependenciesKind` all or none, and only
+/// kinds the standard allows there.
+fn validate_dependencies(vars: &[Var]) -> Result<(), String> {
+    use std::collections::HashMap;
+    let by_ref: HashMap<(Kind, u32), &Var> = vars.iter().map(|v| ((v.kind, v.vr), v)).collect();
+    for v in vars {
+        let lists = [("dependencies", "an output", &v.dependencies), ("initial dependencies", "an initial unknown", &v.initial_dependencies)];
+        for (what, needs, list) in lists {
+            let Some(list) = list else { continue };
+            let initial = what == "initial dependencies";
+            let eligible = if initial {
+                (v.causality == Causality::Output && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)))
+                    || v.causality == Causality::CalculatedParameter
+            } else {
+                v.causality == Causality::Output
+            };
+            if !eligible {
+                return Err(format!(
+                    "'{}' (causality {}) declares {what} but is not {needs}",
+                    v.name,
+                    v.causality.as_str()
+                ));
+            }
+            let kinds = list.iter().filter(|d| d.kind.is_some()).count();
+            if kinds != 0 && kinds != list.len() {
+                return Err(format!("'{}': {what}: give a dependenciesKind for every entry or for none", v.name));
+            }
+            let mut seen = std::collections::HashSet::new();
+            for d in list {
+                let Known { kind, vr } = d.on;
+                let Some(k) = by_ref.get(&(kind, vr)) else {
+                    return Err(format!("'{}' {what}: no {} variable with value reference {vr} is declared", v.name, kind.as_str()));
+                };
+                if (k.kind, k.vr) == (v.kind, v.vr) {
+                    return Err(format!("'{}' {what}: a variable cannot depend on itself", v.name));
+                }
+                if !seen.insert((kind, vr)) {
+                    return Err(format!("'{}' {what}: '{}' is listed twice", v.name, k.name));
+                }
+                // The knowns of FMI 2.0 §2.2.8: at communication points inputs and the independent variable
+                // (this layer declares no continuous states); at initialization also every variable whose
+                // value is given (initial exact or approx: parameters, start-valued locals).
+                let known = match k.causality {
+                    Causality::Input | Causality::Independent => true,
+                    _ => initial && matches!(k.effective_initial(), Some(Initial::Exact | Initial::Approx)),
+                };
+                if !known {
+                    let allowed = if initial {
+                        "an input, the independent variable or a variable with initial exact/approx"
+                    } else {
+                        "an input or the independent variable (parameters enter through dependenciesKind fixed/tunable)"
+                    };
+                    return Err(format!(
+                        "'{}' {what}: '{}' (causality {}) is not a known here; it must be {allowed}",
+                        v.name,
+                        k.name,
+                        k.causality.as_str()
+                    ));
+                }
+                match d.kind {
+                    None | Some(DependencyKind::Dependent) => {}
+                    Some(dk) if initial && dk != DependencyKind::Constant => {
+                        return Err(format!(
+                            "'{}' initial dependencies: dependenciesKind \"{}\" on '{}' is not allowed in InitialUnknowns (only dependent or constant)",
+                            v.name,
+                            dk.as_str(),
+                            k.name
+                        ));
+                    }
+                    Some(dk) if v.kind != Kind::Real || k.kind != Kind::Real => {
+                        return Err(format!(
+                            "'{}' {what}: dependenciesKind \"{}\" on '{}' needs a Real unknown and a Real known (use dependent)",
+                            v.name,
+                            dk.as_str(),
+                            k.name
+                        ));
+                    }
+                    Some(_) => {}
+                }
+            }
         }
     }
     Ok(())

@@ -10,7 +10,9 @@
 //! (with model-side state), input derivatives (order 1), output derivatives (order 2), Integer/Boolean/String
 //! variables, a tunable parameter, parameters read from `resources/parameters.txt`, and model-requested
 //! termination (`|x| > x_max` → fmi2Discard).
-use fmi_export::{DefaultExperiment, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{
+    DefaultExperiment, DependencyKind::Fixed, Io, Known, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
+};
 use std::path::PathBuf;
 
 /// Value references (also listed in docs/ports.md).
@@ -161,10 +163,23 @@ impl Model for Msd {
             Var::real("x0", vr::X0).parameter(x0).unit("m").describe("Initial position"),
             Var::real("v0", vr::V0).parameter(v0).unit("m/s").describe("Initial velocity"),
             Var::real("x_max", vr::X_MAX).parameter(1e3).unit("m").min(0.0).describe("The FMU ends the simulation (fmi2Discard) when |x| exceeds this"),
-            Var::real("x", vr::X).output().unit("m").describe("Position"),
-            Var::real("v", vr::V).output().unit("m/s").describe("Velocity"),
-            Var::real("a", vr::A).output().unit("m/s2").describe("Acceleration (direct feedthrough of F)"),
-            Var::integer("steps", vr::STEPS).output().discrete().describe("Number of completed communication steps"),
+            // x, v are states: a new F shows in them only after a step. a = (F − c·v − k·x)/m − g·[gravity] takes
+            // F with the factor 1/m, m fixed after initialization.
+            Var::real("x", vr::X).output().unit("m").describe("Position").no_feedthrough().initial_depends_on(&[vr::X0]),
+            Var::real("v", vr::V).output().unit("m/s").describe("Velocity").no_feedthrough().initial_depends_on(&[vr::V0]),
+            Var::real("a", vr::A)
+                .output()
+                .unit("m/s2")
+                .describe("Acceleration (direct feedthrough of F)")
+                .depends_on_as(&[(vr::F, Fixed)])
+                .initial_depends_on(&[Known::real(vr::F), Known::real(vr::M), Known::real(vr::K), Known::real(vr::C)])
+                .initial_depends_on(&[Known::real(vr::X0), Known::real(vr::V0), Known::boolean(vr::GRAVITY)]),
+            Var::integer("steps", vr::STEPS)
+                .output()
+                .discrete()
+                .describe("Number of completed communication steps")
+                .no_feedthrough()
+                .no_initial_dependencies(),
             Var::boolean("gravity", vr::GRAVITY).parameter(false).describe("Add the weight -m*g to F"),
             Var::string("label", vr::LABEL).parameter("msd").describe("Name used in this instance's log lines ('!panic': the next step panics, a test hook)"),
         ])

@@ -7,7 +7,7 @@
 //! their derivatives (canInterpolateInputs, order 1), else held. The step is exact for that affine input, so the
 //! only error left is the master's coupling. `F` is computed with the inputs' values at the end of the step
 //! (direct feedthrough of `x1`, `v1`); `x`, `v` are states.
-use fmi_export::{DefaultExperiment, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
 use rr_mass::sdof_affine;
 
 pub mod vr {
@@ -78,9 +78,15 @@ impl Model for Coupler {
             Var::real("d_c", vr::D_C).parameter(0.0).unit("N.s/m").min(0.0).describe("Coupling damping"),
             Var::real("x0", vr::X0).parameter(0.0).unit("m").describe("Initial position"),
             Var::real("v0", vr::V0).parameter(0.0).unit("m/s").describe("Initial velocity"),
-            Var::real("F", vr::F).output().unit("N").describe("Coupling force on the other body (feedthrough of x1, v1)"),
-            Var::real("x", vr::X).output().unit("m").describe("Position (state)"),
-            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)"),
+            // F = k_c·(x − x1) + d_c·(v − v1): x1, v1 enter with the fixed factors −k_c, −d_c; x, v are states.
+            Var::real("F", vr::F)
+                .output()
+                .unit("N")
+                .describe("Coupling force on the other body (feedthrough of x1, v1)")
+                .depends_on_as(&[(vr::X1, Fixed), (vr::V1, Fixed)])
+                .initial_depends_on(&[vr::X1, vr::V1, vr::K_C, vr::D_C, vr::X0, vr::V0]),
+            Var::real("x", vr::X).output().unit("m").describe("Position (state)").no_feedthrough().initial_depends_on(&[vr::X0]),
+            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)").no_feedthrough().initial_depends_on(&[vr::V0]),
         ])
     }
 

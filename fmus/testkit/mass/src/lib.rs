@@ -6,7 +6,7 @@
 //! Each step is the exact solution for that affine force ([`sdof_affine`]), so only the coupling of the master
 //! contributes error. Outputs `x`, `v` are states (no direct feedthrough); `a` depends on `F`.
 //! With `rr_coupler` it forms the two-mass stiff-spring system of the master's stability tests.
-use fmi_export::{DefaultExperiment, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
 
 pub mod vr {
     pub const TIME: u32 = 0;
@@ -87,9 +87,15 @@ impl Model for Mass {
             Var::real("c", vr::C).parameter(1.0).unit("N.s/m").min(0.0).describe("Ground damping"),
             Var::real("x0", vr::X0).parameter(0.0).unit("m").describe("Initial position"),
             Var::real("v0", vr::V0).parameter(0.0).unit("m/s").describe("Initial velocity"),
-            Var::real("x", vr::X).output().unit("m").describe("Position (state)"),
-            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)"),
-            Var::real("a", vr::A).output().unit("m/s2").describe("Acceleration (direct feedthrough of F)"),
+            // x, v are states (F reaches them only through a step); a = (F − c·v − k·x)/m: factor 1/m, m fixed.
+            Var::real("x", vr::X).output().unit("m").describe("Position (state)").no_feedthrough().initial_depends_on(&[vr::X0]),
+            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)").no_feedthrough().initial_depends_on(&[vr::V0]),
+            Var::real("a", vr::A)
+                .output()
+                .unit("m/s2")
+                .describe("Acceleration (direct feedthrough of F)")
+                .depends_on_as(&[(vr::F, Fixed)])
+                .initial_depends_on(&[vr::F, vr::M, vr::K, vr::C, vr::X0, vr::V0]),
         ])
     }
 
