@@ -1,5 +1,5 @@
 //! End-to-end synchronous compression of 44 h × 16 channels at 500 Hz (1.27·10⁹ samples),
-//! generated on the fly (so the three streaming passes re-generate it), with peak memory.
+//! generated on the fly (each streaming pass re-generates it), with peak memory.
 //!
 //!     cargo bench -p signals --bench compress_44h [-- HOURS]
 //!
@@ -48,31 +48,59 @@ impl Source for Synth {
     }
     fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
         let k = (max as u64).min(self.n - self.pos) as usize;
-        // AR(2) resonator at ~3 Hz, noise gain set so the quiet ranges stay far below the gates.
+        // AR(2) resonator at ~3 Hz driven by uniform noise, gain set so the quiet ranges stay far
+        // below the gates. The sample loop runs over all 16 channels at once: 16 independent
+        // recurrences instead of one long dependency chain, so the core overlaps them.
         let (a1, a2) = (2.0 * 0.995 * (std::f64::consts::TAU * 3.0 / FS).cos(), -0.995f64 * 0.995);
-        for (c, o) in out.iter_mut().enumerate() {
-            o.clear();
-            let (mut y1, mut y2, mut r) = (self.y1[c], self.y2[c], self.rng[c]);
-            let g = if c < 8 { 0.01 } else { 0.001 };
-            let amp = if c < 8 { 30.0 + c as f64 } else { 4.0 };
-            for j in 0..k {
-                r ^= r << 13;
-                r ^= r >> 7;
-                r ^= r << 17;
-                let u = (r >> 11) as f64 * (1.0 / (1u64 << 53) as f64) - 0.5;
-                let y = a1 * y1 + a2 * y2 + g * u;
-                y2 = y1;
-                y1 = y;
-                let i = self.pos + j as u64;
-                let t = (i % 150_000) as f64 / FS; // a burst in the first 3 s of every 300 s
-                let burst = if t < 3.0 { amp * (std::f64::consts::TAU * 2.0 * t).sin() * (std::f64::consts::PI * t / 3.0).sin() } else { 0.0 };
-                o.push(y + burst);
-            }
-            self.y1[c] = y1;
-            self.y2[c] = y2;
-            self.rng[c] = r;
+        let mut g = [0.0; NCH];
+        for (c, g) in g.iter_mut().enumerate() {
+            *g = if c < 8 { 0.01 } else { 0.001 };
         }
-        self.pos += k as u64;
+        for o in out.iter_mut() {
+            o.clear();
+            o.resize(k, 0.0);
+        }
+        let (mut y1, mut y2, mut r) = (self.y1, self.y2, self.rng);
+        for j in 0..k {
+            for c in 0..NCH {
+                let mut x = r[c];
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                r[c] = x;
+                // Uniform in [-0.5, 0.5) from the top 52 bits, without an int → float conversion.
+                let u = f64::from_bits(0x3FF0_0000_0000_0000 | (x >> 12)) - 1.5;
+                let y = a1 * y1[c] + a2 * y2[c] + g[c] * u;
+                y2[c] = y1[c];
+                y1[c] = y;
+                out[c][j] = y;
+            }
+        }
+        (self.y1, self.y2, self.rng) = (y1, y2, r);
+        // A burst in the first 3 s of every 300 s (only those samples pay for the sines).
+        let period = (300.0 * FS) as u64;
+        let burst_len = (3.0 * FS) as u64;
+        let mut i = self.pos;
+        let end = self.pos + k as u64;
+        while i < end {
+            let in_period = i % period;
+            if in_period >= burst_len {
+                i += period - in_period;
+                continue;
+            }
+            let stop = end.min(i - in_period + burst_len);
+            for s in i..stop {
+                let t = (s % period) as f64 / FS;
+                let shape = (std::f64::consts::TAU * 2.0 * t).sin() * (std::f64::consts::PI * t / 3.0).sin();
+                let j = (s - self.pos) as usize;
+                for (c, o) in out.iter_mut().enumerate() {
+                    let amp = if c < 8 { 30.0 + c as f64 } else { 4.0 };
+                    o[j] += amp * shape;
+                }
+            }
+            i = stop;
+        }
+        self.pos = end;
         Ok(k)
     }
 }

@@ -40,6 +40,28 @@ const MAX_STEP: f64 = 0.3;
 /// A cut point must have every channel within this share of its gate from its window's mean.
 const NEAR_MEAN: f64 = 0.15;
 
+/// Runs `f` on every item, the items split into contiguous runs over the machine's cores
+/// (channels are independent in counting, so each core takes a share of them; the calling
+/// thread works one share itself). Few items or one core: in this thread.
+fn par_each<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let nt = cores.min(items.len());
+    if nt <= 1 {
+        items.iter_mut().for_each(f);
+        return;
+    }
+    let per = items.len().div_ceil(nt);
+    std::thread::scope(|s| {
+        let mut runs = items.chunks_mut(per);
+        let first = runs.next().expect("at least one item");
+        for run in runs {
+            let f = &f;
+            s.spawn(move || run.iter_mut().for_each(f));
+        }
+        first.iter_mut().for_each(&f);
+    });
+}
+
 /// How a channel's range threshold is set.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -358,15 +380,20 @@ fn count_pass(open: &mut Opener, gates: &[ChannelGate], sets: &[Vec<Option<f64>>
     if needs_stats {
         let mut src = open()?;
         check_channels(src.as_ref(), nch)?;
-        let mut sinks: Vec<RangeStats> = gates.iter().map(|g| RangeStats { max: 0.0, bins: Default::default(), m: g.pseudo_m }).collect();
-        let mut ctr: Vec<Counter> = (0..nch).map(|_| Counter::new(0.0)).collect();
+        let mut lanes: Vec<(Counter, RangeStats, Vec<f64>)> = gates
+            .iter()
+            .map(|g| (Counter::new(0.0), RangeStats { max: 0.0, bins: Default::default(), m: g.pseudo_m }, Vec::new()))
+            .collect();
         while src.read_block(&mut block, BLOCK)? > 0 {
-            for c in 0..nch {
-                ctr[c].push(&block[c], &mut sinks[c]);
+            for (l, b) in lanes.iter_mut().zip(block.iter_mut()) {
+                std::mem::swap(&mut l.2, b);
+            }
+            par_each(&mut lanes, |(k, s, x)| k.push(x, s));
+            for (l, b) in lanes.iter_mut().zip(block.iter_mut()) {
+                std::mem::swap(&mut l.2, b);
             }
         }
-        for (c, (k, s)) in ctr.into_iter().zip(sinks).enumerate() {
-            let mut s = s;
+        for (c, (k, mut s, _)) in lanes.into_iter().enumerate() {
             k.finish(Residue::Half, &mut s);
             rs[c] = Some(s);
         }
@@ -400,8 +427,8 @@ fn count_pass(open: &mut Opener, gates: &[ChannelGate], sets: &[Vec<Option<f64>>
     for ((g, thr), kp) in gates.iter().zip(&thresholds).zip(keep.iter_mut()) {
         sinks.push(Pass1Sink { dmg: DamageSinks::new(g), thr, keep: kp, retained: vec![0.0; nsets] });
     }
-    let mut ctr: Vec<Counter> = (0..nch).map(|_| Counter::new(0.0)).collect();
-    let mut stats = vec![Stats::new(); nch];
+    let mut lanes: Vec<(Counter, Pass1Sink, Stats, Vec<f64>)> =
+        sinks.into_iter().map(|s| (Counter::new(0.0), s, Stats::new(), Vec::new())).collect();
     let mut n = 0u64;
     loop {
         let got = src.read_block(&mut block, BLOCK)?;
@@ -409,17 +436,25 @@ fn count_pass(open: &mut Opener, gates: &[ChannelGate], sets: &[Vec<Option<f64>>
             break;
         }
         n += got as u64;
-        for c in 0..nch {
-            ctr[c].push(&block[c], &mut sinks[c]);
-            stats[c].add(&block[c]);
+        for (l, b) in lanes.iter_mut().zip(block.iter_mut()) {
+            std::mem::swap(&mut l.3, b);
+        }
+        par_each(&mut lanes, |(k, s, st, x)| {
+            k.push(x, s);
+            st.add(x);
+        });
+        for (l, b) in lanes.iter_mut().zip(block.iter_mut()) {
+            std::mem::swap(&mut l.3, b);
         }
     }
     let mut dmg = Vec::with_capacity(nch);
     let mut retained = Vec::with_capacity(nch);
-    for (k, mut s) in ctr.into_iter().zip(sinks) {
+    let mut stats = Vec::with_capacity(nch);
+    for (k, mut s, st, _) in lanes {
         k.finish(Residue::Half, &mut s);
         dmg.push(s.dmg);
         retained.push(s.retained);
+        stats.push(st);
     }
     // Merge the channels' turning points per set: keep[k] = sorted unique indices.
     let mut merged: Vec<Vec<u64>> = Vec::with_capacity(nsets);
@@ -555,7 +590,9 @@ fn fade(k: u64, t: u64) -> f64 {
     0.5 * (1.0 - (std::f64::consts::PI * k as f64 / t as f64).cos())
 }
 
-/// Pass 3: writes the kept samples with fades, counts them again.
+/// Pass 3: writes the kept samples with fades, counts them again. Kept runs are copied as
+/// slices; only the 2·t samples of each joint are computed one by one; the recount runs over
+/// the channels in parallel.
 fn write_pass(
     open: &mut Opener,
     cuts: &[Cut],
@@ -566,64 +603,66 @@ fn write_pass(
     let mut src = open()?;
     let nch = gates.len();
     let mut block = vec![Vec::new(); nch];
-    let mut outb: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK); nch];
-    let mut dmg: Vec<DamageSinks> = gates.iter().map(DamageSinks::new).collect();
-    let mut ctr: Vec<Counter> = (0..nch).map(|_| Counter::new(0.0)).collect();
-    let mut stats = vec![Stats::new(); nch];
+    // Per channel: counter, damage sinks, stats, output block.
+    let mut lanes: Vec<(Counter, DamageSinks, Stats, Vec<f64>)> =
+        gates.iter().map(|g| (Counter::new(0.0), DamageSinks::new(g), Stats::new(), Vec::with_capacity(BLOCK))).collect();
     let mut segs: Vec<Segment> = Vec::new();
     let mut pos = 0u64;
     let mut out_n = 0u64;
-    let mut ci = 0usize; // next cut whose deletion has not ended
+    let mut ci = 0usize; // next cut whose fade-in has not ended
     loop {
         let got = src.read_block(&mut block, BLOCK)?;
         if got == 0 {
             break;
         }
-        outb.iter_mut().for_each(Vec::clear);
-        for k in 0..got {
-            let i = pos + k as u64;
+        let end = pos + got as u64;
+        lanes.iter_mut().for_each(|l| l.3.clear());
+        let mut i = pos;
+        while i < end {
             while ci < cuts.len() && i >= cuts[ci].q + t {
                 ci += 1;
             }
-            // Is i deleted, faded out (before p), or faded in (after q)?
-            let (mut w, mut mu): (f64, Option<&[f64]>) = (1.0, None);
-            if let Some(c) = cuts.get(ci) {
-                if i >= c.p && i < c.q {
+            // The run [i, run_end) is kept as it is, faded (weight w toward μ), or deleted.
+            let (run_end, fade_to): (u64, Option<(&[f64], f64)>) = match cuts.get(ci) {
+                None => (end, None),
+                Some(c) if i + t < c.p => (end.min(c.p - t), None),
+                Some(c) if i < c.p => (i + 1, Some((&c.mu, fade(c.p - i, t)))),
+                Some(c) if i < c.q => {
+                    i = end.min(c.q);
                     continue;
                 }
-                if i + t >= c.p && i < c.p {
-                    w = fade(c.p - i, t);
-                    mu = Some(&c.mu);
-                } else if i >= c.q && i < c.q + t {
-                    w = fade(i - c.q + 1, t);
-                    mu = Some(&c.mu);
+                Some(c) => (i + 1, Some((&c.mu, fade(i - c.q + 1, t)))),
+            };
+            let (lo, hi) = ((i - pos) as usize, (run_end - pos) as usize);
+            for (c, (l, b)) in lanes.iter_mut().zip(&block).enumerate() {
+                match fade_to {
+                    None => l.3.extend_from_slice(&b[lo..hi]),
+                    Some((mu, w)) => l.3.push(mu[c] + w * (b[lo] - mu[c])),
                 }
             }
             match segs.last_mut() {
-                Some(s) if s.in_end == i => s.in_end += 1,
-                _ => segs.push(Segment { in_start: i, in_end: i + 1, out_start: out_n }),
+                Some(s) if s.in_end == i => s.in_end = run_end,
+                _ => segs.push(Segment { in_start: i, in_end: run_end, out_start: out_n }),
             }
-            for c in 0..nch {
-                let x = block[c][k];
-                outb[c].push(match mu {
-                    Some(m) => m[c] + w * (x - m[c]),
-                    None => x,
-                });
-            }
-            out_n += 1;
+            out_n += run_end - i;
+            i = run_end;
         }
-        for c in 0..nch {
-            ctr[c].push(&outb[c], &mut FnSinkRef(&mut dmg[c]));
-            stats[c].add(&outb[c]);
-        }
-        if !outb[0].is_empty() {
-            let refs: Vec<&[f64]> = outb.iter().map(Vec::as_slice).collect();
+        par_each(&mut lanes, |(k, d, st, x)| {
+            k.push(x, &mut FnSinkRef(d));
+            st.add(x);
+        });
+        if !lanes[0].3.is_empty() {
+            let refs: Vec<&[f64]> = lanes.iter().map(|l| l.3.as_slice()).collect();
             out.write_block(&refs)?;
         }
-        pos += got as u64;
+        pos = end;
     }
-    for (k, d) in ctr.into_iter().zip(dmg.iter_mut()) {
-        k.finish(Residue::Half, &mut FnSinkRef(d));
+    let mut dmg = Vec::with_capacity(nch);
+    let mut stats = Vec::with_capacity(nch);
+    for (k, mut d, st, _) in lanes {
+        k.finish(Residue::Half, &mut FnSinkRef(&mut d));
+        dmg.push(d);
+        stats.push(st);
     }
     Ok((dmg, stats, segs, out_n))
 }

@@ -149,45 +149,132 @@ impl Counter {
         self.start
     }
 
+    /// The 3-point rule on the stack after pushing `p`.
     #[inline(always)]
     fn push_point<S: CycleSink>(&mut self, p: Pt, sink: &mut S) {
-        let s = &mut self.stack;
-        s.push(p);
-        loop {
-            let n = s.len();
-            if n < 3 {
-                return;
-            }
-            let x = (s[n - 1].v - s[n - 2].v).abs();
-            let y = (s[n - 2].v - s[n - 3].v).abs();
-            if x < y {
-                return;
-            }
-            if n == 3 {
-                // Y holds the starting point: ASTM counts half a cycle; we keep it as residue.
-                self.prefix.push(s[0]);
-                s.remove(0);
-            } else {
-                sink.cycle(Cycle::new(s[n - 3], s[n - 2], 1.0));
-                s[n - 3] = s[n - 1];
-                s.truncate(n - 2);
+        self.push_points(&[p.v], &[p.i], sink);
+    }
+
+    /// The 3-point rule for a run of turning points. The stack is worked on through its raw
+    /// buffer (capacity reserved up front, length written back at the end), so the hot loop has
+    /// no bounds or capacity checks. `Pt` is `Copy`, so a panicking sink leaves no invalid state.
+    #[inline(always)]
+    fn push_points<S: CycleSink>(&mut self, tv: &[f64], ti: &[u64], sink: &mut S) {
+        let stack = &mut self.stack;
+        stack.reserve(tv.len());
+        let base = stack.as_mut_ptr();
+        let mut n = stack.len();
+        for (&v, &i) in tv.iter().zip(ti) {
+            // SAFETY: n < capacity (reserved for every point of this run; n only shrinks
+            // otherwise), and every index read below is < n.
+            unsafe {
+                base.add(n).write(Pt { v, i });
+                n += 1;
+                while n >= 3 {
+                    let (a, b, c) = (*base.add(n - 3), *base.add(n - 2), *base.add(n - 1));
+                    let x = (c.v - b.v).abs();
+                    let y = (b.v - a.v).abs();
+                    if x < y {
+                        break;
+                    }
+                    if n == 3 {
+                        // Y holds the starting point: ASTM counts half a cycle; we keep it as
+                        // residue.
+                        self.prefix.push(a);
+                        base.write(b);
+                        base.add(1).write(c);
+                        n = 2;
+                    } else {
+                        sink.cycle(Cycle::new(a, b, 1.0));
+                        base.add(n - 3).write(c);
+                        n -= 2;
+                    }
+                }
             }
         }
+        // SAFETY: the first n points are initialised (written above or already there).
+        unsafe { stack.set_len(n) };
     }
 
     /// Consumes the next samples of the record. NaN samples must have been removed (see
-    /// `preprocess`); they would be taken as values.
+    /// `preprocess`); they are skipped (the pending extreme stays) but still counted as samples.
     pub fn push<S: CycleSink>(&mut self, chunk: &[f64], sink: &mut S) {
         let mut i = self.start + self.n;
         self.n += chunk.len() as u64;
-        let mut xs = chunk.iter();
+        let mut xs = chunk;
         if i == self.start {
-            let Some(&v) = xs.next() else { return };
+            let Some((&v, rest)) = xs.split_first() else { return };
             self.ext = Pt { v, i };
             self.first_plateau_end = i;
             self.push_point(Pt { v, i }, sink);
             i += 1;
+            xs = rest;
         }
+        // Before the first move beyond the gate (usually a sample or two).
+        while self.dir == 0 {
+            let Some((&v, rest)) = xs.split_first() else { return };
+            let d = v - self.ext.v;
+            if d.abs() > self.gate {
+                self.dir = if d > 0.0 { 1 } else { -1 };
+                self.ext = Pt { v, i };
+            } else if d == 0.0 {
+                self.first_plateau_end = i;
+            }
+            i += 1;
+            xs = rest;
+        }
+        if self.gate == 0.0 {
+            self.push_moving_ungated(xs, i, sink);
+        } else {
+            self.push_moving_gated(xs, i, sink);
+        }
+    }
+
+    /// Gate 0, after the first move. Without ties and NaNs, sample j−1 is a reversal exactly
+    /// when the steps d(j−1) = x(j−1) − x(j−2) and d(j) have opposite signs: a test per sample
+    /// with no dependence on earlier decisions and no branch (a data-dependent branch would
+    /// mispredict on every other sample of white noise). Turning points go to a small buffer,
+    /// then to the stack. A block holding a zero step (plateau) or a NaN is redone with the
+    /// per-sample rule, which is the definition; both give the same points.
+    fn push_moving_ungated<S: CycleSink>(&mut self, xs: &[f64], i0: u64, sink: &mut S) {
+        const CHUNK: usize = 1024;
+        let mut tp_v = [0.0f64; CHUNK];
+        let mut tp_i = [0u64; CHUNK];
+        let mut base = i0;
+        for part in xs.chunks(CHUNK) {
+            let mut fast = self.ext.i + 1 == base;
+            let mut k = 0usize;
+            let (mut prev, mut dprev) = (self.ext.v, self.dir as f64);
+            if fast {
+                let mut bad = false;
+                for (j, &v) in part.iter().enumerate() {
+                    let d = v - prev;
+                    // SAFETY: k ≤ j < CHUNK.
+                    unsafe {
+                        *tp_v.get_unchecked_mut(k) = prev;
+                        *tp_i.get_unchecked_mut(k) = base + j as u64 - 1;
+                    }
+                    k += (d * dprev < 0.0) as usize;
+                    // A zero step (plateau) or NaN: not covered by the sign test.
+                    bad |= !(d.abs() > 0.0);
+                    dprev = d;
+                    prev = v;
+                }
+                fast = !bad;
+            }
+            if fast {
+                self.push_points(&tp_v[..k], &tp_i[..k], sink);
+                self.ext = Pt { v: prev, i: base + part.len() as u64 - 1 };
+                self.dir = if dprev > 0.0 { 1 } else { -1 };
+            } else {
+                self.push_moving_gated(part, base, sink);
+            }
+            base += part.len() as u64;
+        }
+    }
+
+    /// Gate > 0, after the first move: the per-sample hysteresis rule.
+    fn push_moving_gated<S: CycleSink>(&mut self, xs: &[f64], mut i: u64, sink: &mut S) {
         let h = self.gate;
         let mut dir = self.dir;
         let mut ext = self.ext;
@@ -200,23 +287,12 @@ impl Counter {
                     dir = -1;
                     ext = Pt { v, i };
                 }
-            } else if dir < 0 {
-                if v <= ext.v {
-                    ext = Pt { v, i };
-                } else if v - ext.v > h {
-                    self.push_point(ext, sink);
-                    dir = 1;
-                    ext = Pt { v, i };
-                }
-            } else {
-                // Before the first move: `ext` is the first sample (already on the stack).
-                let d = v - ext.v;
-                if d.abs() > h {
-                    dir = if d > 0.0 { 1 } else { -1 };
-                    ext = Pt { v, i };
-                } else if d == 0.0 {
-                    self.first_plateau_end = i;
-                }
+            } else if v <= ext.v {
+                ext = Pt { v, i };
+            } else if v - ext.v > h {
+                self.push_point(ext, sink);
+                dir = 1;
+                ext = Pt { v, i };
             }
             i += 1;
         }

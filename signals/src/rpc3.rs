@@ -5,7 +5,8 @@
 //! NUL-padded, latin-1); records 1–3 are FORMAT, NUM_HEADER_BLOCKS, NUM_PARAMS. Data follows at
 //! NUM_HEADER_BLOCKS·512 as demultiplexed groups: for each group, PTS_PER_GROUP samples of channel
 //! 1, then of channel 2, …; int16 × SCALE.CHAN_n (SHORT_INTEGER) or IEEE float32 (FLOATING_POINT).
-//! The last group is written whole; the samples past FRAMES·PTS_PER_FRAME are padding.
+//! The last group is written whole; the samples past FRAMES·PTS_PER_FRAME (or past
+//! `RAILRIG_SAMPLES` when present) are padding.
 use crate::error::FileError;
 use crate::history::{ChannelInfo, Source, TimeHistory};
 use std::fs::File;
@@ -18,6 +19,11 @@ const KEY_LEN: usize = 32;
 const VALUE_LEN: usize = 96;
 /// MTS default full scale of int16 data: 2^15 − 16.
 pub const INT_FULL_SCALE: i32 = 32752;
+/// The exact samples per channel when the record does not fill its last frame. RPC III itself
+/// counts whole frames (FRAMES, HALF_FRAMES), so any other length reads back with its padding in
+/// other tools; this vendor key (prefixed like nCode's `NCODE_*` keys, which other readers keep
+/// and ignore) carries the true length. Written only when it differs from FRAMES·PTS_PER_FRAME.
+pub const SAMPLES_KEY: &str = "RAILRIG_SAMPLES";
 /// Upper bound on header blocks we accept before looking at the file size (spec: 256).
 const MAX_HEADER_BLOCKS: usize = 1 << 16;
 
@@ -185,7 +191,22 @@ fn layout(path: &str, h: &Header, file_len: u64) -> Result<Layout, FileError> {
     if half > 1 {
         return Err(FileError::rpc3(path, format!("key HALF_FRAMES: {half} is not 0 or 1")));
     }
-    let samples = (frames as u64 * ppf as u64).saturating_sub((half * ppf / 2) as u64);
+    let framed = (frames as u64 * ppf as u64).saturating_sub((half * ppf / 2) as u64);
+    let samples = match h.get(SAMPLES_KEY) {
+        None => framed,
+        Some(_) => {
+            let n: u64 = parse_num(path, h, SAMPLES_KEY)?;
+            // The stored frames must be exactly the ones needed for n samples.
+            let lo = framed.saturating_sub(ppf as u64);
+            if n > framed || n <= lo {
+                return Err(FileError::rpc3(
+                    path,
+                    format!("key {SAMPLES_KEY}: {n} samples do not fit FRAMES = {frames} of PTS_PER_FRAME = {ppf} (expected {}..={framed})", lo + 1),
+                ));
+            }
+            n
+        }
+    };
     let frames_per_group = (ppg / ppf) as u64;
     let groups = (frames as u64).div_ceil(frames_per_group);
     let data_offset = (h.num_header_blocks * BLOCK) as u64;
@@ -518,7 +539,9 @@ impl Rpc3Writer {
             }
         }
         let nparams = h.entries.len() + 3;
-        let needed = nparams.div_ceil(4);
+        // Room for SAMPLES_KEY, added at `finish` if the record ends inside a frame.
+        let reserve = usize::from(h.get(SAMPLES_KEY).is_none());
+        let needed = (nparams + reserve).div_ceil(4);
         let nhb = if h.num_header_blocks >= needed { h.num_header_blocks } else { needed };
         let mut entries = vec![
             ("FORMAT".to_string(), format),
@@ -614,10 +637,17 @@ impl Rpc3Writer {
             }
             self.flush_group()?;
         }
-        let frames = self.samples.div_ceil(self.opts.pts_per_frame as u64);
-        // FRAMES counts whole frames: a partial last frame is read back with its padding.
+        let ppf = self.opts.pts_per_frame as u64;
+        let frames = self.samples.div_ceil(ppf);
+        // FRAMES counts whole frames (what every RPC III reader understands); the true length of
+        // a record that ends inside a frame goes to SAMPLES_KEY.
         if self.header.get("FRAMES").and_then(|s| s.trim().parse::<u64>().ok()) != Some(frames) {
             self.header.set("FRAMES", frames.to_string());
+        }
+        if self.samples != frames * ppf || self.header.get(SAMPLES_KEY).is_some() {
+            self.header.set(SAMPLES_KEY, self.samples.to_string());
+            let np = self.header.entries.len();
+            self.header.set("NUM_PARAMS", np.to_string());
         }
         let bytes = encode_header(&self.path, &self.header)?;
         if bytes.len() != self.header_bytes {

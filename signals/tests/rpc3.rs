@@ -37,17 +37,24 @@ fn ncode_fixture_matches_stored_statistics() {
         let mean = x.iter().sum::<f64>() / n;
         let std = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
         let rms = (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
-        // nCode chose SCALE = max/32768, so its true maximum sits one count above the int16
-        // ceiling: the stored max is 32768·SCALE while the file holds 32767 counts.
+        // nCode computed its statistics from the data before int16 quantisation: its stored
+        // max is 32768·SCALE, one count above what int16 can hold (the file has 32767), and its
+        // min sits within half a step of the decoded one. So the decoded statistics differ from
+        // nCode's by the quantisation noise: e uniform in ±SCALE/2 (σ_e = SCALE/√12),
+        // uncorrelated with the signal, moves the mean, std and rms of n samples each by a
+        // random amount of sd σ_e/√n (for the std: cov(x, e)/σ_x). Mean and rms are ≫ that
+        // sd here and agree to 6 significant digits; the std of channel 4 (9.13, σ_e/√n =
+        // 3.0e-5) cannot: its deviation is −8.6e-5 (2.9 sd). Every statistic is held to 4 sd of
+        // this model, and mean and rms to 6 significant digits as well.
         assert_eq!((max / scale).round(), 32767.0, "ch{c}: decoded max is not the int16 ceiling");
         assert!(close(stat[0], 32768.0 * scale, 6), "ch{c} stored max {} vs 32768·SCALE {}", stat[0], 32768.0 * scale);
-        assert!((min - stat[1]).abs() <= scale, "ch{c} min {min} vs {}", stat[1]);
+        assert!((min - stat[1]).abs() <= 0.5 * scale, "ch{c} min {min} vs {} (half a step {})", stat[1], 0.5 * scale);
+        let sd = scale / (12.0 * n).sqrt();
+        for (what, mine, theirs) in [("mean", mean, stat[2]), ("std", std, stat[3]), ("rms", rms, stat[4])] {
+            let z = (mine - theirs) / sd;
+            assert!(z.abs() <= 4.0, "ch{c} {what}: {mine} vs nCode {theirs}: {z:.2} sd of the quantisation noise");
+        }
         assert!(close(mean, stat[2], 6), "ch{c} mean {mean} vs {}", stat[2]);
-        // nCode's std comes from the data before int16 quantisation; the quantisation error
-        // (σ = SCALE/√12, uncorrelated with the signal) moves a 2048-sample std by up to
-        // ~3·σ_q/√n, ≈ 1e-5 relative here (channel 4: 9.4e-6). Mean and rms are not affected
-        // at that level and agree to 6 digits; std is held to 1e-5 relative.
-        assert!((std - stat[3]).abs() <= 1e-5 * stat[3], "ch{c} std {std} vs {}", stat[3]);
         assert!(close(rms, stat[4], 6), "ch{c} rms {rms} vs {}", stat[4]);
     }
 }
@@ -80,8 +87,11 @@ fn write_read_write_is_byte_exact_for_every_variant() {
                 let b = tmp("b.rsp");
                 rpc3::write(&a, &th, &opts).unwrap();
                 let (back, h) = rpc3::read(&a).unwrap();
-                // FRAMES counts whole frames, so the reader returns the padded tail of the last frame.
-                assert_eq!(back.len(), 5120);
+                // The record ends inside a frame: FRAMES counts whole frames and the true length
+                // comes back from its own key.
+                assert_eq!(back.len(), 5000);
+                assert_eq!(h.get("FRAMES").map(str::trim), Some("10"));
+                assert_eq!(h.get(rpc3::SAMPLES_KEY).map(str::trim), Some("5000"));
                 for c in 0..3 {
                     let tol = if dt == DataType::Int16 { h.get(&format!("SCALE.CHAN_{}", c + 1)).unwrap().trim().parse::<f64>().unwrap() * 0.5 } else { 1e-4 };
                     for i in 0..5000 {
@@ -93,6 +103,40 @@ fn write_read_write_is_byte_exact_for_every_variant() {
             }
         }
     }
+}
+
+#[test]
+fn sample_count_survives_round_trip() {
+    for n in [1usize, 101, 1023, 1024, 1025, 2048, 3001] {
+        let th = synthetic(n, 2);
+        for opts in [WriteOptions::float32(), WriteOptions::int16()] {
+            let a = tmp("count.rsp");
+            rpc3::write(&a, &th, &opts).unwrap();
+            let (back, h) = rpc3::read(&a).unwrap();
+            assert_eq!(back.len(), n, "{n} samples, {:?}", opts.data_type);
+            // Whole frames on disk (what other RPC III readers see), the key only when needed.
+            let frames: usize = h.get("FRAMES").unwrap().trim().parse().unwrap();
+            assert_eq!(frames, n.div_ceil(1024));
+            assert_eq!(h.get(rpc3::SAMPLES_KEY).is_some(), n % 1024 != 0, "{n}");
+            assert_eq!(std::fs::metadata(&a).unwrap().len() as usize % 512, 0);
+            if opts.data_type == DataType::Float32 {
+                for c in 0..2 {
+                    assert!(back.data[c].iter().zip(&th.data[c]).all(|(b, x)| *b == *x as f32 as f64));
+                }
+            }
+        }
+    }
+    // The key must agree with FRAMES: 101 samples claimed with FRAMES = 2 (needs 1025..=2048).
+    let th = synthetic(1500, 1);
+    let a = tmp("count_bad.rsp");
+    rpc3::write(&a, &th, &WriteOptions::float32()).unwrap();
+    let mut b = std::fs::read(&a).unwrap();
+    set_record(&mut b, rpc3::SAMPLES_KEY, "101");
+    let e = err_of(&b, "count_bad2.rsp");
+    assert!(e.contains("RAILRIG_SAMPLES: 101 samples do not fit FRAMES = 2"), "{e}");
+    set_record(&mut b, rpc3::SAMPLES_KEY, "x");
+    let e = err_of(&b, "count_bad3.rsp");
+    assert!(e.contains("cannot parse value 'x'"), "{e}");
 }
 
 #[test]

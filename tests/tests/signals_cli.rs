@@ -131,8 +131,7 @@ sn = "en1993:56"
     assert!((j["test_time_h"].as_f64().unwrap() - 734.0 * j["duration_after_h"].as_f64().unwrap()).abs() < 1e-9);
     // The written RPC III file holds exactly the compressed samples, extremes intact.
     let (back, _) = signals::rpc3::read(&out).unwrap();
-    assert_eq!(back.len() as u64 % 1024, 0);
-    assert!(back.len() as u64 >= after && (back.len() as u64) < after + 1024);
+    assert_eq!(back.len() as u64, after);
     let orig = signals::TimeHistory::read(&csv).unwrap();
     let mx = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max);
     assert!((mx(&back.data[0]) - mx(&orig.data[0])).abs() < 1e-5 * mx(&orig.data[0]));
