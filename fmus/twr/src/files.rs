@@ -7,7 +7,7 @@ use crate::error::TwrError;
 use crate::frf::{Estimator, Frf};
 use crate::iterate::{IterSettings, Iteration, PassRecord, Stop};
 use crate::C64;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 const MAGIC: &str = "railrig-frf 1";
@@ -33,8 +33,12 @@ fn fmt_err(path: &Path, msg: impl Into<String>) -> TwrError {
 }
 
 pub fn write_frf(path: &Path, frf: &Frf) -> Result<(), TwrError> {
-    let f = std::fs::File::create(path).map_err(|e| io_err(path, e))?;
-    let mut w = std::io::BufWriter::new(f);
+    std::fs::write(path, frf_to_bytes(frf)).map_err(|e| io_err(path, e))
+}
+
+/// The `.frf` file's bytes (also the FRF part of the rr_twr FMU state).
+pub fn frf_to_bytes(frf: &Frf) -> Vec<u8> {
+    let mut w = Vec::new();
     let hdr = FrfHeader {
         dt: frf.dt,
         nfft: frf.nfft,
@@ -46,7 +50,8 @@ pub fn write_frf(path: &Path, frf: &Frf) -> Result<(), TwrError> {
         in_names: frf.in_names.clone(),
         out_names: frf.out_names.clone(),
     };
-    let json = serde_json::to_string(&hdr).map_err(|e| fmt_err(path, e.to_string()))?;
+    // Numbers, strings and an enum: serialising cannot fail (a non-finite dt is refused by the reader).
+    let json = serde_json::to_string(&hdr).expect("FRF header JSON");
     let mut bytes = Vec::with_capacity(frf.h.len() * 16 + frf.coherence.len() * 8 + frf.cond.len() * 9);
     for z in &frf.h {
         bytes.extend_from_slice(&z.re.to_le_bytes());
@@ -56,18 +61,22 @@ pub fn write_frf(path: &Path, frf: &Frf) -> Result<(), TwrError> {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
     bytes.extend(frf.excited.iter().map(|&e| e as u8));
-    (|| {
-        writeln!(w, "{MAGIC}")?;
-        writeln!(w, "{json}")?;
-        w.write_all(&bytes)?;
-        w.flush()
-    })()
-    .map_err(|e| io_err(path, e))
+    w.extend_from_slice(format!("{MAGIC}\n{json}\n").as_bytes());
+    w.extend_from_slice(&bytes);
+    w
 }
 
 pub fn read_frf(path: &Path) -> Result<Frf, TwrError> {
     let f = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
-    let mut r = BufReader::new(f);
+    read_frf_from(BufReader::new(f), path)
+}
+
+/// Reads the `.frf` format from bytes; `name` is what errors call the source.
+pub fn frf_from_bytes(bytes: &[u8], name: &str) -> Result<Frf, TwrError> {
+    read_frf_from(bytes, Path::new(name))
+}
+
+fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
     let mut line = String::new();
     r.read_line(&mut line).map_err(|e| io_err(path, e))?;
     if line.trim_end() != MAGIC {

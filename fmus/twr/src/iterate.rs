@@ -90,10 +90,26 @@ pub struct PassRecord {
     pub notes: Vec<String>,
 }
 
-struct Best {
-    score: f64,
-    drive: Vec<Vec<f64>>,
-    delta: Vec<Vec<f64>>,
+/// The best pass so far: its score, its drive and the update `H⁺·E` its error gives.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Best {
+    pub score: f64,
+    pub drive: Vec<Vec<f64>>,
+    pub delta: Vec<Vec<f64>>,
+}
+
+/// Everything an [`Iteration`] carries from pass to pass beyond what [`Iteration::new`] rebuilds from
+/// the inverse, the target and the settings (the FMU state of `rr_twr`). Restore with
+/// [`Iteration::resume`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Snapshot {
+    pub drive: Vec<Vec<f64>>,
+    pub gain: f64,
+    pub beta: f64,
+    pub best: Option<Best>,
+    pub history: Vec<PassRecord>,
+    pub notes: Vec<String>,
+    pub done: Option<Stop>,
 }
 
 /// One TWR iteration over a target, pass by pass: [`Iteration::drive`] → play → [`Iteration::record`].
@@ -186,6 +202,38 @@ impl Iteration {
         if let Some(msg) = it.limit_violation(&it.drive) {
             return Err(TwrError::Limit(format!("first drive (α = {}): {msg}; lower α or the target", it.s.alpha)));
         }
+        Ok(it)
+    }
+
+    /// The pass-to-pass state (see [`Snapshot`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            drive: self.drive.clone(),
+            gain: self.gain,
+            beta: self.beta,
+            best: self.best.clone(),
+            history: self.history.clone(),
+            notes: self.notes.clone(),
+            done: self.done,
+        }
+    }
+
+    /// [`Iteration::new`] on the same inverse, target and settings, then the state of `snap`; refuses a
+    /// snapshot whose drive dimensions do not fit.
+    pub fn resume(inv: &Inverse, target: &TimeHistory, s: IterSettings, snap: Snapshot) -> Result<Self, TwrError> {
+        let mut it = Iteration::new(inv, target, s)?;
+        let (m, len) = (inv.n_in, it.target[0].len());
+        let fits = |d: &[Vec<f64>]| d.len() == m && d.iter().all(|c| c.len() == len);
+        if !fits(&snap.drive) || snap.best.as_ref().is_some_and(|b| !fits(&b.drive) || !fits(&b.delta)) {
+            return input(format!("iteration snapshot does not fit {m} drives of {len} samples"));
+        }
+        it.drive = snap.drive;
+        it.gain = snap.gain;
+        it.beta = snap.beta;
+        it.best = snap.best;
+        it.history = snap.history;
+        it.notes = snap.notes;
+        it.done = snap.done;
         Ok(it)
     }
 

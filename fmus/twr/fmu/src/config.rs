@@ -1,0 +1,218 @@
+//! The FMU's parameters: value references, declarations and the settings they make.
+use fmi_export::{Io, ModelError, Var};
+use twr::excitation::NoiseSettings;
+use twr::frf::{Estimator, WelchSettings};
+use twr::inverse::{InverseSettings, Regularisation};
+use twr::iterate::{DriveLimits, IterSettings};
+
+pub const N_DRIVES: usize = 6;
+pub const MAX_RESPONSES: usize = 16;
+
+/// Value references (docs/ports.md). Reals unless noted.
+pub mod vr {
+    pub const TIME: u32 = 0;
+    /// `y1..y16`: 1..=16 (inputs)
+    pub const Y1: u32 = 1;
+    /// `u1..u6`: 20..=25, `u7`: 26 (outputs)
+    pub const U1: u32 = 20;
+    pub const U7: u32 = 26;
+    pub const ERR_MAX: u32 = 27;
+    /// `err1..err16`: 30..=45
+    pub const ERR1: u32 = 30;
+    pub const BETA: u32 = 46;
+    /// Integer outputs
+    pub const PHASE: u32 = 50;
+    pub const ITERATION: u32 = 51;
+    /// String parameters
+    pub const TARGET: u32 = 60;
+    pub const COUPLER_CHANNEL: u32 = 61;
+    pub const FRF_FILE: u32 = 62;
+    // Real parameters
+    pub const SETTLE: u32 = 100;
+    pub const NOISE_DURATION: u32 = 101;
+    pub const NOISE_RMS: u32 = 102;
+    pub const NOISE_F_LO: u32 = 103;
+    pub const NOISE_F_HI: u32 = 104;
+    pub const NOISE_EDGE: u32 = 105;
+    pub const NOISE_PINK: u32 = 106;
+    pub const NOISE_RAMP: u32 = 107;
+    pub const FRF_ZETA: u32 = 110;
+    pub const FRF_F_MIN: u32 = 111;
+    pub const FRF_OVERLAP: u32 = 112;
+    pub const INV_EPS: u32 = 120;
+    pub const INV_KAPPA: u32 = 121;
+    pub const INV_F_LO: u32 = 122;
+    pub const INV_F_HI: u32 = 123;
+    pub const INV_TAPER: u32 = 124;
+    pub const ITER_ALPHA: u32 = 130;
+    pub const ITER_BETA: u32 = 131;
+    pub const ITER_TOL: u32 = 132;
+    pub const ITER_BACKOFF_FACTOR: u32 = 133;
+    pub const ITER_MIN_BETA: u32 = 134;
+    pub const ITER_RAMP: u32 = 135;
+    pub const LIMIT_DISP: u32 = 140;
+    pub const LIMIT_VEL: u32 = 141;
+    // Integer parameters
+    pub const NOISE_SEED: u32 = 150;
+    pub const FRF_NFFT: u32 = 151;
+    pub const FRF_ESTIMATOR: u32 = 152;
+    pub const INV_REG: u32 = 153;
+    pub const ITER_PASSES: u32 = 154;
+    // Boolean parameters
+    pub const ITER_BACKOFF: u32 = 160;
+}
+
+/// Phase codes of the `phase` output.
+pub mod phase {
+    pub const IDENTIFY: i32 = 1;
+    pub const ITERATE: i32 = 2;
+    pub const DONE: i32 = 3;
+}
+
+pub fn variables() -> Vec<Var> {
+    let it = IterSettings::default();
+    let inv = InverseSettings::default();
+    let mut v = vec![Var::time(vr::TIME)];
+    for i in 0..MAX_RESPONSES {
+        v.push(Var::real(&format!("y{}", i + 1), vr::Y1 + i as u32).input(0.0).describe("Response channel (as the target's channel of the same position); unused beyond the target's count"));
+    }
+    for j in 0..N_DRIVES {
+        v.push(Var::real(&format!("u{}", j + 1), vr::U1 + j as u32).output().unit("m").describe("Drive displacement (DESIGN §2 order), sample for the coming step").no_feedthrough());
+    }
+    v.push(Var::real("u7", vr::U7).output().unit("N").describe("Coupler force from the target's coupler channel during passes (0 otherwise)").no_feedthrough());
+    v.push(Var::real("err_max", vr::ERR_MAX).output().describe("Worst RMS error (Eq. 6) of the last completed pass (0 before the first)").no_feedthrough());
+    for i in 0..MAX_RESPONSES {
+        v.push(Var::real(&format!("err{}", i + 1), vr::ERR1 + i as u32).output().describe("RMS error (Eq. 6) of response i in the last completed pass").no_feedthrough());
+    }
+    v.push(Var::real("beta", vr::BETA).output().describe("Update gain of the drive being played (alpha for pass 1)").no_feedthrough());
+    v.push(Var::integer("phase", vr::PHASE).output().describe("1 identification, 2 iteration passes, 3 done (drives 0)").no_feedthrough());
+    v.push(Var::integer("iteration", vr::ITERATION).output().describe("Pass being played (0 during identification; passes played when done)").no_feedthrough());
+
+    v.push(Var::string("target", vr::TARGET).parameter("").describe("Target file (.csv or RPC III), relative to resources/ or absolute"));
+    v.push(Var::string("coupler_channel", vr::COUPLER_CHANNEL).parameter("FC").describe("Target channel played as u7 (not a response target); absent: u7 = 0"));
+    v.push(Var::string("frf_file", vr::FRF_FILE).parameter("").describe("FRF file (.frf) to use instead of identifying; empty: identify first"));
+    let real = |v: &mut Vec<Var>, name: &str, r: u32, start: f64, unit: &str, d: &str| {
+        let mut x = Var::real(name, r).parameter(start).describe(d);
+        if !unit.is_empty() {
+            x = x.unit(unit);
+        }
+        v.push(x);
+    };
+    real(&mut v, "settle", vr::SETTLE, 10.0, "s", "Zero drive after the noise and after every pass, for the rig to come to rest");
+    real(&mut v, "noise.duration", vr::NOISE_DURATION, 600.0, "s", "Identification noise length");
+    real(&mut v, "noise.rms", vr::NOISE_RMS, 1e-3, "m", "RMS displacement of each drive's noise");
+    real(&mut v, "noise.f_lo", vr::NOISE_F_LO, 0.3, "Hz", "Noise band, lower edge");
+    real(&mut v, "noise.f_hi", vr::NOISE_F_HI, 45.0, "Hz", "Noise band, upper edge");
+    real(&mut v, "noise.edge", vr::NOISE_EDGE, 2.0, "Hz", "Width of the band's cosine edges");
+    real(&mut v, "noise.pink", vr::NOISE_PINK, 0.5, "", "Share of the noise variance that is pink (1/f)");
+    real(&mut v, "noise.ramp", vr::NOISE_RAMP, 2.0, "s", "Cosine ramp in and out of the noise");
+    real(&mut v, "frf.zeta", vr::FRF_ZETA, 0.03, "", "Lowest modal damping expected (frame length: df <= zeta*f_min/2)");
+    real(&mut v, "frf.f_min", vr::FRF_F_MIN, 1.5, "Hz", "Lowest modal frequency expected");
+    real(&mut v, "frf.overlap", vr::FRF_OVERLAP, 0.5, "", "Welch frame overlap");
+    real(&mut v, "inv.eps", vr::INV_EPS, 1e-3, "", "Tikhonov epsilon (inv.reg = 1)");
+    real(&mut v, "inv.kappa", vr::INV_KAPPA, 1e3, "", "Truncation: keep s >= s_max/kappa (inv.reg = 2)");
+    real(&mut v, "inv.f_lo", vr::INV_F_LO, inv.f_lo, "Hz", "Control band, lower edge");
+    real(&mut v, "inv.f_hi", vr::INV_F_HI, inv.f_hi, "Hz", "Control band, upper edge");
+    real(&mut v, "inv.taper", vr::INV_TAPER, inv.taper_hz, "Hz", "Width of the control band's cosine edges");
+    real(&mut v, "iter.alpha", vr::ITER_ALPHA, it.alpha, "", "Gain of the first drive (Eq. 3)");
+    real(&mut v, "iter.beta", vr::ITER_BETA, it.beta, "", "Update gain (Eq. 4)");
+    real(&mut v, "iter.tol", vr::ITER_TOL, it.tol, "", "Stop when the worst RMS error is below this");
+    real(&mut v, "iter.backoff_factor", vr::ITER_BACKOFF_FACTOR, it.backoff_factor, "", "Factor on beta at a back-off");
+    real(&mut v, "iter.min_beta", vr::ITER_MIN_BETA, it.min_beta, "", "Stop (stalled) below this beta");
+    real(&mut v, "iter.ramp", vr::ITER_RAMP, it.ramp_s, "s", "Cosine ramp in and out of every drive");
+    real(&mut v, "limit.disp", vr::LIMIT_DISP, 0.075, "m", "Peak drive displacement allowed (Table 1: 75 mm)");
+    real(&mut v, "limit.vel", vr::LIMIT_VEL, 0.5, "m/s", "Peak drive velocity allowed");
+    v.push(Var::integer("noise.seed", vr::NOISE_SEED).parameter(1).min(0.0).describe("Seed of the noise (one stream per drive)"));
+    v.push(Var::integer("frf.nfft", vr::FRF_NFFT).parameter(0).min(0.0).describe("Welch frame length; 0: from frf.zeta and frf.f_min"));
+    v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(3.0).describe("1 H1, 2 H2, 3 Hv"));
+    v.push(Var::integer("inv.reg", vr::INV_REG).parameter(1).min(0.0).max(2.0).describe("0 plain pseudo-inverse, 1 Tikhonov, 2 truncation"));
+    v.push(Var::integer("iter.passes", vr::ITER_PASSES).parameter(it.passes as i32).min(1.0).describe("Maximum number of iteration passes"));
+    v.push(Var::boolean("iter.backoff", vr::ITER_BACKOFF).parameter(it.backoff).describe("Back off beta and return to the best drive on divergence"));
+    v
+}
+
+/// The settings the parameters make (checked where the library would only fail later).
+#[derive(Debug, Clone)]
+pub struct Config {
+    pub target: String,
+    pub coupler_channel: String,
+    pub frf_file: String,
+    pub settle_s: f64,
+    /// `dt` is set when the step size is known.
+    pub noise: NoiseSettings,
+    pub welch: WelchSettings,
+    pub welch_zeta: f64,
+    pub welch_f_min: f64,
+    pub inverse: InverseSettings,
+    pub iterate: IterSettings,
+}
+
+impl Config {
+    pub fn from_io(io: &Io) -> Result<Config, ModelError> {
+        let r = |v| io.real(v);
+        let estimator = match io.integer(vr::FRF_ESTIMATOR) {
+            1 => Estimator::H1,
+            2 => Estimator::H2,
+            3 => Estimator::Hv,
+            e => return Err(ModelError(format!("rr_twr: frf.estimator = {e}; use 1 (H1), 2 (H2) or 3 (Hv)"))),
+        };
+        let reg = match io.integer(vr::INV_REG) {
+            0 => Regularisation::None,
+            1 => Regularisation::Tikhonov { eps: r(vr::INV_EPS) },
+            2 => Regularisation::Truncation { kappa: r(vr::INV_KAPPA) },
+            e => return Err(ModelError(format!("rr_twr: inv.reg = {e}; use 0 (none), 1 (Tikhonov) or 2 (truncation)"))),
+        };
+        let (seed, nfft, passes) = (io.integer(vr::NOISE_SEED), io.integer(vr::FRF_NFFT), io.integer(vr::ITER_PASSES));
+        if seed < 0 || nfft < 0 || passes < 1 {
+            return Err(ModelError(format!("rr_twr: need noise.seed >= 0 ({seed}), frf.nfft >= 0 ({nfft}), iter.passes >= 1 ({passes})")));
+        }
+        if !(r(vr::SETTLE) > 0.0 && r(vr::NOISE_RAMP) > 0.0 && r(vr::ITER_RAMP) > 0.0) {
+            return Err(ModelError("rr_twr: settle, noise.ramp and iter.ramp must be > 0 (every drive starts and ends at 0)".into()));
+        }
+        if !(r(vr::FRF_ZETA) > 0.0 && r(vr::FRF_F_MIN) > 0.0 && r(vr::LIMIT_DISP) > 0.0 && r(vr::LIMIT_VEL) > 0.0) {
+            return Err(ModelError("rr_twr: frf.zeta, frf.f_min, limit.disp and limit.vel must be > 0".into()));
+        }
+        let limits = DriveLimits { disp: vec![r(vr::LIMIT_DISP); N_DRIVES], vel: vec![r(vr::LIMIT_VEL); N_DRIVES], force: Vec::new() };
+        Ok(Config {
+            target: io.string(vr::TARGET).to_string(),
+            coupler_channel: io.string(vr::COUPLER_CHANNEL).to_string(),
+            frf_file: io.string(vr::FRF_FILE).to_string(),
+            settle_s: r(vr::SETTLE),
+            noise: NoiseSettings {
+                dt: 0.0,
+                duration_s: r(vr::NOISE_DURATION),
+                rms: vec![r(vr::NOISE_RMS); N_DRIVES],
+                f_lo: r(vr::NOISE_F_LO),
+                f_hi: r(vr::NOISE_F_HI),
+                edge_hz: r(vr::NOISE_EDGE),
+                pink_fraction: r(vr::NOISE_PINK),
+                ramp_s: r(vr::NOISE_RAMP),
+                seed: seed as u64,
+            },
+            welch: WelchSettings { nfft: nfft as usize, overlap: r(vr::FRF_OVERLAP), window: twr::Window::Hann, estimator },
+            welch_zeta: r(vr::FRF_ZETA),
+            welch_f_min: r(vr::FRF_F_MIN),
+            inverse: InverseSettings { reg, f_lo: r(vr::INV_F_LO), f_hi: r(vr::INV_F_HI), taper_hz: r(vr::INV_TAPER), weights: Vec::new() },
+            iterate: IterSettings {
+                alpha: r(vr::ITER_ALPHA),
+                beta: r(vr::ITER_BETA),
+                passes: passes as usize,
+                tol: r(vr::ITER_TOL),
+                backoff: io.boolean(vr::ITER_BACKOFF),
+                backoff_factor: r(vr::ITER_BACKOFF_FACTOR),
+                min_beta: r(vr::ITER_MIN_BETA),
+                ramp_s: r(vr::ITER_RAMP),
+                weights: Vec::new(),
+                limits: Some(limits),
+            },
+        })
+    }
+
+    /// Welch settings at the step `h`: the resolution rule unless `frf.nfft` is given.
+    pub fn welch_at(&self, h: f64) -> WelchSettings {
+        let mut w = if self.welch.nfft == 0 { WelchSettings::for_resolution(h, self.welch_zeta, self.welch_f_min) } else { self.welch };
+        w.overlap = self.welch.overlap;
+        w.estimator = self.welch.estimator;
+        w
+    }
+}
