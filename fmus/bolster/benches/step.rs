@@ -47,6 +47,8 @@ fn bench(c: &mut Criterion) {
     let mut inst = Instance::<Bolster>::new("bench", None, Resources::none(), None, false).unwrap();
     let ks = [input::act_k(dynamics::ZL), input::act_k(dynamics::ZR)].map(vr::input);
     assert_eq!(inst.set_real(&ks, &[7e8, 7e8]), Status::Ok);
+    let xm = [input::act_xm(dynamics::ZL), input::act_xm(dynamics::ZR)].map(vr::input);
+    assert_eq!(inst.set_real(&xm, &[r.z, r.z]), Status::Ok);
     assert_eq!(inst.enter_initialization_mode(), Status::Ok);
     assert_eq!(inst.exit_initialization_mode(), Status::Ok);
     let mut t = 0.0;

@@ -32,14 +32,16 @@ fn rim_dy(p: &Params, i: usize) -> f64 {
     }
 }
 
-/// Inputs over one communication step: actuator forces with their stiffness/damping and the attachment motion
-/// at the communication point (stiffness-augmented coupling, DESIGN.md §4), and the car body's contact-point
-/// motion at the communication point, extrapolated linearly with its velocity over the step.
+/// Inputs over one communication step: actuator forces with their stiffness/damping and the rod motion those
+/// refer to (the actuators' `x_meas`, `v_meas`: stiffness-augmented coupling, DESIGN.md §4, docs/ports.md), and
+/// the car body's contact-point motion at the communication point, extrapolated linearly with its velocity over
+/// the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Drive {
     pub f: [f64; 5],
     pub k: [f64; 5],
     pub c: [f64; 5],
+    /// Attachment position and velocity along each actuator's axis at which its `f` holds.
     pub xk: [f64; 5],
     pub vk: [f64; 5],
     pub cp_z: [f64; 4],
@@ -72,15 +74,100 @@ pub struct Contacts {
     pub air_fz: f64,
 }
 
+/// Rows of the attachment map: actuator a's attachment moves along its axis by `J[a]·q`.
+#[inline]
+fn jac(p: &Params) -> [[f64; 5]; 5] {
+    let (a, yz, b) = (p.act_z_y, p.act_y_z, p.act_x_y);
+    [
+        [0.0, 0.0, 1.0, a, 0.0],
+        [0.0, 0.0, 1.0, -a, 0.0],
+        [0.0, 1.0, 0.0, -yz, 0.0],
+        [1.0, 0.0, 0.0, 0.0, -b],
+        [1.0, 0.0, 0.0, 0.0, b],
+    ]
+}
+
 /// Attachment position and velocity of each actuator along its axis.
 #[inline]
 pub fn attachments(p: &Params, q: &[f64; 5], v: &[f64; 5]) -> ([f64; 5], [f64; 5]) {
-    let a = p.act_z_y;
-    let b = p.act_x_y;
-    (
-        [q[Z] + q[PHI] * a, q[Z] - q[PHI] * a, q[Y] - q[PHI] * p.act_y_z, q[X] - q[PSI] * b, q[X] + q[PSI] * b],
-        [v[Z] + v[PHI] * a, v[Z] - v[PHI] * a, v[Y] - v[PHI] * p.act_y_z, v[X] - v[PSI] * b, v[X] + v[PSI] * b],
-    )
+    let j = jac(p);
+    let dot = |r: &[f64; 5], x: &[f64; 5]| r.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+    (std::array::from_fn(|a| dot(&j[a], q)), std::array::from_fn(|a| dot(&j[a], v)))
+}
+
+/// The elements whose force is affine in `(q, v)` with coefficients fixed over a step — gravity, the two air
+/// springs and the five stiffness-augmented actuators: generalized force `f0 − K q − C v`. Built once per
+/// communication step, so a sub-step pays a few products instead of re-deriving every element. K and C are
+/// symmetric with the coupling pattern of the attachment map (x–ψ, y–φ, z–φ); the entries are named by it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Linear {
+    pub f0: [f64; 5],
+    /// diagonal of K (x, y, z, φ, ψ) and its couplings y–φ, z–φ, x–ψ
+    pub k: [f64; 5],
+    pub k_yphi: f64,
+    pub k_zphi: f64,
+    pub k_xpsi: f64,
+    /// the same for C
+    pub c: [f64; 5],
+    pub c_yphi: f64,
+    pub c_zphi: f64,
+    pub c_xpsi: f64,
+}
+
+impl Linear {
+    pub fn new(p: &Params, d: &Drive) -> Linear {
+        let (ay, az) = (p.air_y, p.air_z);
+        let (a, yz, b) = (p.act_z_y, p.act_y_z, p.act_x_y);
+        // Actuator forces at their reference motion: F + K x_ref + C v_ref, along each attachment row
+        // zl = [0,0,1,a,0], zr = [0,0,1,−a,0], y = [0,1,0,−yz,0], xl = [1,0,0,0,−b], xr = [1,0,0,0,b].
+        let fa: [f64; 5] = std::array::from_fn(|i| d.f[i] + d.k[i] * d.xk[i] + d.c[i] * d.vk[i]);
+        let f0 = [
+            fa[XL] + fa[XR],
+            fa[AY],
+            2.0 * p.air_p * p.air_a - p.m * G + fa[ZL] + fa[ZR],
+            a * (fa[ZL] - fa[ZR]) - yz * fa[AY],
+            b * (fa[XR] - fa[XL]),
+        ];
+        // Σ K_a J_aᵀ J_a, plus the air springs at (±air_y, air_z): vertical k, c about the nominal height, shear
+        // kh in x and y (the ±y pair cancels every cross term but the lateral shear's roll lever air_z).
+        let (k, c) = (&d.k, &d.c);
+        Linear {
+            f0,
+            k: [
+                k[XL] + k[XR] + 2.0 * p.air_kh,
+                k[AY] + 2.0 * p.air_kh,
+                k[ZL] + k[ZR] + 2.0 * p.air_k,
+                a * a * (k[ZL] + k[ZR]) + yz * yz * k[AY] + 2.0 * p.air_k * ay * ay + 2.0 * p.air_kh * az * az,
+                b * b * (k[XL] + k[XR]) + 2.0 * p.air_kh * ay * ay,
+            ],
+            k_yphi: -yz * k[AY] - 2.0 * p.air_kh * az,
+            k_zphi: a * (k[ZL] - k[ZR]),
+            k_xpsi: b * (k[XR] - k[XL]),
+            c: [
+                c[XL] + c[XR],
+                c[AY],
+                c[ZL] + c[ZR] + 2.0 * p.air_c,
+                a * a * (c[ZL] + c[ZR]) + yz * yz * c[AY] + 2.0 * p.air_c * ay * ay,
+                b * b * (c[XL] + c[XR]),
+            ],
+            c_yphi: -yz * c[AY],
+            c_zphi: a * (c[ZL] - c[ZR]),
+            c_xpsi: b * (c[XR] - c[XL]),
+        }
+    }
+
+    #[inline]
+    fn force(&self, q: &[f64; 5], v: &[f64; 5]) -> [f64; 5] {
+        let (k, c) = (&self.k, &self.c);
+        [
+            self.f0[X] - k[X] * q[X] - self.k_xpsi * q[PSI] - c[X] * v[X] - self.c_xpsi * v[PSI],
+            self.f0[Y] - k[Y] * q[Y] - self.k_yphi * q[PHI] - c[Y] * v[Y] - self.c_yphi * v[PHI],
+            self.f0[Z] - k[Z] * q[Z] - self.k_zphi * q[PHI] - c[Z] * v[Z] - self.c_zphi * v[PHI],
+            self.f0[PHI] - k[PHI] * q[PHI] - self.k_yphi * q[Y] - self.k_zphi * q[Z]
+                - c[PHI] * v[PHI] - self.c_yphi * v[Y] - self.c_zphi * v[Z],
+            self.f0[PSI] - k[PSI] * q[PSI] - self.k_xpsi * q[X] - c[PSI] * v[PSI] - self.c_xpsi * v[X],
+        ]
+    }
 }
 
 #[inline]
@@ -92,11 +179,11 @@ fn add(qf: &mut [f64; 5], dy: f64, dz: f64, fx: f64, fy: f64, fz: f64) {
     qf[PSI] -= fx * dy;
 }
 
-/// Generalized force on the bolster at time `tau` into the step, and the contact forces on the body.
-#[inline]
-pub fn eval(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> ([f64; 5], Contacts) {
-    let mut qf = [0.0, 0.0, -p.m * G, 0.0, 0.0];
-    let mut c = Contacts::default();
+/// Generalized force on the bolster at time `tau` into the step: the affine elements plus the contacts; with
+/// `RECORD` also the contact forces on the body and the contact states (the sub-steps skip that bookkeeping).
+#[inline(always)]
+fn forces<const RECORD: bool>(p: &Params, d: &Drive, lin: &Linear, q: &[f64; 5], v: &[f64; 5], tau: f64, c: &mut Contacts) -> [f64; 5] {
+    let mut qf = lin.force(q, v);
     // center plate rim points: vertical, unilateral
     for i in 0..4 {
         let dy = rim_dy(p, i);
@@ -104,60 +191,69 @@ pub fn eval(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> ([f6
         let pen = q[Z] + q[PHI] * dy - zb;
         let rate = v[Z] + v[PHI] * dy - d.cp_vz[i];
         let f = laws::contact(p.cp_k, p.cp_c, p.eps, pen, rate);
-        c.cp_fz[i] = f;
-        c.cp_gap[i] = -pen;
-        add(&mut qf, dy, 0.0, 0.0, 0.0, -f);
+        if RECORD {
+            c.cp_fz[i] = f;
+            c.cp_gap[i] = -pen;
+        }
+        qf[Z] -= f;
+        qf[PHI] -= f * dy;
     }
     // bowl rim: radial free play, then a unilateral radial spring
     let rx = d.cp_xy[0] + d.cp_vxy[0] * tau - q[X];
     let ry = d.cp_xy[1] + d.cp_vxy[1] * tau - q[Y];
-    let r = (rx * rx + ry * ry).sqrt();
-    let pen = r - p.cp_clear;
-    c.radial_gap = -pen;
-    if pen > 0.0 && r > 0.0 {
+    let r2 = rx * rx + ry * ry;
+    // compare squares first: inside the free play (the common case) no square root is needed
+    if r2 > p.cp_clear * p.cp_clear && r2 > 0.0 {
+        let r = r2.sqrt();
+        let pen = r - p.cp_clear;
         let (nx, ny) = (rx / r, ry / r);
         let rate = nx * (d.cp_vxy[0] - v[X]) + ny * (d.cp_vxy[1] - v[Y]);
         let f = laws::contact(p.cp_kh, p.cp_ch, p.eps, pen, rate);
-        c.cp_fx = -f * nx;
-        c.cp_fy = -f * ny;
-        add(&mut qf, 0.0, 0.0, f * nx, f * ny, 0.0);
+        if RECORD {
+            c.radial_gap = -pen;
+            c.cp_fx = -f * nx;
+            c.cp_fy = -f * ny;
+        }
+        qf[X] += f * nx;
+        qf[Y] += f * ny;
+    } else if RECORD {
+        c.radial_gap = p.cp_clear - r2.sqrt();
+        c.cp_fx = 0.0;
+        c.cp_fy = 0.0;
     }
     // side bearings: bilinear vertical, shear faded with contact
     for (j, dy) in [(0usize, p.sb_y), (1, -p.sb_y)] {
         let zb = d.sb_z[j] + d.sb_vz[j] * tau;
         let pen = p.sb_d0 + q[Z] + q[PHI] * dy - zb;
-        let rate = v[Z] + v[PHI] * dy - d.sb_vz[j];
-        let el = p.sb(pen);
-        let fz = if pen > 0.0 { (el + p.sb_c * rate * laws::ramp(p.eps, pen)).max(0.0) } else { 0.0 };
-        let shear = d.sb_x[j] + d.sb_vx[j] * tau - (q[X] - q[PSI] * dy);
-        let fx = -p.sb_kx * shear * laws::ramp(p.eps, pen);
-        c.sb_fz[j] = fz;
-        c.sb_fx[j] = fx;
-        c.sb_d[j] = pen;
+        let (fz, fx) = if pen > 0.0 {
+            let rate = v[Z] + v[PHI] * dy - d.sb_vz[j];
+            let ramp = laws::ramp(p.eps, pen);
+            let shear = d.sb_x[j] + d.sb_vx[j] * tau - (q[X] - q[PSI] * dy);
+            ((p.sb(pen) + p.sb_c * rate * ramp).max(0.0), -p.sb_kx * shear * ramp)
+        } else {
+            (0.0, 0.0)
+        };
+        if RECORD {
+            c.sb_fz[j] = fz;
+            c.sb_fx[j] = fx;
+            c.sb_d[j] = pen;
+        }
         add(&mut qf, dy, 0.0, -fx, 0.0, -fz);
     }
-    // air springs: preloaded by the pressure, linear about the nominal height
-    for dy in [p.air_y, -p.air_y] {
-        let uz = q[Z] + q[PHI] * dy;
-        let vz = v[Z] + v[PHI] * dy;
-        let fz = p.air_p * p.air_a - p.air_k * uz - p.air_c * vz;
-        let fx = -p.air_kh * (q[X] - q[PSI] * dy);
-        let fy = -p.air_kh * (q[Y] - q[PHI] * p.air_z);
-        c.air_fz += fz;
-        add(&mut qf, dy, p.air_z, fx, fy, fz);
+    if RECORD {
+        c.air_fz = 0.0;
+        for dy in [p.air_y, -p.air_y] {
+            c.air_fz += p.air_p * p.air_a - p.air_k * (q[Z] + q[PHI] * dy) - p.air_c * (v[Z] + v[PHI] * dy);
+        }
     }
-    // actuators: F + the actuator's own stiffness and damping about the communication-point motion
-    let (xa, va) = attachments(p, q, v);
-    let mut fa = [0.0; 5];
-    for i in 0..5 {
-        fa[i] = d.f[i] - d.k[i] * (xa[i] - d.xk[i]) - d.c[i] * (va[i] - d.vk[i]);
-    }
-    add(&mut qf, p.act_z_y, 0.0, 0.0, 0.0, fa[ZL]);
-    add(&mut qf, -p.act_z_y, 0.0, 0.0, 0.0, fa[ZR]);
-    add(&mut qf, 0.0, p.act_y_z, 0.0, fa[AY], 0.0);
-    add(&mut qf, p.act_x_y, 0.0, fa[XL], 0.0, 0.0);
-    add(&mut qf, -p.act_x_y, 0.0, fa[XR], 0.0, 0.0);
-    (qf, c)
+    qf
+}
+
+/// Generalized force on the bolster at time `tau` into the step, and the contact forces on the body.
+pub fn eval(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> ([f64; 5], Contacts) {
+    let mut c = Contacts::default();
+    let f = forces::<true>(p, d, &Linear::new(p, d), q, v, tau, &mut c);
+    (f, c)
 }
 
 #[inline]
@@ -202,19 +298,23 @@ pub fn substeps(p: &Params, d: &Drive, h: f64) -> Result<usize, String> {
 /// contact; damping uses the half-step velocity. Returns the end-of-step forces, evaluated with the end velocity.
 pub fn advance(p: &Params, d: &Drive, q: &mut [f64; 5], v: &mut [f64; 5], h: f64, n: usize) -> ([f64; 5], Contacts) {
     let im = inv_mass(p);
+    let lin = Linear::new(p, d);
     let hs = h / n as f64;
-    let (mut f, _) = eval(p, d, q, v, 0.0);
+    let mut scratch = Contacts::default();
+    let mut f = forces::<false>(p, d, &lin, q, v, 0.0, &mut scratch);
     for s in 0..n {
         for i in 0..5 {
             v[i] += 0.5 * hs * f[i] * im[i];
             q[i] += hs * v[i];
         }
-        f = eval(p, d, q, v, (s + 1) as f64 * hs).0;
+        f = forces::<false>(p, d, &lin, q, v, (s + 1) as f64 * hs, &mut scratch);
         for i in 0..5 {
             v[i] += 0.5 * hs * f[i] * im[i];
         }
     }
-    eval(p, d, q, v, h)
+    let mut c = Contacts::default();
+    let f = forces::<true>(p, d, &lin, q, v, h, &mut c);
+    (f, c)
 }
 
 /// Mechanical energy of the bolster with the car body's contact points held where `d` puts them at `tau` and
@@ -250,4 +350,50 @@ pub fn energy(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> f6
         e += -d.f[i] * xa[i] + 0.5 * d.k[i] * dx * dx;
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The affine elements written element by element (gravity, each air spring, each actuator at its
+    /// attachment), as the generalized force of a point force: the reference the assembled [`Linear`] must equal.
+    fn elementwise(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5]) -> [f64; 5] {
+        let mut qf = [0.0, 0.0, -p.m * G, 0.0, 0.0];
+        for dy in [p.air_y, -p.air_y] {
+            let fz = p.air_p * p.air_a - p.air_k * (q[Z] + q[PHI] * dy) - p.air_c * (v[Z] + v[PHI] * dy);
+            let fx = -p.air_kh * (q[X] - q[PSI] * dy);
+            let fy = -p.air_kh * (q[Y] - q[PHI] * p.air_z);
+            add(&mut qf, dy, p.air_z, fx, fy, fz);
+        }
+        let (xa, va) = attachments(p, q, v);
+        let fa: [f64; 5] = std::array::from_fn(|i| d.f[i] - d.k[i] * (xa[i] - d.xk[i]) - d.c[i] * (va[i] - d.vk[i]));
+        add(&mut qf, p.act_z_y, 0.0, 0.0, 0.0, fa[ZL]);
+        add(&mut qf, -p.act_z_y, 0.0, 0.0, 0.0, fa[ZR]);
+        add(&mut qf, 0.0, p.act_y_z, 0.0, fa[AY], 0.0);
+        add(&mut qf, p.act_x_y, 0.0, fa[XL], 0.0, 0.0);
+        add(&mut qf, -p.act_x_y, 0.0, fa[XR], 0.0, 0.0);
+        qf
+    }
+
+    #[test]
+    fn assembled_linear_part_equals_the_elements() {
+        let p = Params::default();
+        // deterministic, unequal values in every slot so no symmetry hides a sign
+        let w = |i: usize, s: f64| s * (1.0 + 0.37 * i as f64).sin();
+        let d = Drive {
+            f: std::array::from_fn(|i| w(i, 3e4)),
+            k: std::array::from_fn(|i| 5e8 + w(i + 5, 2e8)),
+            c: std::array::from_fn(|i| 1e5 + w(i + 10, 5e4)),
+            xk: std::array::from_fn(|i| w(i + 15, 2e-3)),
+            vk: std::array::from_fn(|i| w(i + 20, 0.05)),
+            ..Drive::default()
+        };
+        let q: [f64; 5] = std::array::from_fn(|i| w(i + 25, 1e-3));
+        let v: [f64; 5] = std::array::from_fn(|i| w(i + 30, 0.02));
+        let (a, b) = (Linear::new(&p, &d).force(&q, &v), elementwise(&p, &d, &q, &v));
+        for i in 0..5 {
+            assert!((a[i] - b[i]).abs() <= 1e-9 * b[i].abs().max(1e3), "coordinate {i}: {} vs {}", a[i], b[i]);
+        }
+    }
 }

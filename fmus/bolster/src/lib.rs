@@ -63,9 +63,13 @@ pub mod input {
     pub const fn sb(j: usize) -> usize {
         27 + 4 * j
     }
+    /// `act.<a>.x_meas` (the actuator's rod position its F, K, C refer to); `.v_meas` is the next one.
+    pub const fn act_xm(a: usize) -> usize {
+        35 + 2 * a
+    }
 }
 
-pub const INPUTS: [(&str, &str, &str); 35] = [
+pub const INPUTS: [(&str, &str, &str); 45] = [
     ("act.zl.F", "N", "Left vertical actuator force on the bolster, +z"),
     ("act.zl.K", "N/m", "Left vertical actuator stiffness seen from the rod (>= 0)"),
     ("act.zl.C", "N.s/m", "Left vertical actuator damping seen from the rod (>= 0)"),
@@ -101,6 +105,16 @@ pub const INPUTS: [(&str, &str, &str); 35] = [
     ("body.sbr.vz", "m/s", "... vertical velocity"),
     ("body.sbr.x", "m", "... longitudinal position"),
     ("body.sbr.vx", "m/s", "... longitudinal velocity"),
+    ("act.zl.x_meas", "m", "Left vertical actuator: rod position its F, K, C refer to (its x_meas)"),
+    ("act.zl.v_meas", "m/s", "Left vertical actuator: rod velocity its F, K, C refer to (its v_meas)"),
+    ("act.zr.x_meas", "m", "Right vertical actuator: x_meas"),
+    ("act.zr.v_meas", "m/s", "Right vertical actuator: v_meas"),
+    ("act.y.x_meas", "m", "Lateral actuator: x_meas"),
+    ("act.y.v_meas", "m/s", "Lateral actuator: v_meas"),
+    ("act.xl.x_meas", "m", "Left longitudinal actuator: x_meas"),
+    ("act.xl.v_meas", "m/s", "Left longitudinal actuator: v_meas"),
+    ("act.xr.x_meas", "m", "Right longitudinal actuator: x_meas"),
+    ("act.xr.v_meas", "m/s", "Right longitudinal actuator: v_meas"),
 ];
 
 /// Output indices (value reference = `vr::OUT0` + index).
@@ -184,12 +198,15 @@ pub const CALCULATED: [(&str, &str, &str); 5] = [
 ];
 pub const TRUCK_CENTER: f64 = 4.605;
 
-/// Start value of each input: zero except the body heights, which start where the default parameters put the
-/// body at rest, so a run with default parameters and zero drives is at rest from t = 0.
+/// Start value of each input: zero except the body heights and the vertical actuators' `x_meas`, which start
+/// where the default parameters put the body and the bolster at rest, so a run with default parameters and zero
+/// drives is at rest from t = 0.
 pub fn input_start(i: usize, rest: &Rest) -> f64 {
     let is_body_z = (0..4).any(|k| i == input::cp_z(k)) || i == input::sb(0) || i == input::sb(1);
     if is_body_z {
         rest.body_z
+    } else if i == input::act_xm(dynamics::ZL) || i == input::act_xm(dynamics::ZR) {
+        rest.z
     } else {
         0.0
     }
@@ -210,8 +227,8 @@ fn params_from(io: &Io) -> Result<Params, ModelError> {
 }
 
 /// The inputs as a [`Drive`]; refuses non-finite values and negative actuator K or C, naming the input.
-pub fn drive_from(io: &Io, xk: [f64; 5], vk: [f64; 5]) -> Result<Drive, ModelError> {
-    let mut u = [0.0; 35];
+pub fn drive_from(io: &Io) -> Result<Drive, ModelError> {
+    let mut u = [0.0; INPUTS.len()];
     for (i, x) in u.iter_mut().enumerate() {
         *x = io.real(vr::input(i));
         if !x.is_finite() {
@@ -225,11 +242,13 @@ pub fn drive_from(io: &Io, xk: [f64; 5], vk: [f64; 5]) -> Result<Drive, ModelErr
             }
         }
     }
-    let mut d = Drive { xk, vk, ..Drive::default() };
+    let mut d = Drive::default();
     for a in 0..5 {
         d.f[a] = u[input::act_f(a)];
         d.k[a] = u[input::act_k(a)];
         d.c[a] = u[input::act_c(a)];
+        d.xk[a] = u[input::act_xm(a)];
+        d.vk[a] = u[input::act_xm(a) + 1];
     }
     for i in 0..4 {
         d.cp_z[i] = u[input::cp_z(i)];
@@ -285,10 +304,6 @@ impl Bolster {
         io.set_real(vr::output(output::SBR_D), c.sb_d[1]);
         io.set_real(vr::output(output::AIR_FZ), c.air_fz);
         io.set_real(vr::output(output::ENERGY), dynamics::energy(p, d, &self.q, &self.v, tau));
-    }
-
-    fn attachment_state(&self) -> ([f64; 5], [f64; 5]) {
-        dynamics::attachments(&self.p, &self.q, &self.v)
     }
 }
 
@@ -356,8 +371,7 @@ impl Model for Bolster {
         for (i, x) in [rest.z, rest.seat, rest.body_z, body_f, x_center].into_iter().enumerate() {
             io.set_real(vr::CALC0 + i as u32, x);
         }
-        let (xk, vk) = self.attachment_state();
-        let d = drive_from(io, xk, vk)?;
+        let d = drive_from(io)?;
         let (qf, c) = dynamics::eval(&self.p, &d, &self.q, &self.v, 0.0);
         self.write_outputs(io, &d, &qf, &c, 0.0);
         io.set_integer(vr::SUBSTEPS, 0);
@@ -365,8 +379,7 @@ impl Model for Bolster {
     }
 
     fn step(&mut self, io: &mut Io, h: f64, log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
-        let (xk, vk) = self.attachment_state();
-        let d = drive_from(io, xk, vk)?;
+        let d = drive_from(io)?;
         let n = dynamics::substeps(&self.p, &d, h).map_err(ModelError)?;
         let (mut q, mut v) = (self.q, self.v);
         let (qf, c) = dynamics::advance(&self.p, &d, &mut q, &mut v, h, n);

@@ -50,13 +50,16 @@ impl Rig {
         self.t += H;
     }
     /// Displacement-controlled actuator `a` ("zl", "y", ...) holding its attachment at `x0`: an oil column of
-    /// stiffness `k` and damping `c`, sent as F = −k (x − x0) − c v with its K and C (what rr_actuator outputs).
+    /// stiffness `k` and damping `c`, sent as F = −k (x − x0) − c v with its K and C (what rr_actuator outputs),
+    /// and the motion (x, v) that F refers to as `x_meas`, `v_meas`.
     pub fn hold(&mut self, a: &str, x0: f64, k: f64, c: f64) {
         let x = self.get(&format!("act.{a}.x"));
         let v = self.get(&format!("act.{a}.v"));
         self.set(&format!("act.{a}.F"), -k * (x - x0) - c * v);
         self.set(&format!("act.{a}.K"), k);
         self.set(&format!("act.{a}.C"), c);
+        self.set(&format!("act.{a}.x_meas"), x);
+        self.set(&format!("act.{a}.v_meas"), v);
     }
     /// Sets the body at the center plate and side bearings to a rigid-body pose: heave `z`, roll `phi` (about
     /// +x, through the plate center), lateral `y`, and their rates.

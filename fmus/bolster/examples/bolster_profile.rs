@@ -1,0 +1,41 @@
+//! A fixed workload for instruction-count profiling (`valgrind --tool=callgrind`, repeatable on a loaded
+//! machine): N communication steps of 0.25 ms of the bolster's model core, contacts closed (body at rest on
+//! the plate, two vertical oil columns of 7e8 N/m) or chattering (`chatter`: rattling across the bowl clearance).
+//!
+//!     cargo build --release -p rr_bolster --example bolster_profile
+//!     valgrind --tool=callgrind target/release/examples/bolster_profile 20000 [closed|chatter]
+use rr_bolster::dynamics::{self, Drive};
+use rr_bolster::params::Params;
+use std::hint::black_box;
+
+fn main() {
+    let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let chatter = std::env::args().nth(2).as_deref() == Some("chatter");
+    let p = Params::default();
+    let r = p.rest();
+    let mut d = Drive::default();
+    d.cp_z = [r.body_z; 4];
+    d.sb_z = [r.body_z; 2];
+    d.k[dynamics::ZL] = 7e8;
+    d.k[dynamics::ZR] = 7e8;
+    d.c[dynamics::ZL] = 2e5;
+    d.c[dynamics::ZR] = 2e5;
+    let h = 2.5e-4;
+    let (mut q, mut v): ([f64; 5], [f64; 5]) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
+    if chatter {
+        d.f[dynamics::AY] = 2e4;
+        v[1] = 0.2;
+    }
+    let mut acc = 0.0;
+    for _ in 0..n {
+        if chatter && q[1].abs() > 1.5e-3 {
+            q[1] = 0.0;
+            v[1] = 0.2 * v[1].signum();
+        }
+        d.xk = dynamics::attachments(&p, &q, &v).0;
+        let m = dynamics::substeps(&p, &d, h).unwrap();
+        let (f, c) = dynamics::advance(&p, black_box(&d), &mut q, &mut v, h, m);
+        acc += f[2] + c.cp_fy;
+    }
+    println!("{n} steps, {acc:.3}");
+}
