@@ -1,7 +1,7 @@
 //! Modal build of the default frame model (loaded case: frame, assembly, dense eigen + refinement,
 //! attachment modes, stress coefficients, file). Target ≤ 5 s on the 2-core machine.
 use criterion::{criterion_group, criterion_main, Criterion};
-use rr_carbody::{build_modal, BuildOptions, Case};
+use carbody::{build_modal, BuildOptions, Case};
 use std::time::Duration;
 
 fn bench(c: &mut Criterion) {

@@ -1,5 +1,5 @@
 //! Calibration scan: named global frequencies of the default frame and of variants (development aid).
-use rr_carbody::{build_modal, BuildOptions, Case};
+use carbody::{build_modal, BuildOptions, Case};
 fn main() {
     let variants: Vec<(&str, Box<dyn Fn(&mut BuildOptions)>)> = vec![
         ("default", Box::new(|_| {})),

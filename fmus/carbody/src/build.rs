@@ -183,8 +183,8 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     }
 
     progress("modal stress coefficients and the modal file");
-    let gm = basis.transpose() * (&m * &basis);
-    let gk = basis.transpose() * (&k * &basis);
+    let gm = basis.transpose() * crate::sparse::Csr::from_dense(m.as_ref()).mul(basis.as_ref());
+    let gk = basis.transpose() * crate::sparse::Csr::from_dense(k.as_ref()).mul(basis.as_ref());
     let to_rows = |a: &Mat<f64>| (0..a.nrows()).map(|i| (0..a.ncols()).map(|j| a[(i, j)]).collect()).collect();
     let mut gk_rows: Vec<Vec<f64>> = to_rows(&gk);
     // Rigid modes are exactly rigid; their K-products are pure round-off of the assembled K.
@@ -206,6 +206,7 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
             },
             position: fr.model.nodes[p.node],
             load_directions: p.load_directions.iter().map(|&d| ["x", "y", "z"][d].to_string()).collect(),
+            direction: p.measure_direction.map(|d| ["x", "y", "z"][d].to_string()),
             shape: [0, 1, 2].map(|d| (0..nm).map(|j| basis[(6 * p.node + d, j)]).collect()),
         })
         .collect();
@@ -245,7 +246,7 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
         points,
         gauges,
         rigid_body: rb.clone(),
-        provenance: Provenance { generator: format!("rr_carbody {}", env!("CARGO_PKG_VERSION")), parameters, sha256: String::new() },
+        provenance: Provenance { generator: format!("carbody {}", env!("CARGO_PKG_VERSION")), parameters, sha256: String::new() },
     };
     let mut file = file;
     file.provenance.sha256 = file.content_hash().map_err(|e| BuildError::Other(e.to_string()))?;

@@ -61,19 +61,21 @@ pub fn refine_lowest(k: MatRef<'_, f64>, m: MatRef<'_, f64>, sol: &mut EigenSolu
     let sigma = (2.0 * std::f64::consts::PI).powi(2);
     let ks = Mat::from_fn(n, n, |i, j| k[(i, j)] + sigma * m[(i, j)]);
     let llt = ks.llt(Side::Lower).map_err(|e| EigenError::MassNotDefinite(format!("K + σM: {e:?}")))?;
+    // K and M are sparse: their products with the block cost nnz instead of n² per vector.
+    let (k_s, m_s) = (crate::sparse::Csr::from_dense(k), crate::sparse::Csr::from_dense(m));
     let mut x = Mat::from_fn(n, count, |i, j| sol.phi[(i, j)]);
     for _ in 0..iterations {
-        let mut y = llt.solve(m * &x);
+        let mut y = llt.solve(m_s.mul(x.as_ref()));
         // M-normalise columns so the Ritz problem is well scaled.
+        let my = m_s.mul(y.as_ref());
         for j in 0..count {
-            let c = y.col(j).to_owned();
-            let g = (c.transpose() * (m * &c)).sqrt();
+            let g = (y.col(j).transpose() * my.col(j)).sqrt();
             for i in 0..n {
                 y[(i, j)] /= g;
             }
         }
-        let kr = y.transpose() * (k * &y);
-        let mr = y.transpose() * (m * &y);
+        let kr = y.transpose() * k_s.mul(y.as_ref());
+        let mr = y.transpose() * m_s.mul(y.as_ref());
         let kr = Mat::from_fn(count, count, |i, j| 0.5 * (kr[(i, j)] + kr[(j, i)]));
         let mr = Mat::from_fn(count, count, |i, j| 0.5 * (mr[(i, j)] + mr[(j, i)]));
         let ritz = solve_generalized(kr.as_ref(), mr.as_ref())?;

@@ -1,4 +1,4 @@
-//! `rr_carbody`: the flexible C70E car body — a parametric beam/shear-panel frame model, its free-free and
+//! `carbody`: the flexible C70E car body — a parametric beam/shear-panel frame model, its free-free and
 //! attachment modes, modal stress coefficients at the gauges, and the versioned modal file the FMU loads.
 //! SI units throughout (m, kg, s, N, Pa, rad).
 pub mod assemble;
@@ -8,9 +8,13 @@ pub mod frame;
 pub mod model;
 pub mod build;
 pub mod classify;
+pub mod dynamics;
 pub mod modal_file;
+pub mod ports;
 pub mod reduce;
+pub mod sparse;
 pub mod stress;
+pub mod zoh;
 
 pub use build::{build_modal, BuildOptions, Case, ModalBuild};
 pub use modal_file::{ModalFile, ModalFileError};

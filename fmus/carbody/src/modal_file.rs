@@ -66,6 +66,11 @@ pub struct Point {
     pub position: [f64; 3],
     /// Directions the rig loads ("x", "y", "z"); empty for measuring points.
     pub load_directions: Vec<String>,
+    /// Measuring points: the direction the accelerometer reads ("x", "y" or "z"); the FMU then has one output
+    /// `acc.<name>`. Absent: three outputs `acc.<name>.x`, `.y`, `.z`. Optional (version 1 files without it
+    /// stay valid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<String>,
     /// Translational mode shapes: `shape[d][i]` is the displacement along d ∈ {x, y, z} in mode i, m per unit
     /// modal coordinate (kg^-1/2).
     pub shape: [Vec<f64>; 3],
@@ -266,6 +271,11 @@ impl ModalFile {
             for d in &pt.load_directions {
                 if !matches!(d.as_str(), "x" | "y" | "z") {
                     return Err(E::Invalid(format!("points[{p}] ({}): load direction {d:?} is not x, y or z", pt.name)));
+                }
+            }
+            if let Some(d) = &pt.direction {
+                if !matches!(d.as_str(), "x" | "y" | "z") {
+                    return Err(E::Invalid(format!("points[{p}] ({}): direction {d:?} is not x, y or z", pt.name)));
                 }
             }
             for (d, row) in pt.shape.iter().enumerate() {

@@ -1,9 +1,9 @@
 //! Element checks against closed-form results: free-free Euler–Bernoulli bending frequencies, exact
 //! rigid-body mass, and the stress recovery sign convention under an imposed curvature.
-use rr_carbody::assemble::assemble;
-use rr_carbody::beam::{stress_row, Material, Section};
-use rr_carbody::eigen::{rigid_body_properties, solve_generalized};
-use rr_carbody::model::{Beam, FeModel, Member};
+use carbody::assemble::assemble;
+use carbody::beam::{stress_row, Material, Section};
+use carbody::eigen::{rigid_body_properties, solve_generalized};
+use carbody::model::{Beam, FeModel, Member};
 
 const STEEL: Material = Material::STEEL;
 // Deliberately different vertical and lateral stiffness so the two bending families separate.

@@ -3,10 +3,10 @@
 mod common;
 use common::{empty, loaded, print_table};
 use faer::Mat;
-use rr_carbody::classify::GlobalShape;
-use rr_carbody::eigen::relative_residual;
-use rr_carbody::model::MassKind;
-use rr_carbody::ModalBuild;
+use carbody::classify::GlobalShape;
+use carbody::eigen::relative_residual;
+use carbody::model::MassKind;
+use carbody::ModalBuild;
 
 fn named(b: &ModalBuild, s: GlobalShape) -> f64 {
     b.named.iter().find(|n| n.shape == s).unwrap().frequency_hz
@@ -14,7 +14,7 @@ fn named(b: &ModalBuild, s: GlobalShape) -> f64 {
 
 #[test]
 fn frame_has_every_member_and_fine_stations() {
-    use rr_carbody::model::Member::*;
+    use carbody::model::Member::*;
     let b = loaded();
     for member in [CenterSill, SideSill, FloorStringer, BodyBolster, LargeCrossbeam, SmallCrossbeam, EndSill, Pillar, CornerPost, TopChord, EndPost, EndBelt, EndTopChord] {
         assert!(b.frame.model.beams.iter().any(|e| e.member == member), "{member:?} missing");
@@ -22,7 +22,7 @@ fn frame_has_every_member_and_fine_stations() {
     let xs = &b.frame.stations;
     assert!(xs.windows(2).all(|w| w[1] - w[0] <= 0.65 + 1e-12 && w[1] > w[0]));
     assert!(xs.iter().any(|x| (x - 4.605).abs() < 1e-12) && xs.iter().any(|x| (x + 4.605).abs() < 1e-12));
-    assert!(b.frame.model.bars.iter().any(|x| x.kind == rr_carbody::model::BarKind::ShearDiagonal));
+    assert!(b.frame.model.bars.iter().any(|x| x.kind == carbody::model::BarKind::ShearDiagonal));
 }
 
 #[test]
@@ -82,7 +82,7 @@ fn mass_and_cg_equal_sums_of_element_masses() {
             assert!((rb.center_of_gravity[k] - sum.center_of_gravity[k]).abs() <= 1e-9, "{name}: CG[{k}]");
         }
         // The three translational rigid masses agree with each other.
-        let r = rr_carbody::eigen::rigid_body_vectors(&b.frame.model.nodes);
+        let r = carbody::eigen::rigid_body_vectors(&b.frame.model.nodes);
         let mr = r.transpose() * (&b.m * &r);
         for k in 0..3 {
             assert!((mr[(k, k)] - sum.mass).abs() <= 1e-9 * sum.mass);

@@ -1,7 +1,7 @@
 //! The modal file: exact round trip, physical content, and every rejection the reader promises.
 mod common;
 use common::loaded;
-use rr_carbody::modal_file::{ModeKind, ModalFile, ModalFileError};
+use carbody::modal_file::{ModeKind, ModalFile, ModalFileError};
 use serde_json::Value;
 
 fn json() -> Value {

@@ -1,13 +1,13 @@
 //! Reduction check: a harmonic load on the cargo mass element at mid-length (not an attachment point) at
-//! 5, 10 and 20 Hz. Gauge stresses from the reduced modal model (the modal file's modes and stress
+//! 5, 10 and 20 Hz, vertical and lateral. Gauge stresses from the reduced modal model (the modal file's modes and stress
 //! coefficients) must be within 5 % of the full frame model's direct frequency response. Both use the same
 //! hysteretic damping η (K → (1 + iη) K), so the only difference is the modal truncation.
 mod common;
 use common::loaded;
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat};
-use rr_carbody::model::MassKind;
-use rr_carbody::stress::gauge_functional;
+use carbody::model::MassKind;
+use carbody::stress::gauge_functional;
 
 const ETA: f64 = 0.02;
 
@@ -24,7 +24,7 @@ fn reduced_gauge_stresses_match_full_direct_frequency_response() {
     }
     let mut worst: f64 = 0.0;
     let gauges: Vec<_> = b.frame.gauges.iter().map(|g| (g.name.clone(), gauge_functional(model, g).unwrap())).collect();
-    for (dir, label) in [(2usize, "vertical")] {
+    for (dir, label) in [(2usize, "vertical"), (1, "lateral")] {
         let mut f = vec![0.0; n];
         for &(d, c) in &cargo.translation[dir] {
             f[d] += c;

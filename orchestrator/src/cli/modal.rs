@@ -2,7 +2,7 @@
 //! write its modal file (`docs/modal-file.md`); prints the frequency table, or JSON with `--json`
 //! (`docs/carbody.md`).
 use anyhow::Context;
-use rr_carbody::{build_modal, BuildOptions, Case};
+use carbody::{build_modal, BuildOptions, Case};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;

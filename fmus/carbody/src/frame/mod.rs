@@ -30,6 +30,8 @@ pub struct NamedPoint {
     pub node: usize,
     /// Global directions (0 = x, 1 = y, 2 = z) in which the rig applies force here.
     pub load_directions: Vec<usize>,
+    /// The direction an accelerometer at a measuring point reads (0 = x, 1 = y, 2 = z).
+    pub measure_direction: Option<usize>,
 }
 
 /// A strain gauge on a beam element: fraction `xi` along it, fibre (y, z) in the element's local section axes.
@@ -368,7 +370,7 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
 
     // Contact and measuring points.
     let mut points = Vec::new();
-    let contact = |name: String, node: usize, dirs: Vec<usize>| NamedPoint { name, role: PointRole::Contact, node, load_directions: dirs };
+    let contact = |name: String, node: usize, dirs: Vec<usize>| NamedPoint { name, role: PointRole::Contact, node, load_directions: dirs, measure_direction: None };
     for (e, end) in ["a", "b"].iter().enumerate() {
         let sb = bolster_stations[e];
         // cp1..4 at +x, +y, −x, −y of the plate centre.
@@ -382,7 +384,11 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
     }
     points.push(contact("coupler".into(), floor[s_end[0]][CENTER], vec![0]));
     points.push(contact("load_bar".into(), floor[s_end[1]][CENTER], vec![0]));
-    let meas = |name: &str, node: usize| NamedPoint { name: name.into(), role: PointRole::Measuring, node, load_directions: vec![] };
+    // AZN.. read vertical, AYN.. lateral acceleration (DESIGN.md §2).
+    let meas = |name: &str, node: usize| {
+        let dir = if name.starts_with("AYN") { 1 } else { 2 };
+        NamedPoint { name: name.into(), role: PointRole::Measuring, node, load_directions: vec![], measure_direction: Some(dir) }
+    };
     let (sa, sbb) = (bolster_stations[0], bolster_stations[1]);
     points.push(meas("AZN11", floor[sa][3]));
     points.push(meas("AZN12", floor[sa][1]));

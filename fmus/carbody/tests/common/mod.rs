@@ -1,6 +1,6 @@
 //! Shared builds: the default frame, empty and loaded, built once per test binary.
 #![allow(dead_code)]
-use rr_carbody::{build_modal, BuildOptions, Case, ModalBuild};
+use carbody::{build_modal, BuildOptions, Case, ModalBuild};
 use std::sync::OnceLock;
 
 pub fn loaded() -> &'static ModalBuild {

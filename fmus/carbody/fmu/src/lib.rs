@@ -1,0 +1,279 @@
+//! `rr_carbody`: the flexible C70E car body FMU (issue 8). The model is `carbody::dynamics` (modal body on the
+//! load bar, exact held-input integration); this crate only declares the variables — generated from the modal
+//! file in `resources/modal.json`, so the data is the one source of the measuring points and gauges — and maps
+//! them to the model. Ports: docs/ports.md; model: docs/carbody.md.
+mod cache;
+
+use carbody::dynamics::{parse_overrides, Body, Settings, DEFAULT_REST_Z};
+use carbody::ports::{acc_ports, force_ports, motion_ports, signature, ENDS};
+use carbody::ModalFile;
+use fmi_export::{DefaultExperiment, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The modal file inside the FMU's `resources/`.
+pub const MODAL_RESOURCE: &str = "modal.json";
+
+/// Value references (per base type).
+pub mod vr {
+    pub const TIME: u32 = 0;
+    pub const G: u32 = 1;
+    pub const LOAD_BAR_K: u32 = 2;
+    pub const LOAD_BAR_C: u32 = 3;
+    pub const REST_Z: u32 = 4;
+    pub const DAMPING_BAND: u32 = 5;
+    pub const DAMPING_ABOVE: u32 = 6;
+    /// Force inputs from here, in `carbody::ports::force_ports` order.
+    pub const IN0: u32 = 100;
+    /// Motion outputs from here, in `carbody::ports::motion_ports` order.
+    pub const OUT0: u32 = 200;
+    pub const LOAD_BAR_F: u32 = 250;
+    pub const MASS: u32 = 300;
+    pub const WEIGHT_A: u32 = 301;
+    pub const WEIGHT_B: u32 = 302;
+    pub const REST_SPREAD: u32 = 303;
+    pub const REST_IMBALANCE: u32 = 304;
+    /// `acc.<point>` from here, in modal-file order.
+    pub const ACC0: u32 = 1000;
+    /// `stress.<gauge>` from here, in modal-file order.
+    pub const STRESS0: u32 = 2000;
+    /// String parameters.
+    pub const MODAL_FILE: u32 = 1;
+    pub const DAMPING_OVERRIDES: u32 = 2;
+    /// Integer calculated parameter: number of modes.
+    pub const MODES: u32 = 1;
+}
+
+/// Static weight share of each end (A, B), N: moment balance of m·g about the two center plates.
+pub fn weight_split(file: &ModalFile, g: f64) -> [f64; 2] {
+    let end_x = |e: &str| {
+        let xs: Vec<f64> = (1..=4).filter_map(|i| file.points.iter().find(|p| p.name == format!("{e}.cp{i}"))).map(|p| p.position[0]).collect();
+        xs.iter().sum::<f64>() / xs.len().max(1) as f64
+    };
+    let (xa, xb) = (end_x("a"), end_x("b"));
+    let w = file.rigid_body.mass * g;
+    let wa = if (xa - xb).abs() > 0.0 { w * (file.rigid_body.center_of_gravity[0] - xb) / (xa - xb) } else { 0.5 * w };
+    [wa, w - wa]
+}
+
+/// Start value of each force input: each end's weight share on its four rim points, nothing elsewhere.
+fn input_starts(file: &ModalFile) -> Vec<f64> {
+    let w = weight_split(file, Settings::default().g);
+    force_ports()
+        .iter()
+        .map(|p| match ENDS.iter().position(|e| p.point.starts_with(&format!("{e}.cp")) && p.dir == 2) {
+            Some(e) => w[e] / 4.0,
+            None => 0.0,
+        })
+        .collect()
+}
+
+fn resource_path(res: &Resources) -> Result<PathBuf, ModelError> {
+    res.path(MODAL_RESOURCE).map_err(ModelError)
+}
+
+fn settings_from(io: &Io) -> Result<Settings, ModelError> {
+    Ok(Settings {
+        g: io.real(vr::G),
+        load_bar_k: io.real(vr::LOAD_BAR_K),
+        load_bar_c: io.real(vr::LOAD_BAR_C),
+        rest_z: io.real(vr::REST_Z),
+        band_hz: io.real(vr::DAMPING_BAND),
+        zeta_above: io.real(vr::DAMPING_ABOVE),
+        overrides: parse_overrides(io.string(vr::DAMPING_OVERRIDES)).map_err(|e| ModelError(format!("parameter 'damping.overrides': {e}")))?,
+    })
+}
+
+pub struct CarBody {
+    resource: PathBuf,
+    /// The file in use (resources or `modal.file`) and its path.
+    path: PathBuf,
+    file: Arc<ModalFile>,
+    body: Body,
+    u: Vec<f64>,
+    input_names: Vec<String>,
+}
+
+impl CarBody {
+    /// Loads the file named by `modal.file` (or the resource) and builds the system for the parameters in `io`.
+    fn load(resource: PathBuf, io: &Io) -> Result<CarBody, ModelError> {
+        let own = cache::file(&resource)?;
+        let param = io.string(vr::MODAL_FILE);
+        let (path, file) = if param.is_empty() {
+            (resource.clone(), own)
+        } else {
+            let p = PathBuf::from(param);
+            let f = cache::file(&p)?;
+            if signature(&f) != signature(&own) {
+                return Err(ModelError(format!(
+                    "parameter 'modal.file' = '{param}': its measuring points/gauges differ from the packaged file's ({:?} vs {:?}); package an FMU for it with `railrig package --modal FILE`",
+                    signature(&f).1,
+                    signature(&own).1
+                )));
+            }
+            (p, f)
+        };
+        let settings = settings_from(io)?;
+        let sys = cache::system(&path, &file, &settings)?;
+        let n_in = sys.n_inputs;
+        Ok(CarBody { resource, path, file, body: Body::new(sys), u: vec![0.0; n_in], input_names: force_ports().into_iter().map(|p| p.name).collect() })
+    }
+
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    fn read_inputs(&mut self, io: &Io) -> Result<(), ModelError> {
+        for (k, u) in self.u.iter_mut().enumerate() {
+            *u = io.real(vr::IN0 + k as u32);
+            if !u.is_finite() {
+                return Err(ModelError(format!("input '{}' (value reference {}) = {} is not finite", self.input_names[k], vr::IN0 + k as u32, *u)));
+            }
+        }
+        Ok(())
+    }
+
+    fn write_outputs(&self, io: &mut Io) {
+        let b = &self.body;
+        for i in 0..b.sys.n_motion() {
+            io.set_real(vr::OUT0 + i as u32, b.motion(i));
+        }
+        io.set_real(vr::LOAD_BAR_F, b.load_bar_force());
+        for a in 0..b.sys.n_acc() {
+            io.set_real(vr::ACC0 + a as u32, b.acc(a));
+        }
+        for g in 0..b.sys.n_gauges() {
+            io.set_real(vr::STRESS0 + g as u32, b.stress(g));
+        }
+    }
+}
+
+impl Model for CarBody {
+    const INFO: ModelInfo = ModelInfo {
+        identifier: "rr_carbody",
+        name: "rr_carbody",
+        description: "RailRig flexible car body: modal body (modes from resources/modal.json) on the B-end load bar, exact integration for held contact forces, accelerations at the measuring points, gauge stresses",
+        author: "RailRig",
+        version: env!("CARGO_PKG_VERSION"),
+        variable_step: true,
+        input_derivative_order: 0,
+        max_output_derivative_order: 0,
+        needs_resources: true,
+        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(2.5e-4) }),
+        log_categories: &[("logModel", "Initialization: modal file, modes, static equilibrium")],
+    };
+
+    fn variables(res: &Resources) -> Result<Vec<Var>, ModelError> {
+        let path = resource_path(res)?;
+        let file = cache::file(&path)?;
+        let d = Settings::default();
+        // An inconsistent file fails here with its reason (its start values would otherwise only show up as a
+        // GUID mismatch).
+        cache::system(&path, &file, &d)?;
+        let mut v = vec![
+            Var::time(vr::TIME),
+            Var::real("g", vr::G).parameter(d.g).unit("m/s2").min(0.0).describe("Gravitational acceleration (weight included: forces are total forces)"),
+            Var::real("load_bar.k", vr::LOAD_BAR_K).parameter(d.load_bar_k).unit("N/m").min(0.0).describe("Longitudinal load bar holding the B end: stiffness to ground along x at the load_bar point (0: free)"),
+            Var::real("load_bar.c", vr::LOAD_BAR_C).parameter(d.load_bar_c).unit("N.s/m").min(0.0).describe("Load bar damping"),
+            Var::real("rest.z", vr::REST_Z).parameter(DEFAULT_REST_Z).unit("m").describe("Height the contact points rest at (bind to the bolsters' rest.body.z; default: rr_bolster's for its defaults)"),
+            Var::real("damping.band", vr::DAMPING_BAND).parameter(d.band_hz).unit("Hz").min(0.0).describe("Top of the test band: modes above it get damping.above, modes below keep the modal file's ratio"),
+            Var::real("damping.above", vr::DAMPING_ABOVE).parameter(d.zeta_above).min(0.0).max(1.0).describe("Modal damping ratio above the test band (paper: 1 %)"),
+            Var::string("modal.file", vr::MODAL_FILE).parameter("").describe("Path of another modal file with the same measuring points and gauges (empty: resources/modal.json)"),
+            Var::string("damping.overrides", vr::DAMPING_OVERRIDES).parameter("").describe("Per-mode damping ratios 'mode:ratio, ...' (file mode index), overriding the rest"),
+        ];
+        let inputs: Vec<u32> = (0..force_ports().len() as u32).map(|k| vr::IN0 + k).collect();
+        for (k, (p, start)) in force_ports().iter().zip(input_starts(&file)).enumerate() {
+            v.push(Var::real(&p.name, vr::IN0 + k as u32).input(start).unit("N").describe(&p.description));
+        }
+        for (i, p) in motion_ports().iter().enumerate() {
+            // From the state integrated over the last step with the inputs held: no direct feedthrough (what lets
+            // a Gauss-Seidel master open the bolster–body loop here). At initialization they do depend on the
+            // inputs (static equilibrium), which the undeclared initial dependencies say.
+            v.push(Var::real(&p.name, vr::OUT0 + i as u32).output().no_feedthrough().unit(if p.velocity { "m/s" } else { "m" }).describe(&p.description));
+        }
+        v.push(Var::real("load_bar.F", vr::LOAD_BAR_F).output().no_feedthrough().unit("N").describe("Force of the load bar on the car body along x"));
+        for (a, p) in acc_ports(&file).iter().enumerate() {
+            // p̈ = f − C ṗ − Λ p: the held force enters directly.
+            v.push(Var::real(&p.name, vr::ACC0 + a as u32).output().depends_on(&inputs).unit("m/s2").describe(&format!("Acceleration at measuring point {} along {}", p.point, carbody::ports::AXES[p.dir])));
+        }
+        for (g, ga) in file.gauges.iter().enumerate() {
+            v.push(Var::real(&format!("stress.{}", ga.name), vr::STRESS0 + g as u32).output().no_feedthrough().unit("MPa").describe(&format!("Gauge {}: {} (calibration factor applied)", ga.name, ga.description)));
+        }
+        for (r, name, unit, desc) in [
+            (vr::MASS, "mass", "kg", "Total mass of the body (modal file)"),
+            (vr::WEIGHT_A, "weight.a", "N", "Static vertical load on the A-end bolster (bind to its load)"),
+            (vr::WEIGHT_B, "weight.b", "N", "Static vertical load on the B-end bolster"),
+            (vr::REST_SPREAD, "rest.spread", "m", "Static equilibrium: largest deviation of a vertical contact point from rest.z (elastic sag differences)"),
+            (vr::REST_IMBALANCE, "rest.imbalance", "", "Static equilibrium: unbalanced rigid-body force of the start inputs and the weight, relative to the weight (0: at rest)"),
+        ] {
+            let mut var = Var::real(name, r).calculated_parameter().describe(desc);
+            if !unit.is_empty() {
+                var = var.unit(unit);
+            }
+            v.push(var);
+        }
+        v.push(Var::integer("modes", vr::MODES).calculated_parameter().describe("Number of modes integrated (rigid, elastic, attachment)"));
+        Ok(v)
+    }
+
+    fn new(res: &Resources, io: &Io) -> Result<Self, ModelError> {
+        CarBody::load(resource_path(res)?, io)
+    }
+
+    fn initialize(&mut self, io: &mut Io, log: &mut dyn Log) -> Result<(), ModelError> {
+        let settings = settings_from(io)?;
+        let path = if io.string(vr::MODAL_FILE).is_empty() { self.resource.clone() } else { PathBuf::from(io.string(vr::MODAL_FILE)) };
+        if settings != self.body.sys.settings || path != self.path {
+            *self = CarBody::load(self.resource.clone(), io)?;
+        }
+        self.read_inputs(io)?;
+        let rest = self.body.rest(&self.u).map_err(ModelError)?;
+        let w = weight_split(&self.file, settings.g);
+        io.set_real(vr::MASS, self.file.rigid_body.mass);
+        io.set_real(vr::WEIGHT_A, w[0]);
+        io.set_real(vr::WEIGHT_B, w[1]);
+        io.set_real(vr::REST_SPREAD, rest.spread);
+        io.set_real(vr::REST_IMBALANCE, rest.imbalance);
+        io.set_integer(vr::MODES, self.body.sys.n as i32);
+        self.write_outputs(io);
+        if rest.imbalance > 1e-9 && log.enabled("logStatusWarning") {
+            log.log("logStatusWarning", &format!("start forces and weight do not balance (relative imbalance {:.3e}): the body starts accelerating", rest.imbalance));
+        }
+        if log.enabled("logModel") {
+            let s = &self.body.sys;
+            let n_rigid = s.rigid.iter().filter(|&&r| r).count();
+            log.log("logModel", &format!("{}: {} modes ({n_rigid} rigid with the load bar), rest spread {:.3e} m, imbalance {:.3e}", self.path.display(), s.n, rest.spread, rest.imbalance));
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, io: &mut Io, h: f64, _log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
+        self.read_inputs(io)?;
+        self.body.step(&self.u, h);
+        if !self.body.state().0.iter().all(|x| x.is_finite()) {
+            return Err(ModelError(format!("car body state became non-finite at t = {}", io.time() + h)));
+        }
+        self.write_outputs(io);
+        Ok(StepOutcome::Done)
+    }
+
+    /// Modal coordinates, velocities and the held modal force of the last step (for the accelerations).
+    fn save(&self, out: &mut Vec<u8>) {
+        let (p, v) = self.body.state();
+        out.extend_from_slice(&(p.len() as u32).to_le_bytes());
+        for x in p.iter().chain(v).chain(self.body.modal_forces()) {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+
+    fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let n = self.body.sys.n;
+        if bytes.len() != 4 + 24 * n || u32::from_le_bytes(bytes[..4].try_into().unwrap_or([0; 4])) as usize != n {
+            return Err(ModelError(format!("rr_carbody model state must hold 3 × {n} modal values ({} bytes), got {} bytes", 4 + 24 * n, bytes.len())));
+        }
+        let x: Vec<f64> = bytes[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+        self.body.set_state(&x[..n], &x[n..2 * n], &x[2 * n..]).map_err(ModelError)
+    }
+}
+
+fmi_export::export_fmu!(CarBody);

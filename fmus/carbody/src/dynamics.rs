@@ -1,0 +1,470 @@
+//! The car body's modal dynamics as the FMU integrates them (docs/carbody.md, "The FMU").
+//!
+//! The modal file gives mass-normalised modes (u = Φ q, Φᵀ M Φ = I, Φᵀ K Φ = diag ω²). The B end is held by
+//! the longitudinal load bar, a spring k (and dashpot c) from the file's `load_bar` point to ground along x. Its
+//! stiffness is a rank-one term k φ φᵀ (φ: the bar point's x shapes), so the supported body's modes follow from
+//! the symmetric eigenproblem diag(ω²) + k φ φᵀ = V Λ Vᵀ, solved once at initialisation; in the system basis
+//! q = V p every equation is again scalar and is integrated exactly for inputs held over the step (`zoh`).
+//! Damping: ζ per file mode (the file's ratio up to the test band, `zeta_above` beyond it, per-mode overrides),
+//! carried to the system modes as the diagonal of Vᵀ C V plus the bar dashpot's c ψ_j² (the usual
+//! proportional-damping approximation; exact when k = c = 0, where V = I).
+//!
+//! Weight: gravity is a uniform body force, so in a free-free basis it loads only the rigid modes, with
+//! modal force −g Φᵀ M e_z = −g c, c the coefficients of the unit vertical translation in the rigid modes (found
+//! from the point shapes and checked against the file's total mass). The contact forces the bolsters return
+//! carry it back: forces are total forces.
+use crate::modal_file::{ModalFile, ModeKind};
+use crate::ports::{acc_ports, check_points, force_ports, motion_ports, LOAD_BAR_POINT};
+use crate::zoh::Zoh;
+use faer::{Mat, Side};
+
+/// Modes whose eigenvalue lies below (2π · 0.01 Hz)² are rigid (the file's limit for rigid modes).
+pub const RIGID_LAMBDA: f64 = 4.0 * std::f64::consts::PI * std::f64::consts::PI * 1e-4;
+
+/// The FMU parameters that shape the system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Gravitational acceleration, m/s².
+    pub g: f64,
+    /// Load bar stiffness (N/m) and damping (N·s/m), x direction at the `load_bar` point.
+    pub load_bar_k: f64,
+    pub load_bar_c: f64,
+    /// Height the contact points rest at, m (the bolsters' `rest.body.z`).
+    pub rest_z: f64,
+    /// Top of the test band, Hz; modes above it get `zeta_above`.
+    pub band_hz: f64,
+    pub zeta_above: f64,
+    /// (file mode index, ζ) overriding everything else.
+    pub overrides: Vec<(usize, f64)>,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings { g: 9.80665, load_bar_k: 1.0e9, load_bar_c: 3.0e5, rest_z: DEFAULT_REST_Z, band_hz: 30.0, zeta_above: 0.01, overrides: Vec::new() }
+    }
+}
+
+/// rr_bolster's `rest.body.z` for its default parameters (docs/bolster.md: seat 0.415 mm under 415.8 kN).
+pub const DEFAULT_REST_Z: f64 = -4.150_306_060_606_061e-4;
+
+/// Parses `"7:0.03, 12:0.015"` (file mode index : damping ratio).
+pub fn parse_overrides(s: &str) -> Result<Vec<(usize, f64)>, String> {
+    let mut v = Vec::new();
+    for item in s.split([',', ';']).map(str::trim).filter(|t| !t.is_empty()) {
+        let (i, z) = item.split_once(':').ok_or_else(|| format!("damping override '{item}' is not 'mode:ratio'"))?;
+        let i: usize = i.trim().parse().map_err(|_| format!("damping override '{item}': mode '{}' is not an index", i.trim()))?;
+        let z: f64 = z.trim().parse().map_err(|_| format!("damping override '{item}': ratio '{}' is not a number", z.trim()))?;
+        if !(0.0..1.0).contains(&z) {
+            return Err(format!("damping override '{item}': ratio {z} outside [0, 1)"));
+        }
+        v.push((i, z));
+    }
+    Ok(v)
+}
+
+/// The supported body in its own modal basis; immutable once built (shared between instances and restores).
+#[derive(Debug)]
+pub struct System {
+    pub n: usize,
+    pub n_inputs: usize,
+    /// System modes: eigenvalue ω² (0 for rigid), damping coefficient 2ζω, rigid flag.
+    pub omega2: Vec<f64>,
+    pub c: Vec<f64>,
+    pub rigid: Vec<bool>,
+    /// Damping ratio used for each file mode.
+    pub zeta_file: Vec<f64>,
+    /// q_file = V p (row-major n × n).
+    pub v: Vec<f64>,
+    /// Input shapes: row k (n entries) maps input k [N] to system modal forces.
+    g_in: Vec<f64>,
+    f_grav: Vec<f64>,
+    /// Output rows (row-major, n entries each): on p — motion displacements, stresses [MPa], bar extension;
+    /// on ṗ — motion velocities, bar velocity; on p̈ — accelerations.
+    cq: Vec<f64>,
+    cv: Vec<f64>,
+    ca: Vec<f64>,
+    /// Per motion port: (velocity?, row in cq / cv).
+    motion_rows: Vec<(bool, usize)>,
+    n_motion_q: usize,
+    n_motion_v: usize,
+    n_gauges: usize,
+    n_acc: usize,
+    pub settings: Settings,
+}
+
+fn point<'a>(file: &'a ModalFile, name: &str) -> &'a crate::modal_file::Point {
+    file.points.iter().find(|p| p.name == name).expect("checked by check_points")
+}
+
+impl System {
+    pub fn new(file: &ModalFile, s: &Settings) -> Result<System, String> {
+        check_points(file)?;
+        for (what, x) in [("g", s.g), ("load_bar.k", s.load_bar_k), ("load_bar.c", s.load_bar_c), ("damping.band", s.band_hz)] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("parameter '{what}' = {x} must be finite and >= 0"));
+            }
+        }
+        if !s.rest_z.is_finite() {
+            return Err(format!("parameter 'rest.z' = {} is not finite", s.rest_z));
+        }
+        if !(0.0..1.0).contains(&s.zeta_above) {
+            return Err(format!("parameter 'damping.above' = {} outside [0, 1)", s.zeta_above));
+        }
+        let n = file.n_modes();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let w2f: Vec<f64> = file.modes.iter().map(|m| if m.kind == ModeKind::Rigid { 0.0 } else { (two_pi * m.frequency_hz).powi(2) }).collect();
+        let mut zeta_file: Vec<f64> = file
+            .modes
+            .iter()
+            .map(|m| match m.kind {
+                ModeKind::Rigid => 0.0,
+                _ if m.frequency_hz > s.band_hz => s.zeta_above,
+                _ => m.damping_ratio,
+            })
+            .collect();
+        for &(i, z) in &s.overrides {
+            if i >= n {
+                return Err(format!("damping override for mode {i}: the modal file has {n} modes (0..{})", n - 1));
+            }
+            zeta_file[i] = z;
+        }
+
+        // Gravity: coefficients of the unit vertical translation in the rigid modes, fitted at every point.
+        let rigid_file: Vec<usize> = (0..n).filter(|&i| file.modes[i].kind == ModeKind::Rigid).collect();
+        let mut c_grav = vec![0.0; n];
+        if !rigid_file.is_empty() {
+            let nr = rigid_file.len();
+            let rows = 3 * file.points.len();
+            let a = Mat::from_fn(rows, nr, |r, j| file.points[r / 3].shape[r % 3][rigid_file[j]]);
+            let b = Mat::from_fn(rows, 1, |r, _| if r % 3 == 2 { 1.0 } else { 0.0 });
+            let ata = a.transpose() * &a;
+            let atb = a.transpose() * &b;
+            let llt = ata.llt(Side::Lower).map_err(|_| "modal file: the rigid modes' shapes at the points are linearly dependent (cannot place the weight)".to_string())?;
+            let x = faer::linalg::solvers::Solve::solve(&llt, &atb);
+            let resid = (&a * &x - &b).norm_max();
+            if resid > 1e-6 {
+                return Err(format!("modal file: the rigid modes do not contain a rigid vertical translation at the points (fit residual {resid:.3e})"));
+            }
+            let m_fit: f64 = (0..nr).map(|j| x[(j, 0)] * x[(j, 0)]).sum();
+            let m_file = file.rigid_body.mass;
+            if ((m_fit - m_file) / m_file).abs() > 1e-3 {
+                return Err(format!("modal file is inconsistent: its rigid modes carry {m_fit:.1} kg in vertical translation, rigid_body.mass is {m_file:.1} kg"));
+            }
+            for (j, &i) in rigid_file.iter().enumerate() {
+                c_grav[i] = x[(j, 0)];
+            }
+        }
+
+        // Load bar: diag(ω²) + k φ φᵀ = V Λ Vᵀ.
+        let phi_lb = &point(file, LOAD_BAR_POINT).shape[0];
+        let (lambda, v) = if s.load_bar_k > 0.0 {
+            let kh = Mat::from_fn(n, n, |i, j| s.load_bar_k * phi_lb[i] * phi_lb[j] + if i == j { w2f[i] } else { 0.0 });
+            symmetric_evd(&kh)?
+        } else {
+            (w2f.clone(), (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect())
+        };
+        let rigid: Vec<bool> = lambda.iter().map(|&l| l < RIGID_LAMBDA).collect();
+        let omega2: Vec<f64> = lambda.iter().zip(&rigid).map(|(&l, &r)| if r { 0.0 } else { l }).collect();
+        // Vᵀ x for a row x over the file modes.
+        let proj = |x: &[f64]| -> Vec<f64> { (0..n).map(|j| (0..n).map(|i| v[i * n + j] * x[i]).sum()).collect() };
+        let psi_lb = proj(phi_lb);
+        let c: Vec<f64> = (0..n)
+            .map(|j| {
+                let modal: f64 = (0..n).map(|i| v[i * n + j].powi(2) * 2.0 * zeta_file[i] * w2f[i].sqrt()).sum();
+                modal + s.load_bar_c * psi_lb[j] * psi_lb[j]
+            })
+            .collect();
+
+        let ports = force_ports();
+        let mut g_in = Vec::with_capacity(ports.len() * n);
+        for p in &ports {
+            g_in.extend(proj(&point(file, &p.point).shape[p.dir]));
+        }
+        let f_grav: Vec<f64> = proj(&c_grav).into_iter().map(|x| -s.g * x).collect();
+
+        let motion = motion_ports();
+        let (mut cq, mut cv, mut motion_rows) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut nq, mut nv) = (0, 0);
+        for m in &motion {
+            let row = proj(&point(file, &m.point).shape[m.dir]);
+            if m.velocity {
+                cv.extend(row);
+                motion_rows.push((true, nv));
+                nv += 1;
+            } else {
+                cq.extend(row);
+                motion_rows.push((false, nq));
+                nq += 1;
+            }
+        }
+        for g in &file.gauges {
+            let mpa: Vec<f64> = g.stress_coefficients.iter().map(|x| x * g.calibration_factor * 1e-6).collect();
+            cq.extend(proj(&mpa));
+        }
+        cq.extend(psi_lb.iter());
+        cv.extend(psi_lb.iter());
+        let acc = acc_ports(file);
+        let mut ca = Vec::new();
+        for a in &acc {
+            ca.extend(proj(&point(file, &a.point).shape[a.dir]));
+        }
+        Ok(System {
+            n,
+            n_inputs: ports.len(),
+            omega2,
+            c,
+            rigid,
+            zeta_file,
+            v,
+            g_in,
+            f_grav,
+            cq,
+            cv,
+            ca,
+            motion_rows,
+            n_motion_q: nq,
+            n_motion_v: nv,
+            n_gauges: file.gauges.len(),
+            n_acc: acc.len(),
+            settings: s.clone(),
+        })
+    }
+
+    pub fn n_motion(&self) -> usize {
+        self.motion_rows.len()
+    }
+    pub fn n_gauges(&self) -> usize {
+        self.n_gauges
+    }
+    pub fn n_acc(&self) -> usize {
+        self.n_acc
+    }
+    /// Input k's row of modal forces per newton.
+    pub fn input_row(&self, k: usize) -> &[f64] {
+        &self.g_in[k * self.n..(k + 1) * self.n]
+    }
+}
+
+/// Eigenvalues ascending and eigenvectors (row-major) of a symmetric matrix, single-threaded: an FMU must not
+/// start a thread pool inside its host.
+fn symmetric_evd(a: &Mat<f64>) -> Result<(Vec<f64>, Vec<f64>), String> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{self, ComputeEigenvectors};
+    let n = a.nrows();
+    let mut s = faer::Col::<f64>::zeros(n);
+    let mut u = Mat::<f64>::zeros(n, n);
+    let par = faer::Par::Seq;
+    let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default()));
+    evd::self_adjoint_evd(a.as_ref(), s.as_mut().as_diagonal_mut(), Some(u.as_mut()), par, MemStack::new(&mut buf), Default::default())
+        .map_err(|e| format!("eigen solution of the body on its load bar failed: {e:?}"))?;
+    let lambda = (0..n).map(|i| s[i]).collect();
+    let v = (0..n * n).map(|k| u[(k / n, k % n)]).collect();
+    Ok((lambda, v))
+}
+
+/// What [`Body::rest`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rest {
+    /// ‖rigid-mode force‖ / (g √m): 0 when the start forces balance the weight.
+    pub imbalance: f64,
+    /// Largest |z − rest.z| over the vertical contact points (their elastic sag differs), m.
+    pub spread: f64,
+}
+
+/// One body's state and the per-step work arrays (allocated once; a step allocates nothing).
+pub struct Body {
+    pub sys: std::sync::Arc<System>,
+    p: Vec<f64>,
+    pv: Vec<f64>,
+    f: Vec<f64>,
+    pa: Vec<f64>,
+    /// ZOH coefficients per mode for step size `h` (NaN: none yet).
+    h: f64,
+    zoh: [Vec<f64>; 6],
+    yq: Vec<f64>,
+    yv: Vec<f64>,
+    ya: Vec<f64>,
+}
+
+/// Σ a_i b_i with four partial sums (lets the compiler vectorise without reassociating one sum).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0; 4];
+    let chunks = n / 4;
+    for k in 0..chunks {
+        for l in 0..4 {
+            s[l] += a[4 * k + l] * b[4 * k + l];
+        }
+    }
+    let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+    for i in 4 * chunks..n {
+        t += a[i] * b[i];
+    }
+    t
+}
+
+impl Body {
+    pub fn new(sys: std::sync::Arc<System>) -> Body {
+        let n = sys.n;
+        let z = || vec![0.0; n];
+        Body {
+            p: z(),
+            pv: z(),
+            f: z(),
+            pa: z(),
+            h: f64::NAN,
+            zoh: [z(), z(), z(), z(), z(), z()],
+            yq: vec![0.0; sys.cq.len() / n.max(1)],
+            yv: vec![0.0; sys.cv.len() / n.max(1)],
+            ya: vec![0.0; sys.ca.len() / n.max(1)],
+            sys,
+        }
+    }
+
+    fn modal_force(&mut self, u: &[f64]) {
+        let n = self.sys.n;
+        self.f.copy_from_slice(&self.sys.f_grav);
+        for (k, &uk) in u.iter().enumerate() {
+            if uk != 0.0 {
+                let row = &self.sys.g_in[k * n..(k + 1) * n];
+                for (f, g) in self.f.iter_mut().zip(row) {
+                    *f += uk * g;
+                }
+            }
+        }
+    }
+
+    fn accelerations(&mut self) {
+        let s = &self.sys;
+        for j in 0..s.n {
+            self.pa[j] = self.f[j] - s.c[j] * self.pv[j] - s.omega2[j] * self.p[j];
+        }
+    }
+
+    fn eval_outputs(&mut self) {
+        let n = self.sys.n;
+        for (r, y) in self.yq.iter_mut().enumerate() {
+            *y = dot(&self.sys.cq[r * n..(r + 1) * n], &self.p);
+        }
+        for (r, y) in self.yv.iter_mut().enumerate() {
+            *y = dot(&self.sys.cv[r * n..(r + 1) * n], &self.pv);
+        }
+        for (r, y) in self.ya.iter_mut().enumerate() {
+            *y = dot(&self.sys.ca[r * n..(r + 1) * n], &self.pa);
+        }
+    }
+
+    /// Static equilibrium under the inputs `u` (force ports) and the weight: elastic system modes at f/ω²,
+    /// the rigid ones placed so that the contact points sit at `rest.z` vertically and at 0 horizontally
+    /// (least squares; the coupler port is left free), velocities zero.
+    pub fn rest(&mut self, u: &[f64]) -> Result<Rest, String> {
+        let sys = self.sys.clone();
+        let n = sys.n;
+        self.modal_force(u);
+        let rig: Vec<usize> = (0..n).filter(|&j| sys.rigid[j]).collect();
+        for j in 0..n {
+            self.p[j] = if sys.rigid[j] { 0.0 } else { self.f[j] / sys.omega2[j] };
+            self.pv[j] = 0.0;
+        }
+        let ports = force_ports();
+        let targets: Vec<(usize, f64)> = ports
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.point != "coupler")
+            .map(|(k, p)| (k, if p.dir == 2 { sys.settings.rest_z } else { 0.0 }))
+            .collect();
+        if !rig.is_empty() {
+            let a = Mat::from_fn(targets.len(), rig.len(), |r, j| sys.input_row(targets[r].0)[rig[j]]);
+            let b = Mat::from_fn(targets.len(), 1, |r, _| targets[r].1 - dot(sys.input_row(targets[r].0), &self.p));
+            let llt = (a.transpose() * &a)
+                .llt(Side::Lower)
+                .map_err(|_| "the contact points do not fix the rigid-body position (modal file shapes degenerate)".to_string())?;
+            let x = faer::linalg::solvers::Solve::solve(&llt, &(a.transpose() * &b));
+            for (j, &m) in rig.iter().enumerate() {
+                self.p[m] = x[(j, 0)];
+            }
+        }
+        self.accelerations();
+        self.eval_outputs();
+        let weight = sys.f_grav.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let fr = rig.iter().map(|&j| self.f[j] * self.f[j]).sum::<f64>().sqrt();
+        let imbalance = if weight > 0.0 { fr / weight } else { fr };
+        let spread = targets
+            .iter()
+            .filter(|(k, _)| ports[*k].dir == 2)
+            .map(|&(k, z)| (dot(sys.input_row(k), &self.p) - z).abs())
+            .fold(0.0, f64::max);
+        Ok(Rest { imbalance, spread })
+    }
+
+    /// One step of size `h` with the force inputs `u` held; allocation-free.
+    pub fn step(&mut self, u: &[f64], h: f64) {
+        if h != self.h {
+            let s = &self.sys;
+            for j in 0..s.n {
+                let z = Zoh::new(s.omega2[j], s.c[j], h);
+                let c = [z.phi[0][0], z.phi[0][1], z.phi[1][0], z.phi[1][1], z.gamma[0], z.gamma[1]];
+                for (k, x) in c.into_iter().enumerate() {
+                    self.zoh[k][j] = x;
+                }
+            }
+            self.h = h;
+        }
+        self.modal_force(u);
+        let [a11, a12, a21, a22, b1, b2] = &self.zoh;
+        for j in 0..self.sys.n {
+            let (p, v, f) = (self.p[j], self.pv[j], self.f[j]);
+            self.p[j] = a11[j] * p + a12[j] * v + b1[j] * f;
+            self.pv[j] = a21[j] * p + a22[j] * v + b2[j] * f;
+        }
+        self.accelerations();
+        self.eval_outputs();
+    }
+
+    /// Motion port i (in `ports::motion_ports` order).
+    pub fn motion(&self, i: usize) -> f64 {
+        match self.sys.motion_rows[i] {
+            (false, r) => self.yq[r],
+            (true, r) => self.yv[r],
+        }
+    }
+    /// Gauge stress in MPa (calibration factor applied).
+    pub fn stress(&self, g: usize) -> f64 {
+        self.yq[self.sys.n_motion_q + g]
+    }
+    pub fn acc(&self, a: usize) -> f64 {
+        self.ya[a]
+    }
+    /// Force of the load bar on the body along x, N.
+    pub fn load_bar_force(&self) -> f64 {
+        let s = &self.sys.settings;
+        -s.load_bar_k * self.yq[self.sys.n_motion_q + self.sys.n_gauges] - s.load_bar_c * self.yv[self.sys.n_motion_v]
+    }
+    /// System modal coordinates and velocities.
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (&self.p, &self.pv)
+    }
+    /// File-basis modal coordinates q = V p.
+    pub fn file_coordinates(&self) -> Vec<f64> {
+        let n = self.sys.n;
+        (0..n).map(|i| dot(&self.sys.v[i * n..(i + 1) * n], &self.p)).collect()
+    }
+    /// Restores p, ṗ and the last modal force (for the acceleration outputs), then re-evaluates the outputs.
+    pub fn set_state(&mut self, p: &[f64], pv: &[f64], f: &[f64]) -> Result<(), String> {
+        let n = self.sys.n;
+        if p.len() != n || pv.len() != n || f.len() != n {
+            return Err(format!("state has {} / {} / {} modal values, the body has {n} modes", p.len(), pv.len(), f.len()));
+        }
+        self.p.copy_from_slice(p);
+        self.pv.copy_from_slice(pv);
+        self.f.copy_from_slice(f);
+        self.accelerations();
+        self.eval_outputs();
+        Ok(())
+    }
+    pub fn modal_forces(&self) -> &[f64] {
+        &self.f
+    }
+}
