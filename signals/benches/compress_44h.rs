@@ -1,7 +1,7 @@
 //! End-to-end synchronous compression of 44 h × 16 channels at 500 Hz (1.27·10⁹ samples),
 //! generated on the fly (each streaming pass re-generates it), with peak memory.
 //!
-//!     cargo bench -p signals --bench compress_44h [-- HOURS]
+//!     cargo bench -p signals --bench compress_44h [-- HOURS] [sweep]
 //!
 //! Channels: 8 stress channels (EN 1993-1-9 categories 56/71/90, gated at their cut-offs) and
 //! 8 acceleration/force channels (absolute range gates); quiet AR(2) noise below the gates with a
@@ -112,32 +112,51 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// CPU time of the whole process (all threads) [s], from /proc/self/stat (utime + stime).
+fn cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let f: Vec<&str> = s.rsplit_once(')').map_or("", |x| x.1).split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    // Fields 14 and 15 of the file are 12 and 13 after the command name; the kernel's USER_HZ is 100.
+    (tick(11) + tick(12)) / 100.0
+}
+
 fn main() {
     let hours: f64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(44.0);
+    // `-- sweep`: also the Table-2 sweep of the stress-channel threshold (one more counting pass
+    // and one planning pass per threshold).
+    let with_sweep = std::env::args().any(|a| a == "sweep");
     let n = (hours * 3600.0 * FS) as u64;
     let cats = [56.0, 71.0, 90.0, 56.0, 71.0, 90.0, 56.0, 71.0];
     let gates: Vec<ChannelGate> = (0..NCH)
         .map(|c| if c < 8 { ChannelGate::stress(SnCurve::en1993(cats[c])) } else { ChannelGate::other(Threshold::Range(3.0), 5.0) })
         .collect();
     // Generation alone, one pass, for reference.
-    let t0 = Instant::now();
+    let (t0, c0) = (Instant::now(), cpu_s());
     let mut s = Synth::new(n);
     let mut block = vec![Vec::new(); NCH];
     while s.read_block(&mut block, 1 << 16).unwrap() > 0 {}
-    let gen = t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
+    let (gen, gen_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
+    let (t0, c0) = (Instant::now(), cpu_s());
     let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
     let rep = compress::compress_stream(&mut open, &gates, &Options::default(), &mut NullSink).unwrap();
-    let total = t0.elapsed().as_secs_f64();
+    let (total, total_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
     let min_ret = rep.channels.iter().filter_map(|c| c.retention).fold(f64::INFINITY, f64::min);
     println!(
-        "{hours} h × {NCH} ch at {FS} Hz = {:.3e} samples: compress {total:.1} s end to end ({:.1} M samples/s), \
-         generation alone {gen:.1} s per pass; peak RSS {:.0} MB; {:.4} h -> {:.4} h ({:.2} %), min retention {min_ret:.4}",
+        "{hours} h × {NCH} ch at {FS} Hz = {:.3e} samples: compress {total:.1} s wall, {total_cpu:.1} s CPU \
+         ({:.1} M samples/s wall; {:.2} × one generation pass, which took {gen:.1} s wall, {gen_cpu:.1} s CPU); \
+         peak RSS {:.0} MB; {:.4} h -> {:.4} h ({:.2} %), min retention {min_ret:.4}",
         (n * NCH as u64) as f64,
         (n * NCH as u64) as f64 / total / 1e6,
+        total / gen,
         peak_rss_mb(),
         rep.duration_before_h,
         rep.duration_after_h,
         100.0 * rep.ratio
     );
+    if with_sweep {
+        let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
+        let rows = compress::sweep(&mut open, &gates, &Options::default(), &[23.0, 29.0, 36.0, 50.0, 70.0, 100.0]).unwrap();
+        println!("{}", compress::sweep_table(&rows));
+    }
 }

@@ -11,21 +11,29 @@
 //!    channel (and the record's first and last sample). A time stretch between windows is
 //!    deleted only if it is long enough for two tapers and two search windows; it holds no
 //!    turning point of a retained cycle on any channel.
-//! 3. In each candidate stretch [a, b): the left cut p is chosen in [a+T, a+T+S) and the right
-//!    cut q in [b−T−S, b−T] where all channels are closest to the local mean μ (mean over
-//!    [a, a+T+S)), measured in units of each channel's gate; each window steps inward by S (at
-//!    most `reach`) until it is quiet. The stretch is deleted only if both
-//!    search windows are quiet (every channel swings less than 0.3 gate there), their means differ
-//!    by less than 0.3 gate (slow drift allowed) and both cut points are within 0.15 gate of their
-//!    window's mean on every channel — so no joint falls on the flank of a retained cycle, a cycle
-//!    formed across a joint stays below 0.9 gate, and the frequency content of kept events is
-//!    untouched. Samples [p, q) go; the T samples
+//! 3. In each candidate stretch [a, b): search windows of T+S samples, on the record's grid of S
+//!    samples, within `reach` of each end. A window is a candidate when it is quiet (every
+//!    channel swings less than 0.3 gate in it) and holds a cut sample within 0.15 gate of the
+//!    window's mean μ on every channel (left windows: the earliest such p in their last S
+//!    samples; right windows: the latest such q in their first S+1). Of all (left, right) pairs
+//!    whose means differ by less than 0.3 gate on every channel (slow drift allowed), the one
+//!    that deletes most is taken; no pair, no deletion. So no joint falls on the flank of a
+//!    retained cycle, a cycle formed across a joint stays below 0.9 gate, and the frequency
+//!    content of kept events is untouched. Samples [p, q) go; the T samples
 //!    before p fade to μ and the T after q fade in from μ (raised cosine), so the joint is
 //!    continuous and adds only sub-gate wiggles. All channels are cut at identical samples.
+//!    Kept duration and threshold: a higher threshold retains a subset of the cycles, so gaps
+//!    only grow; on a gap whose ends stay within `reach`, every candidate window and pair of the
+//!    lower threshold is still one (quiet, near-mean and drift tests scale with the gate) and the
+//!    deletion can only grow. What is not guaranteed by construction: when two gaps merge, the
+//!    merged gap gets one joint, and its two far ends may sit at levels more than 0.3 gate apart
+//!    where each old joint was level; then less is deleted (tests sweep densely and assert the
+//!    kept duration never grows).
 //! 4. The output is counted again: damage before/after per channel, extremes, RMS, durations.
 //!
 //! Three streaming passes (count, choose cuts, write) over a re-openable `Source`: memory is
-//! bounded by the retained turning points, not by the record length.
+//! bounded by the retained turning points, not by the record length. Counting (passes 1 and 3)
+//! runs over the channels in parallel on all cores.
 use crate::error::FileError;
 use crate::history::{ChannelInfo, MemorySource, Source, TimeHistory};
 use crate::rainflow::{Counter, Cycle, CycleSink, Residue};
@@ -542,38 +550,51 @@ fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64,
             let score = |win: &[Vec<f64>], o: usize, k: usize, mu: &[f64]| -> f64 {
                 (0..nch).map(|c| (win[c][o + k] - mu[c]).abs() / scale[c]).fold(0.0, f64::max)
             };
-            // Left: the first quiet window (from a, stepping inward by s) with a sample p near its
-            // mean μ; p in its last s samples, so the fade-out [p−t, p) lies inside it.
-            let left_pick = (0..).map(|k| k * s as usize).take_while(|o| o + w <= nl).find_map(|o| {
-                if !quiet(&left, o) {
-                    return None;
+            let mean = |win: &[Vec<f64>], o: usize| -> Vec<f64> { win.iter().map(|x| x[o..o + w].iter().sum::<f64>() / w as f64).collect() };
+            // Candidate windows start on the record's grid of s samples (not relative to the gap
+            // end), so a gap that grows a little at a higher threshold sees the same windows.
+            let first_on_grid = |from: u64| ((s - from % s) % s) as usize;
+            // Left: every quiet window with a sample p near its mean μ in its last s samples (the
+            // fade-out [p−t, p) lies inside it); p is the earliest such sample.
+            let lefts: Vec<(u64, u64, Vec<f64>)> = (first_on_grid(a)..)
+                .step_by(s as usize)
+                .take_while(|o| o + w <= nl)
+                .filter(|&o| quiet(&left, o))
+                .filter_map(|o| {
+                    let mu = mean(&left, o);
+                    let pk = (t as usize..w).find(|&k| score(&left, o, k, &mu) <= NEAR_MEAN)?;
+                    Some((a + o as u64, a + (o + pk) as u64, mu))
+                })
+                .collect();
+            // Right: every quiet window with a sample q near its mean in its first s+1 samples
+            // (the fade-in [q, q+t) lies inside it); q is the latest such sample.
+            let rights: Vec<(u64, u64, Vec<f64>)> = (first_on_grid(r_from)..)
+                .step_by(s as usize)
+                .take_while(|o| o + w <= nr)
+                .filter(|&o| quiet(&right, o))
+                .filter_map(|o| {
+                    let mu = mean(&right, o);
+                    let qk = (0..=s as usize).rev().find(|&k| score(&right, o, k, &mu) <= NEAR_MEAN)?;
+                    Some((r_from + o as u64, r_from + (o + qk) as u64, mu))
+                })
+                .collect();
+            // The pair that deletes most among those whose means differ by at most MAX_STEP on
+            // every channel and whose windows do not overlap. Trying every pair (not only the
+            // first quiet window from each end) matters: the first quiet window after a retained
+            // event may still sit on the event's decaying tail, its mean off the level the record
+            // returns to; taking it and giving up when no right window matches it kept whole
+            // gaps, and more of them at higher thresholds, where the tail counts as quiet sooner.
+            let mut best: Option<(u64, u64, usize)> = None;
+            for (li, (l0, p, mu)) in lefts.iter().enumerate() {
+                for (r0, q, mur) in &rights {
+                    let fits = l0 + w as u64 <= *r0;
+                    if fits && best.is_none_or(|(bp, bq, _)| q - p > bq - bp) && (0..nch).all(|c| (mur[c] - mu[c]).abs() <= MAX_STEP * scale[c]) {
+                        best = Some((*p, *q, li));
+                    }
                 }
-                let mu: Vec<f64> = left.iter().map(|x| x[o..o + w].iter().sum::<f64>() / w as f64).collect();
-                let pk = (t as usize..w).min_by(|&i, &j| score(&left, o, i, &mu).total_cmp(&score(&left, o, j, &mu)))?;
-                (score(&left, o, pk, &mu) <= NEAR_MEAN).then_some((o, pk, mu))
-            });
-            if let Some((lo, pk, mu)) = left_pick {
-                // Right: the first quiet window (from b, stepping inward) whose mean μ_R is within
-                // MAX_STEP of μ on every channel, with a sample q near μ_R; q in its first s+1
-                // samples, so the fade-in [q, q+t) (from μ to the signal) lies inside it.
-                let right_pick = (0..).map(|k| k * s as usize).take_while(|o| o + w <= nr).find_map(|o| {
-                    let st = nr - o - w;
-                    if !quiet(&right, st) {
-                        return None;
-                    }
-                    let mur: Vec<f64> = right.iter().map(|x| x[st..st + w].iter().sum::<f64>() / w as f64).collect();
-                    if (0..nch).any(|c| (mur[c] - mu[c]).abs() > MAX_STEP * scale[c]) {
-                        return None;
-                    }
-                    let qk = (0..=s as usize).min_by(|&i, &j| score(&right, st, i, &mur).total_cmp(&score(&right, st, j, &mur)))?;
-                    (score(&right, st, qk, &mur) <= NEAR_MEAN).then_some((o, qk))
-                });
-                if let Some((ro, qk)) = right_pick {
-                    let (l0, r0) = (a + lo as u64, b - ro as u64 - w as u64);
-                    if l0 + w as u64 <= r0 {
-                        cuts.push(Cut { p: l0 + pk as u64, q: r0 + qk as u64, mu });
-                    }
-                }
+            }
+            if let Some((p, q, li)) = best {
+                cuts.push(Cut { p, q, mu: lefts[li].2.clone() });
             }
             left.iter_mut().for_each(Vec::clear);
             right.iter_mut().for_each(Vec::clear);

@@ -106,6 +106,7 @@ fn bursts_are_kept_aligned_and_damage_is_retained() {
     // changed on purpose), and there the samples are the original ones bit for bit.
     let t = 10; // taper samples (0.02 s at 500 Hz)
     let mut covered = 0;
+    let mut lag_checked = 0;
     for seg in &rep.segments {
         let (is, ie, os) = (seg.in_start as usize, seg.in_end as usize, seg.out_start as usize);
         let len = ie - is;
@@ -130,12 +131,20 @@ fn bursts_are_kept_aligned_and_damage_is_retained() {
                 }
                 num / (e1 * e2).sqrt()
             };
-            let best = (-20..=20).max_by(|&a, &b| corr(a).total_cmp(&corr(b))).unwrap();
-            assert_eq!(best, 0, "segment {seg:?} channel {c}");
+            // A correlation peak needs enough samples to stand out of the noise (the record's
+            // last segment can be the guard around the final sample, 5 samples without fades);
+            // the bit-exact comparison below holds for every segment and implies lag 0.
+            if len >= 32 {
+                let best = (-20..=20).max_by(|&a, &b| corr(a).total_cmp(&corr(b))).unwrap();
+                assert_eq!(best, 0, "segment {seg:?} channel {c}");
+                lag_checked += 1;
+            }
             assert_eq!(o, &x[is..is + len], "segment {seg:?} channel {c}");
         }
     }
     assert_eq!(covered, out.len());
+    // Every burst's segment is long: at least one per burst and channel had its lag checked.
+    assert!(lag_checked >= 12 * 5, "{lag_checked} lag checks");
 }
 
 #[test]
@@ -172,4 +181,18 @@ fn table2_sweep() {
     assert!((rows[2].test_time_h - 1534.0 * rows[2].after_h).abs() < 1e-9);
     // Below the cut-offs (10 MPa) more of the record is kept.
     assert!(rows[0].after_h > rows[1].after_h);
+}
+
+#[test]
+fn sweep_kept_duration_never_grows_with_the_threshold() {
+    for seed in [44, 45, 46] {
+        let s = synthetic(seed);
+        let mut open = || -> Result<Box<dyn signals::Source + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+        let thr: Vec<f64> = vec![5.0, 10.0, 15.0, 20.0, 22.7, 25.0, 28.7, 32.0, 36.4, 45.0, 55.0, 70.0, 90.0, 120.0, 200.0];
+        let rows = compress::sweep(&mut open, &gates(), &Options::default(), &thr).unwrap();
+        eprintln!("seed {seed}\n{}", compress::sweep_table(&rows));
+        for w in rows.windows(2) {
+            assert!(w[1].after_h <= w[0].after_h, "seed {seed}: {} MPa keeps {} h, {} MPa keeps {} h", w[1].threshold, w[1].after_h, w[0].threshold, w[0].after_h);
+        }
+    }
 }
