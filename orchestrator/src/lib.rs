@@ -11,3 +11,5 @@ pub mod slave;
 pub mod ssp;
 pub mod system;
 pub mod time;
+// TWR on a co-simulated system (issue 9): noise → FRF → drive iteration through the master.
+pub mod twr;

@@ -27,6 +27,12 @@ enum Command {
     Damage(cli::damage::Args),
     /// Synchronous multichannel compression: cut non-damaging stretches from all channels at once.
     Compress(cli::compress::Args),
+    /// TWR identification noise (uncorrelated white + pink per actuator, within the limits) from a case file.
+    Noise(cli::noise::Args),
+    /// Identify the MIMO FRF: play noise on a system's open drive inputs, or from measured drive/response files.
+    Identify(cli::identify::Args),
+    /// TWR drive iteration on a system against a target: per-pass errors, back-off, limits; writes the best drive.
+    Iterate(cli::iterate::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +45,9 @@ fn main() -> ExitCode {
         Command::Rainflow(a) => cli::rainflow::run(a),
         Command::Damage(a) => cli::damage::run(a),
         Command::Compress(a) => cli::compress::run(a),
+        Command::Noise(a) => cli::noise::run(a),
+        Command::Identify(a) => cli::identify::run(a),
+        Command::Iterate(a) => cli::iterate::run(a),
     };
     match result {
         Ok(code) => code,

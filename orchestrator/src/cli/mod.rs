@@ -6,3 +6,6 @@ pub mod compress;
 pub mod damage;
 pub mod rainflow;
 pub mod simulate;
+pub mod noise;
+pub mod identify;
+pub mod iterate;

@@ -1,0 +1,267 @@
+//! `railrig iterate SYSTEM --frf FRF --target TARGET --iterations N --out DRIVE.drv [--json]`: TWR drive
+//! iteration on a system whose drive inputs are open (docs/twr.md): U₁ = α·H⁺·Y_t, then U ← U + β·H⁺·E per
+//! pass, with per-channel errors each pass, β back-off and return to the best drive, drive limits checked
+//! before every drive is played, ramps in and out. The best drive is written as RPC III (or CSV).
+use super::identify::{parse_band, RigArgs};
+use anyhow::{bail, Context, Result};
+use railrig::twr::case::TwrCase;
+use railrig::twr::run::iterate_system;
+use railrig::twr::SystemRig;
+use signals::{ChannelInfo, TimeHistory};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use ::twr::inverse::{InverseSettings, Regularisation};
+use ::twr::iterate::{Action, Stop};
+use ::twr::metrics::ChannelMetrics;
+use ::twr::IterSettings;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played.
+    pub system: PathBuf,
+    /// FRF file from `railrig identify` (its response names are the channels recorded).
+    #[arg(long)]
+    pub frf: PathBuf,
+    /// Target time history (RPC III or CSV), one channel per FRF response; resampled to the FRF rate.
+    #[arg(long)]
+    pub target: PathBuf,
+    /// Maximum passes (drives played).
+    #[arg(long, default_value_t = 10)]
+    pub iterations: usize,
+    /// Output drive file (the best drive): .drv (RPC III) or .csv.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Iteration history (JSON, docs/twr.md) to write.
+    #[arg(long)]
+    pub history: Option<PathBuf>,
+    /// Case file: `[limits]` (drive displacement/velocity, response force limits).
+    #[arg(long)]
+    pub case: Option<PathBuf>,
+    /// First-drive gain α (Eq. 3).
+    #[arg(long, default_value_t = 0.7)]
+    pub alpha: f64,
+    /// Update gain β (Eq. 4).
+    #[arg(long, default_value_t = 0.8)]
+    pub beta: f64,
+    /// Stop when every weighted channel's RMS error is below this (fraction).
+    #[arg(long, default_value_t = 0.01)]
+    pub tol: f64,
+    /// Fixed gain: no back-off to the best drive on divergence.
+    #[arg(long)]
+    pub no_backoff: bool,
+    #[arg(long, default_value_t = 0.5)]
+    pub backoff_factor: f64,
+    #[arg(long, default_value_t = 0.02)]
+    pub min_beta: f64,
+    /// Ramp in/out of every drive [s].
+    #[arg(long, default_value_t = 1.0)]
+    pub ramp: f64,
+    /// Control band [Hz] of the inverse, `LO,HI`.
+    #[arg(long, default_value = "0.5,40")]
+    pub band: String,
+    /// Width of the band's cosine edges [Hz].
+    #[arg(long, default_value_t = 0.5)]
+    pub taper: f64,
+    /// Regularisation: `tikhonov:EPS`, `truncation:KAPPA` or `none`.
+    #[arg(long, default_value = "tikhonov:1e-3")]
+    pub reg: String,
+    /// Response weights (inverse and pass score), comma-separated, one per response.
+    #[arg(long)]
+    pub weights: Option<String>,
+    #[command(flatten)]
+    pub rig: RigArgs,
+    /// Print the result as JSON (docs/json.md, TWR).
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_reg(s: &str) -> Result<Regularisation> {
+    let (k, v) = s.split_once(':').unwrap_or((s, ""));
+    let num = |v: &str| -> Result<f64> {
+        let x: f64 = v.parse().with_context(|| format!("--reg '{s}': '{v}' is not a number"))?;
+        if !(x.is_finite() && x > 0.0) {
+            bail!("--reg '{s}': the parameter must be positive");
+        }
+        Ok(x)
+    };
+    Ok(match k {
+        "none" => Regularisation::None,
+        "tikhonov" => Regularisation::Tikhonov { eps: num(v)? },
+        "truncation" => Regularisation::Truncation { kappa: num(v)? },
+        _ => bail!("--reg '{s}': expected tikhonov:EPS, truncation:KAPPA or none"),
+    })
+}
+
+#[derive(serde::Serialize)]
+struct PassOut {
+    pass: usize,
+    gain: f64,
+    /// Worst weighted RMS error; null for a failed pass.
+    worst_rms_error: Option<f64>,
+    action: Action,
+    next_beta: f64,
+    drive_peak_m: Vec<f64>,
+    /// Per response channel, null for a failed pass.
+    channels: Option<Vec<ChannelMetrics>>,
+    notes: Vec<String>,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    system: String,
+    frf: String,
+    target: String,
+    out: String,
+    history: Option<String>,
+    dt: f64,
+    samples: usize,
+    drives: Vec<String>,
+    responses: Vec<String>,
+    stop: Stop,
+    best_pass: usize,
+    best_worst_rms_error: f64,
+    /// The best pass's metrics per response channel.
+    best: Vec<ChannelMetrics>,
+    passes: Vec<PassOut>,
+    limits: Option<::twr::DriveLimits>,
+    notes: Vec<String>,
+}
+
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.3}", 100.0 * x)
+    } else {
+        "—".into()
+    }
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    if a.iterations == 0 {
+        bail!("--iterations must be at least 1");
+    }
+    let frf = ::twr::files::read_frf(&a.frf)?;
+    let target = TimeHistory::read(&a.target).with_context(|| format!("target {}", a.target.display()))?;
+    let (lo, hi) = parse_band(&a.band)?;
+    let weights = match &a.weights {
+        Some(w) => w.split(',').map(|x| x.trim().parse::<f64>().with_context(|| format!("--weights: '{x}' is not a number"))).collect::<Result<Vec<_>>>()?,
+        None => Vec::new(),
+    };
+    if !weights.is_empty() && weights.len() != frf.n_out {
+        bail!("--weights: {} values for {} responses", weights.len(), frf.n_out);
+    }
+    let inv = InverseSettings { reg: parse_reg(&a.reg)?, f_lo: lo, f_hi: hi, taper_hz: a.taper, weights: weights.clone() };
+    let limits = match &a.case {
+        Some(p) => {
+            let c = TwrCase::read(p)?;
+            Some(c.drive_limits(frf.n_in, &frf.out_names).map_err(|e| anyhow::anyhow!("case file {}: {e}", p.display()))?)
+        }
+        None => None,
+    };
+    let s = IterSettings {
+        alpha: a.alpha,
+        beta: a.beta,
+        passes: a.iterations,
+        tol: a.tol,
+        backoff: !a.no_backoff,
+        backoff_factor: a.backoff_factor,
+        min_beta: a.min_beta,
+        ramp_s: a.ramp,
+        weights,
+        limits: limits.clone(),
+    };
+    let settings = s.clone();
+    let mut opts = a.rig.options()?;
+    if opts.responses.is_empty() {
+        // record exactly the FRF's responses, in its order
+        opts.responses = frf.out_names.clone();
+    } else if opts.responses.len() != frf.n_out {
+        bail!("--record names {} channels, the FRF has {} responses", opts.responses.len(), frf.n_out);
+    }
+    let mut rig = SystemRig::open(&a.system, opts)?;
+    let quiet = a.json;
+    let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let b = indicatif::ProgressBar::new(a.iterations as u64);
+        b.set_style(indicatif::ProgressStyle::with_template("pass {pos}/{len} {bar:30} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_message("playing the first drive");
+        b
+    });
+    let names = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+    if !quiet {
+        eprintln!("RMS error [%] per response channel and pass ({} passes at most, tol {} %):", a.iterations, 100.0 * a.tol);
+    }
+    let result = iterate_system(&mut rig, &frf, &target, &inv, s, |p, _| {
+        let line = format!(
+            "pass {:>2}: worst {:>8} %  gain {:.3}  {:?}  [{}]",
+            p.pass,
+            pct(p.worst_rms_error),
+            p.gain,
+            p.action,
+            p.metrics.as_ref().map_or("failed".to_string(), |m| m.iter().map(|c| pct(c.rms_error)).collect::<Vec<_>>().join(" "))
+        );
+        match &bar {
+            Some(b) => {
+                b.println(line);
+                b.set_position(p.pass as u64);
+                b.set_message(format!("worst {} %, β {:.3}", pct(p.worst_rms_error), p.next_beta));
+            }
+            None if !quiet => eprintln!("{line}"),
+            None => {}
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let out = result.with_context(|| format!("iterating on {}", a.system.display()))?;
+    let it = &out.iteration;
+    let drive_names = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
+    let th = TimeHistory::new(it.dt(), drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), out.drive().to_vec()).map_err(anyhow::Error::msg)?;
+    th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    if let Some(h) = &a.history {
+        ::twr::files::write_history(h, &::twr::files::History::of(it, &settings))?;
+    }
+    let best = it.history.iter().find(|p| p.pass == out.best_pass).and_then(|p| p.metrics.clone()).unwrap_or_default();
+    let report = Report {
+        system: a.system.display().to_string(),
+        frf: a.frf.display().to_string(),
+        target: a.target.display().to_string(),
+        out: a.out.display().to_string(),
+        history: a.history.as_ref().map(|h| h.display().to_string()),
+        dt: it.dt(),
+        samples: th.len(),
+        drives: drive_names,
+        responses: names.clone(),
+        stop: out.stop,
+        best_pass: out.best_pass,
+        best_worst_rms_error: it.best_score().unwrap_or(f64::INFINITY),
+        best,
+        passes: it
+            .history
+            .iter()
+            .map(|p| PassOut {
+                pass: p.pass,
+                gain: p.gain,
+                worst_rms_error: p.worst_rms_error.is_finite().then_some(p.worst_rms_error),
+                action: p.action,
+                next_beta: p.next_beta,
+                drive_peak_m: p.drive_peak.clone(),
+                channels: p.metrics.clone(),
+                notes: p.notes.clone(),
+            })
+            .collect(),
+        limits,
+        notes: out.notes.clone(),
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        eprintln!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5");
+        for (n, c) in names.iter().zip(&report.best) {
+            eprintln!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5);
+        }
+        eprintln!("{:?} after {} passes; best drive (pass {}, worst RMS error {} %) written to {}", report.stop, report.passes.len(), report.best_pass, pct(report.best_worst_rms_error), report.out);
+        for n in &report.notes {
+            eprintln!("note: {n}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,251 @@
+//! The `[noise]` and `[limits]` tables of a case file (docs/case.md). Other tables belong to other readers
+//! and are left alone here; unknown keys inside these two are errors.
+use super::TwrRunError;
+use serde::Deserialize;
+use std::path::Path;
+use ::twr::excitation::NoiseSettings;
+use ::twr::DriveLimits;
+
+/// One number for every drive, or one per drive.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PerDrive {
+    All(f64),
+    Each(Vec<f64>),
+}
+
+impl PerDrive {
+    fn expand(&self, n: usize, key: &str) -> Result<Vec<f64>, String> {
+        let v = match self {
+            PerDrive::All(x) => vec![*x; n],
+            PerDrive::Each(v) if v.len() == n => v.clone(),
+            PerDrive::Each(v) => return Err(format!("{key} has {} values for {n} drives", v.len())),
+        };
+        if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+            return Err(format!("{key}: {x} is not a positive number"));
+        }
+        Ok(v)
+    }
+    fn len(&self) -> Option<usize> {
+        match self {
+            PerDrive::All(_) => None,
+            PerDrive::Each(v) => Some(v.len()),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseCase {
+    /// Sample interval [s].
+    #[serde(default = "d_dt")]
+    pub dt: f64,
+    #[serde(default = "d_duration")]
+    pub duration_s: f64,
+    /// RMS displacement per drive [m].
+    #[serde(default = "d_rms")]
+    pub rms_m: PerDrive,
+    /// Number of drives when neither `rms_m` nor `names` is a list (default 6, DESIGN §2).
+    pub drives: Option<usize>,
+    /// Drive channel names (default u1..uN).
+    pub names: Option<Vec<String>>,
+    #[serde(default = "d_flo")]
+    pub f_lo: f64,
+    #[serde(default = "d_fhi")]
+    pub f_hi: f64,
+    #[serde(default = "d_edge")]
+    pub edge_hz: f64,
+    #[serde(default = "d_pink")]
+    pub pink_fraction: f64,
+    #[serde(default = "d_ramp")]
+    pub ramp_s: f64,
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+}
+
+fn d_dt() -> f64 {
+    0.002
+}
+fn d_duration() -> f64 {
+    600.0
+}
+fn d_rms() -> PerDrive {
+    PerDrive::All(0.002)
+}
+fn d_flo() -> f64 {
+    0.5
+}
+fn d_fhi() -> f64 {
+    40.0
+}
+fn d_edge() -> f64 {
+    0.5
+}
+fn d_pink() -> f64 {
+    0.5
+}
+fn d_ramp() -> f64 {
+    2.0
+}
+fn d_seed() -> u64 {
+    1
+}
+
+impl Default for NoiseCase {
+    fn default() -> Self {
+        toml::from_str("").expect("every key has a default")
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsCase {
+    /// Peak displacement per drive [m] (paper Table 1: ±75 mm for the vertical and lateral actuators).
+    #[serde(default = "d_disp")]
+    pub disp_m: PerDrive,
+    /// Peak velocity per drive [m/s] (physics notes: the valves are sized for ≈ 0.4 m/s).
+    #[serde(default = "d_vel")]
+    pub vel_m_s: PerDrive,
+    /// Force limits on response channels: `{ channel = "comp.var", max_n = 630e3 }`, checked after a pass.
+    #[serde(default)]
+    pub force: Vec<ForceLimit>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceLimit {
+    pub channel: String,
+    pub max_n: f64,
+}
+
+fn d_disp() -> PerDrive {
+    PerDrive::All(0.075)
+}
+fn d_vel() -> PerDrive {
+    PerDrive::All(0.4)
+}
+
+impl Default for LimitsCase {
+    fn default() -> Self {
+        toml::from_str("").expect("every key has a default")
+    }
+}
+
+/// The TWR tables of a case file.
+#[derive(Debug, Clone, Default)]
+pub struct TwrCase {
+    pub noise: NoiseCase,
+    pub limits: LimitsCase,
+    /// Whether the file had a `[limits]` table (else the defaults apply).
+    pub has_limits: bool,
+}
+
+impl TwrCase {
+    pub fn read(path: &Path) -> Result<TwrCase, TwrRunError> {
+        let text = std::fs::read_to_string(path).map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))?;
+        Self::parse(&text).map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))
+    }
+
+    pub fn parse(text: &str) -> Result<TwrCase, String> {
+        let v: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        let table = |k: &str| -> Result<Option<toml::Value>, String> {
+            match v.get(k) {
+                None => Ok(None),
+                Some(t @ toml::Value::Table(_)) => Ok(Some(t.clone())),
+                Some(_) => Err(format!("`{k}` must be a table ([{k}])")),
+            }
+        };
+        let noise = match table("noise")? {
+            Some(t) => t.try_into().map_err(|e: toml::de::Error| format!("[noise]: {}", e.message()))?,
+            None => NoiseCase::default(),
+        };
+        let lt = table("limits")?;
+        let has_limits = lt.is_some();
+        let limits = match lt {
+            Some(t) => t.try_into().map_err(|e: toml::de::Error| format!("[limits]: {}", e.message()))?,
+            None => LimitsCase::default(),
+        };
+        Ok(TwrCase { noise, limits, has_limits })
+    }
+
+    /// Number of drives: from a list in `[noise]` (rms_m or names), else `drives`, else 6.
+    pub fn n_drives(&self) -> Result<usize, String> {
+        let n = &self.noise;
+        let cands: Vec<(usize, &str)> = [(n.rms_m.len(), "rms_m"), (n.names.as_ref().map(Vec::len), "names"), (n.drives, "drives")]
+            .into_iter()
+            .filter_map(|(l, k)| l.map(|l| (l, k)))
+            .collect();
+        if let Some(w) = cands.windows(2).find(|w| w[0].0 != w[1].0) {
+            return Err(format!("[noise]: {} gives {} drives, {} gives {}", w[0].1, w[0].0, w[1].1, w[1].0));
+        }
+        let n = cands.first().map_or(6, |c| c.0);
+        if n == 0 {
+            return Err("[noise]: at least one drive".into());
+        }
+        Ok(n)
+    }
+
+    pub fn drive_names(&self) -> Result<Vec<String>, String> {
+        let n = self.n_drives()?;
+        Ok(self.noise.names.clone().unwrap_or_else(|| (1..=n).map(|j| format!("u{j}")).collect()))
+    }
+
+    pub fn noise_settings(&self) -> Result<NoiseSettings, String> {
+        let n = self.n_drives()?;
+        let c = &self.noise;
+        Ok(NoiseSettings {
+            dt: c.dt,
+            duration_s: c.duration_s,
+            rms: c.rms_m.expand(n, "[noise] rms_m")?,
+            f_lo: c.f_lo,
+            f_hi: c.f_hi,
+            edge_hz: c.edge_hz,
+            pink_fraction: c.pink_fraction,
+            ramp_s: c.ramp_s,
+            seed: c.seed,
+        })
+    }
+
+    /// Drive limits for `n` drives; force limits name response channels, resolved against `responses`.
+    pub fn drive_limits(&self, n: usize, responses: &[String]) -> Result<DriveLimits, String> {
+        let l = &self.limits;
+        let mut force = Vec::new();
+        for f in &l.force {
+            let c = responses.iter().position(|r| *r == f.channel).ok_or_else(|| format!("[limits] force: no response channel named '{}'", f.channel))?;
+            if !(f.max_n.is_finite() && f.max_n > 0.0) {
+                return Err(format!("[limits] force on {}: max_n must be positive", f.channel));
+            }
+            force.push((c, f.max_n));
+        }
+        Ok(DriveLimits { disp: l.disp_m.expand(n, "[limits] disp_m")?, vel: l.vel_m_s.expand(n, "[limits] vel_m_s")?, force })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_lists() {
+        let c = TwrCase::parse("[compress]\nguard_s = 1\n[noise]\nrms_m = [0.001, 0.002]\n").unwrap();
+        assert_eq!(c.n_drives().unwrap(), 2);
+        assert_eq!(c.drive_names().unwrap(), vec!["u1", "u2"]);
+        let s = c.noise_settings().unwrap();
+        assert_eq!(s.rms, vec![0.001, 0.002]);
+        assert_eq!(s.dt, 0.002);
+        let l = c.drive_limits(2, &[]).unwrap();
+        assert_eq!(l.disp, vec![0.075, 0.075]);
+        assert!(!c.has_limits);
+    }
+
+    #[test]
+    fn rejects_bad_keys_and_counts() {
+        assert!(TwrCase::parse("[noise]\nrms = 1\n").unwrap_err().contains("[noise]"));
+        let c = TwrCase::parse("[noise]\nrms_m = [1e-3, 1e-3]\nnames = [\"a\"]\n").unwrap();
+        assert!(c.n_drives().unwrap_err().contains("names"));
+        let c = TwrCase::parse("[limits]\ndisp_m = [0.1, -1]\n").unwrap();
+        assert!(c.drive_limits(2, &[]).unwrap_err().contains("positive"));
+        let c = TwrCase::parse("[limits]\nforce = [{ channel = \"x.F\", max_n = 1e3 }]\n").unwrap();
+        assert!(c.drive_limits(6, &["y.F".into()]).unwrap_err().contains("x.F"));
+    }
+}

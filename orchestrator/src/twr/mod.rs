@@ -1,0 +1,44 @@
+//! TWR on a co-simulated system (issue 9, the master's half): the `twr` library computes (noise, Welch FRF,
+//! regularised inverse, drive updates with metrics, back-off, limits and ramps); this module plays the
+//! drives on a system whose drive inputs are open, through the master's drive-input mechanism, and records
+//! the responses with an observer.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`rig`] | [`rig::SystemRig`]: one drive → one fresh run of the system → responses; limits checked before playing |
+//! | [`identify`] | noise run → FRF; or a measured drive/response pair → FRF; band summary |
+//! | [`run`] | the iteration loop over passes, failed runs handled as rejected passes |
+//! | [`case`] | the `[noise]` and `[limits]` tables of a case file |
+pub mod case;
+pub mod identify;
+pub mod rig;
+pub mod run;
+
+pub use rig::{RigOptions, SystemRig};
+
+/// What can stop a TWR run; each says what to change.
+#[derive(Debug, thiserror::Error)]
+pub enum TwrRunError {
+    #[error(transparent)]
+    Master(#[from] crate::error::MasterError),
+    #[error(transparent)]
+    Twr(#[from] ::twr::TwrError),
+    #[error("{0}")]
+    Input(String),
+    /// A drive over an actuator limit: it was not played.
+    #[error("drive limit: {0}; the drive was not played")]
+    Limit(String),
+    #[error("{error} ({context})")]
+    Context { error: Box<TwrRunError>, context: String },
+}
+
+impl TwrRunError {
+    /// Adds what was going on (empty = unchanged).
+    pub fn context(self, c: String) -> TwrRunError {
+        if c.is_empty() {
+            self
+        } else {
+            TwrRunError::Context { error: Box::new(self), context: c }
+        }
+    }
+}

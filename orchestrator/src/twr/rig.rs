@@ -1,0 +1,221 @@
+//! A system with open drive inputs as a TWR rig: one drive (all channels, one rate) is played through the
+//! master's drive-input mechanism ([`crate::coupling::Drive`]) from a fresh instantiation, so every pass starts
+//! from the FMUs' initial equilibrium, and the response channels are recorded by an observer.
+//!
+//! Sample alignment: drive sample `k` is the input held (or interpolated) over `[t_k, t_{k+1})`; response
+//! sample `k` is the output published at `t_{k+1}`, i.e. after the FMU has seen sample `k`. A co-simulation
+//! FMU can only show its response to an input at the end of the step that received it, so a pure
+//! feedthrough `y = g·u` gives `H = g` with no delay.
+use super::TwrRunError;
+use crate::coupling::{Drive, InputApprox};
+use crate::error::MasterError;
+use crate::execution::{AlgorithmChoice, Execution, Options, Probe};
+use crate::observer::Observer;
+use crate::system::SystemStructure;
+use crate::time::{Duration, Time};
+use ::twr::DriveLimits;
+use std::path::Path;
+
+/// How the rig system is run.
+#[derive(Debug, Clone)]
+pub struct RigOptions {
+    /// Master algorithm (a fixed-step one: the responses are sampled at the drive rate).
+    pub algorithm: AlgorithmChoice,
+    /// Communication step [s]; `None` = the drive's sample interval. Must divide the drive interval.
+    pub step: Option<f64>,
+    /// Drive channel → input (`channel=component.input` or a system input), as `railrig simulate --map`.
+    pub drive_map: Vec<(String, String)>,
+    /// Response channels (`component.variable`); empty = every Real output of the system.
+    pub responses: Vec<String>,
+    /// Parameter overrides `(component, variable, value)` applied to the system before each pass.
+    pub sets: Vec<(String, String, f64)>,
+}
+
+impl Default for RigOptions {
+    fn default() -> Self {
+        RigOptions { algorithm: AlgorithmChoice::Jacobi(InputApprox::Hold), step: None, drive_map: Vec::new(), responses: Vec::new(), sets: Vec::new() }
+    }
+}
+
+/// The system, ready to play drives.
+pub struct SystemRig {
+    sys: SystemStructure,
+    opts: RigOptions,
+    /// Names of the recorded response channels, resolved on the first pass.
+    names: Vec<String>,
+    /// Drives played so far (passes, noise runs).
+    pub runs: usize,
+    /// Keeps an extracted `.ssp` alive while the rig runs.
+    _loaded: Option<crate::ssp::LoadedSystem>,
+}
+
+/// Reads a system file: an `.ssp`, an `.ssd` (FMUs relative to it) or a single `.fmu` (every input open).
+pub fn load_system(path: &Path) -> Result<(SystemStructure, Option<crate::ssp::LoadedSystem>), TwrRunError> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match ext.as_str() {
+        "fmu" => {
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "fmu".into());
+            Ok((SystemStructure::single_fmu(path.to_path_buf(), &stem), None))
+        }
+        "ssp" | "ssd" => {
+            let l = crate::ssp::read(path).map_err(MasterError::from)?;
+            Ok((l.structure.clone(), Some(l)))
+        }
+        _ => Err(TwrRunError::Input(format!("{}: expected an .ssp, .ssd or .fmu system", path.display()))),
+    }
+}
+
+/// What a run produced: the responses, or the reason it stopped early (an FMU error mid-run).
+pub struct Played {
+    /// `[channel][sample]`, `drive length` samples; samples after a mid-run failure are NaN.
+    pub y: Vec<Vec<f64>>,
+    /// The FMU or master error that ended the run early, with the time reached.
+    pub failure: Option<String>,
+}
+
+impl SystemRig {
+    pub fn new(mut sys: SystemStructure, opts: RigOptions) -> Result<SystemRig, TwrRunError> {
+        for (c, v, x) in &opts.sets {
+            sys.component_mut(c).ok_or_else(|| TwrRunError::Input(format!("parameter override {c}.{v}: no component named '{c}'")))?.real(v, *x);
+        }
+        Ok(SystemRig { sys, names: opts.responses.clone(), opts, runs: 0, _loaded: None })
+    }
+
+    /// Opens a system file ([`load_system`]) as a rig.
+    pub fn open(path: &Path, opts: RigOptions) -> Result<SystemRig, TwrRunError> {
+        let (sys, loaded) = load_system(path)?;
+        let mut rig = SystemRig::new(sys, opts)?;
+        rig._loaded = loaded;
+        Ok(rig)
+    }
+
+    /// Response channel names (known after the first run if none were given).
+    pub fn response_names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Plays `drive` (`[channel][sample]` at `dt`, channels named `names`) from the system's initial state.
+    /// The limits are checked before anything runs; a drive over a limit is never played. Errors while
+    /// loading or initializing the system are returned; an error while stepping ends the run and is reported
+    /// in [`Played::failure`] (the TWR iteration then treats the pass as failed).
+    pub fn play(&mut self, names: &[String], drive: &[Vec<f64>], dt: f64, limits: Option<&DriveLimits>) -> Result<Played, TwrRunError> {
+        let len = drive.first().map_or(0, Vec::len);
+        if drive.is_empty() || len < 2 || drive.iter().any(|d| d.len() != len) || names.len() != drive.len() {
+            return Err(TwrRunError::Input(format!("drive: {} named channels, {} data channels, need equal lengths ≥ 2 samples", names.len(), drive.len())));
+        }
+        if let Some((c, _)) = drive.iter().enumerate().find(|(_, d)| d.iter().any(|v| !v.is_finite())) {
+            return Err(TwrRunError::Input(format!("drive channel {} ({}) holds NaN or infinite samples; not played", c + 1, names[c])));
+        }
+        if let Some(l) = limits {
+            check_limits(drive, dt, l).map_err(TwrRunError::Limit)?;
+        }
+        let h = self.opts.step.unwrap_or(dt);
+        let per = (dt / h).round();
+        if !(per >= 1.0 && ((per * h - dt).abs() <= 1e-9 * dt)) {
+            return Err(TwrRunError::Input(format!("communication step {h} s does not divide the drive interval {dt} s")));
+        }
+        let per = per as u64;
+        let start = self.sys.start_time.unwrap_or(0.0);
+        let step = Duration::from_secs("step", h).map_err(MasterError::from)?;
+        let t0 = Time::from_secs("start", start).map_err(MasterError::from)?;
+        let stop = t0.after(step.times(per as i64 * len as i64));
+        let mut o = Options::new(t0, stop, step, self.opts.algorithm);
+        o.drive = Some(Drive { t0: start, dt, names: names.to_vec(), data: drive.to_vec() });
+        o.drive_map = self.opts.drive_map.clone();
+        o.observe = self.names.clone();
+        let mut ex = Execution::new(&self.sys, o)?;
+        ex.initialize()?;
+        let mut rec = ResponseRecorder::new(self.names.clone(), per, len);
+        let result = {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut rec];
+            ex.run(&mut obs, |_| {})
+        };
+        let reached = ex.time().secs();
+        let _ = ex.terminate();
+        self.runs += 1;
+        if self.names.is_empty() {
+            self.names = rec.probes.iter().map(|p| p.name.clone()).collect();
+        }
+        if rec.probes.is_empty() {
+            return Err(TwrRunError::Input("the system has no Real outputs to record as responses".into()));
+        }
+        let failure = match result {
+            Ok(_) => None,
+            // a response channel that cannot be resolved is a setup error, not a failed pass
+            Err(e @ MasterError::Structure(_)) => return Err(e.into()),
+            Err(e) => Some(format!("the run stopped at t = {reached} s: {e}")),
+        };
+        let mut y = rec.data;
+        for c in &mut y {
+            c.resize(len, f64::NAN);
+        }
+        Ok(Played { y, failure })
+    }
+}
+
+/// Peak displacement and velocity of every drive against its limits; the first violation, named.
+pub fn check_limits(drive: &[Vec<f64>], dt: f64, l: &DriveLimits) -> Result<(), String> {
+    if l.disp.len() != drive.len() || l.vel.len() != drive.len() {
+        return Err(format!("limits given for {}/{} drives, the drive has {} channels", l.disp.len(), l.vel.len(), drive.len()));
+    }
+    for (j, x) in drive.iter().enumerate() {
+        let p = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let v = x.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs())) / dt;
+        if p > l.disp[j] {
+            return Err(format!("drive {} peaks at {p:.4e} m, over its limit {:.4e} m", j + 1, l.disp[j]));
+        }
+        if v > l.vel[j] {
+            return Err(format!("drive {} reaches {v:.4e} m/s, over its limit {:.4e} m/s", j + 1, l.vel[j]));
+        }
+    }
+    Ok(())
+}
+
+/// Records the response channels every `per` macro steps, skipping the start point (see the module docs).
+struct ResponseRecorder {
+    names: Vec<String>,
+    probes: Vec<Probe>,
+    per: u64,
+    count: u64,
+    len: usize,
+    data: Vec<Vec<f64>>,
+}
+
+impl ResponseRecorder {
+    fn new(names: Vec<String>, per: u64, len: usize) -> Self {
+        ResponseRecorder { names, probes: Vec::new(), per, count: 0, len, data: Vec::new() }
+    }
+}
+
+impl Observer for ResponseRecorder {
+    fn start(&mut self, ex: &Execution) -> crate::error::Result<()> {
+        self.probes = if self.names.is_empty() {
+            ex.probes().to_vec()
+        } else {
+            self.names
+                .iter()
+                .map(|n| ex.probe(n).cloned().ok_or_else(|| MasterError::Structure(format!("response channel '{n}' is not a Real variable of the system (write it as component.variable)"))))
+                .collect::<crate::error::Result<_>>()?
+        };
+        self.data = vec![Vec::with_capacity(self.len); self.probes.len()];
+        Ok(())
+    }
+
+    fn record(&mut self, ex: &Execution) -> crate::error::Result<()> {
+        let k = self.count;
+        self.count += 1;
+        if k == 0 || k % self.per != 0 {
+            return Ok(());
+        }
+        for (d, p) in self.data.iter_mut().zip(&self.probes) {
+            if d.len() < self.len {
+                d.push(ex.value(p));
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> crate::error::Result<()> {
+        Ok(())
+    }
+}

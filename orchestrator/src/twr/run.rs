@@ -1,0 +1,104 @@
+//! Drive iteration on a rig: the `twr` library's [`Iteration`] makes each drive (Eq. 3–5, β back-off,
+//! limits, ramps) and scores each response; this loop plays the drives on the system. A pass whose run
+//! fails mid-way (an FMU error, e.g. an unstable coupling) is handed to the iteration as a non-finite
+//! response, so it is rejected and backed off like a diverging one.
+use super::rig::SystemRig;
+use super::TwrRunError;
+use signals::TimeHistory;
+use ::twr::inverse::{invert, InverseSettings};
+use ::twr::iterate::{PassRecord, Stop};
+use ::twr::{Frf, IterSettings, Iteration};
+
+/// The outcome of an iteration run.
+pub struct Outcome {
+    pub iteration: Iteration,
+    pub stop: Stop,
+    /// Pass (1-based) whose drive is the result (the best one).
+    pub best_pass: usize,
+    /// Conditions handled on the way (target reordered or resampled, failed runs).
+    pub notes: Vec<String>,
+}
+
+impl Outcome {
+    /// The drive to keep: the best one played.
+    pub fn drive(&self) -> &[Vec<f64>] {
+        self.iteration.best_drive().expect("an outcome has at least one successful pass")
+    }
+}
+
+/// Puts the target's channels in the FRF's response order when the names allow it; checks the count.
+pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Option<String>), TwrRunError> {
+    if target.channels.len() != frf.n_out {
+        return Err(TwrRunError::Input(format!(
+            "the target has {} channels, the FRF has {} responses ({}); give one target channel per response",
+            target.channels.len(),
+            frf.n_out,
+            frf.out_names.join(", ")
+        )));
+    }
+    let names: Vec<&str> = target.channels.iter().map(|c| c.name.as_str()).collect();
+    if frf.out_names.is_empty() || names.iter().zip(&frf.out_names).all(|(a, b)| *a == b) {
+        return Ok((target.clone(), None));
+    }
+    // match by full name, else by the variable part of component.variable
+    let short = |s: &str| s.rsplit('.').next().unwrap_or(s).to_string();
+    let find = |o: &String| names.iter().position(|n| n == o).or_else(|| {
+        let hits: Vec<usize> = names.iter().enumerate().filter(|(_, n)| short(n) == short(o)).map(|(i, _)| i).collect();
+        (hits.len() == 1).then(|| hits[0])
+    });
+    let perm: Option<Vec<usize>> = frf.out_names.iter().map(find).collect();
+    match perm {
+        Some(p) if { let mut s = p.clone(); s.sort(); s.dedup(); s.len() == p.len() } => {
+            let identity = p.iter().enumerate().all(|(i, &j)| i == j);
+            let th = TimeHistory { dt: target.dt, channels: p.iter().map(|&j| target.channels[j].clone()).collect(), data: p.iter().map(|&j| target.data[j].clone()).collect() };
+            Ok((th, (!identity).then(|| "target channels reordered by name to the FRF's response order".to_string())))
+        }
+        _ => Ok((target.clone(), Some(format!("target channel names ({}) do not match the FRF's responses; taken in file order", names.join(", "))))),
+    }
+}
+
+/// Inverts the FRF and iterates the drive on the rig until the iteration stops. `progress` sees every pass.
+pub fn iterate_system(
+    rig: &mut SystemRig,
+    frf: &Frf,
+    target: &TimeHistory,
+    inv: &InverseSettings,
+    s: IterSettings,
+    mut progress: impl FnMut(&PassRecord, &Iteration),
+) -> Result<Outcome, TwrRunError> {
+    let (target, note) = align_target(frf, target)?;
+    let mut notes: Vec<String> = note.into_iter().collect();
+    let inverse = invert(frf, inv)?;
+    let limits = s.limits.clone();
+    let mut it = Iteration::new(&inverse, &target, s)?;
+    let names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
+    let stop = loop {
+        let played = rig.play(&names, it.drive(), it.dt(), limits.as_ref())?;
+        if let Some(f) = &played.failure {
+            notes.push(format!("pass {}: {f}; rejected", it.history.len() + 1));
+        }
+        let mut y = played.y;
+        if played.failure.is_some() {
+            // make sure the iteration sees the failure even if the recorded part happened to be finite
+            y.iter_mut().for_each(|c| c.iter_mut().for_each(|v| *v = f64::NAN));
+        }
+        let r = it.record(&y);
+        let st = match r {
+            Ok(st) => st,
+            Err(e) => {
+                let why = notes.last().cloned().unwrap_or_default();
+                return Err(TwrRunError::Twr(e).context(if why.is_empty() { String::new() } else { why }));
+            }
+        };
+        if let Some(p) = it.history.last() {
+            progress(p, &it);
+        }
+        if let Some(s) = st {
+            break s;
+        }
+    };
+    let best = it.best_score().unwrap_or(f64::INFINITY);
+    let best_pass = it.history.iter().filter(|p| p.worst_rms_error == best).map(|p| p.pass).next_back().unwrap_or(1);
+    notes.extend(it.notes.iter().cloned());
+    Ok(Outcome { iteration: it, stop, best_pass, notes })
+}

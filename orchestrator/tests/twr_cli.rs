@@ -1,0 +1,513 @@
+//! `railrig noise / identify / iterate` end to end on packaged FMUs, against answers computed here:
+//! the analytic FRF of the plant, the `twr` library run natively on the same records, the per-line
+//! least-squares optimum of an unreachable target, and clear errors for bad inputs.
+//!
+//! Plants: `rr_linplant` (fmus/testkit/linplant; 6 drives, 12 accelerations, 10 modes 1.5–30 Hz, ζ = 3 %,
+//! run at 200 Hz), whose sampled response is `rr_linplant::Plant::simulate` and whose FRF is
+//! `rr_linplant::Plant::frf` (both end-of-step, as the master reads it); `rr_clearance`
+//! (fmus/testkit/clearance): the twr reference plant behind a free play of ±gap on every drive.
+use rustfft::FftPlanner;
+use signals::preprocess::BandPass;
+use signals::{ChannelInfo, TimeHistory};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+use twr::plant::ModalPlant;
+use twr::C64;
+
+const DT: f64 = 0.005;
+const NFFT: usize = 16384;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"))
+}
+
+struct Fmus {
+    linplant: PathBuf,
+    clearance: PathBuf,
+    gain: PathBuf,
+}
+
+fn fmus() -> &'static Fmus {
+    static F: OnceLock<Fmus> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = target_dir().join("twr-cli-test-fmus");
+        railrig::package::package_selected(&root(), &dir, Some(&["rr_linplant", "rr_clearance", "rr_gain"])).unwrap_or_else(|e| panic!("packaging: {e:#}"));
+        Fmus { linplant: dir.join("rr_linplant.fmu"), clearance: dir.join("rr_clearance.fmu"), gain: dir.join("rr_gain.fmu") }
+    })
+}
+
+/// A fresh scratch folder per test.
+fn scratch(name: &str) -> PathBuf {
+    let d = target_dir().join("twr-cli-tests").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// rr_linplant at its default parameters, stepped at DT.
+fn linplant() -> rr_linplant::Plant {
+    rr_linplant::Plant::new(rr_linplant::Params::default(), DT).unwrap()
+}
+
+/// The linear plant inside rr_clearance at its default parameters.
+fn clearance_linear() -> ModalPlant {
+    rr_clearance::plant(DT, 10, 1.5, 30.0, 0.03, 7)
+}
+
+/// rr_clearance natively: the free play on every drive, then the linear plant (end-of-step outputs).
+fn clearance_simulate(gap: f64, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let v: Vec<Vec<f64>> = u
+        .iter()
+        .map(|ch| {
+            let mut p = 0.0f64;
+            ch.iter()
+                .map(|&x| {
+                    if x - p > gap {
+                        p = x - gap;
+                    } else if x - p < -gap {
+                        p = x + gap;
+                    }
+                    p
+                })
+                .collect()
+        })
+        .collect();
+    clearance_linear().simulate_end(&v)
+}
+
+/// Which FMU a test runs: the file, its instance name (the file stem) and `--set` overrides.
+struct Sys {
+    fmu: PathBuf,
+    sets: Vec<String>,
+}
+
+impl Sys {
+    fn linplant() -> Sys {
+        Sys { fmu: fmus().linplant.clone(), sets: vec![] }
+    }
+    fn clearance(gap: f64) -> Sys {
+        Sys { fmu: fmus().clearance.clone(), sets: vec![format!("rr_clearance.gap={gap}")] }
+    }
+    fn inst(&self) -> String {
+        self.fmu.file_stem().unwrap().to_string_lossy().into_owned()
+    }
+    fn args(&self) -> Vec<String> {
+        let mut a = vec![s(&self.fmu).to_string()];
+        for x in &self.sets {
+            a.push("--set".into());
+            a.push(x.clone());
+        }
+        a
+    }
+}
+
+struct Out {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn railrig(args: &[&str]) -> Out {
+    let o = Command::new(env!("CARGO_BIN_EXE_railrig")).args(args).output().expect("run railrig");
+    let r = Out { code: o.status.code().unwrap_or(-1), stdout: String::from_utf8_lossy(&o.stdout).into(), stderr: String::from_utf8_lossy(&o.stderr).into() };
+    eprintln!("railrig {}\n  exit {}\n  stderr: {}", args.join(" "), r.code, r.stderr.trim());
+    r
+}
+
+fn json(o: &Out) -> serde_json::Value {
+    assert_eq!(o.code, 0, "railrig failed: {}", o.stderr);
+    serde_json::from_str(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", o.stdout))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Noise case: 6 drives at 1 mm RMS (or `rms`), white + pink over 0.3–45 Hz, enough for `averages` frames.
+fn noise_case(dir: &Path, averages: usize, rms: f64, seed: u64) -> PathBuf {
+    let dur = (averages + 1) as f64 * (NFFT / 2) as f64 * DT;
+    let p = dir.join("case.toml");
+    std::fs::write(
+        &p,
+        format!("[noise]\ndt = {DT}\nduration_s = {dur}\nrms_m = {rms}\nf_lo = 0.3\nf_hi = 45.0\nedge_hz = 2.0\npink_fraction = 0.5\nramp_s = 2.0\nseed = {seed}\n\n[limits]\ndisp_m = 0.075\nvel_m_s = 0.4\n"),
+    )
+    .unwrap();
+    p
+}
+
+/// Identifies the system through the CLI from a noise file made by `railrig noise`.
+fn identify(dir: &Path, sys: &Sys, averages: usize, rms: f64) -> (PathBuf, PathBuf, serde_json::Value) {
+    let case = noise_case(dir, averages, rms, 11);
+    let noise = dir.join("noise.drv");
+    let n = json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
+    assert_eq!(n["channels"].as_array().unwrap().len(), 6);
+    let frf = dir.join("h.frf");
+    let nfft = NFFT.to_string();
+    let mut args: Vec<String> = vec!["identify".into()];
+    args.extend(sys.args());
+    for a in ["--noise", s(&noise), "--nfft", &nfft, "--out", s(&frf), "--json"] {
+        args.push(a.to_string());
+    }
+    let r = json(&railrig(&args.iter().map(String::as_str).collect::<Vec<_>>()));
+    (frf, noise, r)
+}
+
+/// Seeded Gaussian signals band-passed to [f_lo, f_hi], RMS `rms`, cosine ramps of `ramp_s`.
+fn band_noise(ch: usize, n: usize, f_lo: f64, f_hi: f64, rms: f64, ramp_s: f64, seed: u64) -> Vec<Vec<f64>> {
+    use rand::SeedableRng;
+    use rand_distr::Distribution;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let nd = rand_distr::Normal::new(0.0, 1.0).unwrap();
+    let mut bp = BandPass::new(n, DT, f_lo, f_hi, 0.5);
+    let nr = (ramp_s / DT) as usize;
+    (0..ch)
+        .map(|_| {
+            let mut x: Vec<f64> = (0..n).map(|_| nd.sample(&mut rng)).collect();
+            bp.apply(&mut x);
+            let r = rms_of(&x);
+            for (i, v) in x.iter_mut().enumerate() {
+                let d = i.min(n - 1 - i);
+                let w = if d >= nr { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * d as f64 / nr as f64).cos()) };
+                *v *= rms / r * w;
+            }
+            x
+        })
+        .collect()
+}
+
+fn rms_of(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+fn write_target(path: &Path, inst: &str, y: Vec<Vec<f64>>, dt: f64) {
+    let ch = (0..y.len()).map(|i| ChannelInfo::new(format!("{inst}.y{}", i + 1), "m/s^2")).collect();
+    TimeHistory::new(dt, ch, y).unwrap().write(path).unwrap();
+}
+
+#[test]
+fn identify_matches_the_library_and_the_analytic_frf() {
+    let dir = scratch("identify");
+    let (frf_path, noise_path, rep) = identify(&dir, &Sys::linplant(), 60, 1e-3);
+    let frf = twr::files::read_frf(&frf_path).unwrap();
+    assert_eq!((frf.n_in, frf.n_out, frf.nfft), (6, 12, NFFT));
+    assert_eq!(rep["averages"].as_u64().unwrap() as usize, frf.averages);
+    assert_eq!(frf.out_names[0], "rr_linplant.y1");
+
+    // 1. the CLI path (noise file → master drive input → FMU → observer) is the library on the same records
+    let noise = TimeHistory::read(&noise_path).unwrap();
+    let y = linplant().simulate(&noise.data);
+    let w = twr::WelchSettings { nfft: NFFT, overlap: 0.5, window: twr::Window::Hann, estimator: twr::Estimator::H1 };
+    let lib = twr::frf::estimate(&noise.data, &y, DT, &w).unwrap();
+    let scale = lib.h.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let diff = frf.h.iter().zip(&lib.h).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / scale;
+    eprintln!("CLI FRF vs library on the same records: max |ΔH| / max |H| = {diff:.3e}");
+    assert!(diff < 1e-10, "CLI FRF differs from the library's: {diff:e}");
+
+    // 2. against the analytic FRF, on lines 0.5–40 Hz where the coherence of the output is > 0.95
+    let p = linplant();
+    let (mut n, mut over, mut worst, mut worst_row) = (0usize, 0usize, 0.0f64, 0.0f64);
+    for k in 0..frf.n_lines() {
+        let f = frf.freq(k);
+        if !(0.5..=40.0).contains(&f) {
+            continue;
+        }
+        let h = p.frf(f);
+        for o in 0..12 {
+            if frf.coherence[k * 12 + o] <= 0.95 {
+                continue;
+            }
+            let (mut num, mut den) = (0.0f64, 0.0f64);
+            for i in 0..6 {
+                let (a, e) = (frf.at(k, o, i), h[o * 6 + i]);
+                let rel = (a.norm() - e.norm()).abs() / e.norm();
+                n += 1;
+                over += (rel > 0.02) as usize;
+                worst = worst.max(rel);
+                num += (a - e).norm_sqr();
+                den += e.norm_sqr();
+            }
+            worst_row = worst_row.max((num / den).sqrt());
+        }
+    }
+    eprintln!("analytic: {n} elements with γ² > 0.95, {over} over 2 % in magnitude ({:.3} %), worst element {:.2} %, worst row (complex, relative) {:.2} %", 100.0 * over as f64 / n as f64, 100.0 * worst, 100.0 * worst_row);
+    assert!(n > 6 * 12 * 1000, "too few coherent lines: {n}");
+    assert!(worst_row < 0.05, "worst row error {worst_row}");
+    assert!((over as f64) < 0.01 * n as f64, "{over} of {n} elements over 2 %");
+}
+
+/// Iterates on the system through the CLI; returns the JSON report.
+fn iterate(dir: &Path, sys: &Sys, frf: &Path, target: &Path, passes: usize, extra: &[&str]) -> serde_json::Value {
+    let out = dir.join("drive.drv");
+    let n = passes.to_string();
+    let mut args: Vec<String> = vec!["iterate".into()];
+    args.extend(sys.args());
+    for a in ["--frf", s(frf), "--target", s(target), "--iterations", &n, "--out", s(&out), "--json"].iter().chain(extra) {
+        args.push(a.to_string());
+    }
+    json(&railrig(&args.iter().map(String::as_str).collect::<Vec<_>>()))
+}
+
+fn worst_series(r: &serde_json::Value) -> Vec<f64> {
+    r["passes"].as_array().unwrap().iter().map(|p| p["worst_rms_error"].as_f64().unwrap_or(f64::INFINITY)).collect()
+}
+
+#[test]
+fn reachable_target_below_one_percent_in_four_passes() {
+    let dir = scratch("reachable");
+    let sys = Sys::linplant();
+    let (frf, _, _) = identify(&dir, &sys, 60, 1e-3);
+    let n = (300.0 / DT) as usize;
+    let u_ref = band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 99);
+    let yt = linplant().simulate(&u_ref);
+    let target = dir.join("target.rsp");
+    write_target(&target, &sys.inst(), yt.clone(), DT);
+    let r = iterate(&dir, &sys, &frf, &target, 4, &["--beta", "1.0", "--reg", "tikhonov:1e-4", "--ramp", "2"]);
+    eprintln!("worst RMS error per pass: {:?}", worst_series(&r));
+    assert_eq!(r["stop"], "Converged");
+    let passes = r["passes"].as_array().unwrap();
+    assert!(passes.len() <= 4);
+    for (c, m) in r["best"].as_array().unwrap().iter().enumerate() {
+        assert!(m["rms_error"].as_f64().unwrap() < 0.01, "channel {c}: {m}");
+    }
+    // the written drive, replayed natively on the plant, reproduces the target as the report says
+    let d = TimeHistory::read(&dir.join("drive.drv")).unwrap();
+    assert_eq!((d.data.len(), d.len(), d.dt), (6, n, DT));
+    let y = linplant().simulate(&d.data);
+    for (c, (a, b)) in yt.iter().zip(&y).enumerate() {
+        let e: Vec<f64> = a.iter().zip(b).map(|(x, z)| x - z).collect();
+        let err = rms_of(&e) / rms_of(a);
+        let said = r["best"][c]["rms_error"].as_f64().unwrap();
+        assert!(err < 0.01 && (err - said).abs() < 1e-4, "channel {c}: replayed {err} vs reported {said}");
+    }
+}
+
+/// Least-squares solve of the n×m complex system `h·x = y` (normal equations, Gauss–Jordan).
+fn lstsq(h: &[C64], n: usize, m: usize, y: &[C64]) -> Vec<C64> {
+    let mut a = vec![C64::default(); m * (m + 1)];
+    for i in 0..m {
+        for j in 0..m {
+            a[i * (m + 1) + j] = (0..n).map(|o| h[o * m + i].conj() * h[o * m + j]).sum();
+        }
+        a[i * (m + 1) + m] = (0..n).map(|o| h[o * m + i].conj() * y[o]).sum();
+    }
+    for c in 0..m {
+        let piv = (c..m).max_by(|&x, &z| a[x * (m + 1) + c].norm().total_cmp(&a[z * (m + 1) + c].norm())).unwrap();
+        for j in 0..=m {
+            a.swap(c * (m + 1) + j, piv * (m + 1) + j);
+        }
+        let d = a[c * (m + 1) + c];
+        for j in 0..=m {
+            a[c * (m + 1) + j] /= d;
+        }
+        for r in 0..m {
+            if r != c {
+                let f = a[r * (m + 1) + c];
+                for j in 0..=m {
+                    let v = a[c * (m + 1) + j];
+                    a[r * (m + 1) + j] -= f * v;
+                }
+            }
+        }
+    }
+    (0..m).map(|i| a[i * (m + 1) + m]).collect()
+}
+
+/// Per-channel relative RMS of the least-squares residual `y − H·u*`, solved per DFT line of the whole
+/// record with the analytic H (the best any drive can do, band limits aside).
+fn ls_optimum(p: &rr_linplant::Plant, y: &[Vec<f64>]) -> Vec<f64> {
+    let (n_out, m, len) = (y.len(), 6, y[0].len());
+    let mut pl = FftPlanner::new();
+    let fwd = pl.plan_fft_forward(len);
+    let inv = pl.plan_fft_inverse(len);
+    let mut spec: Vec<Vec<C64>> = y.iter().map(|c| c.iter().map(|&v| C64::new(v, 0.0)).collect()).collect();
+    spec.iter_mut().for_each(|s| fwd.process(s));
+    let mut res = vec![vec![C64::default(); len]; n_out];
+    for k in 0..=len / 2 {
+        let h = p.frf(k as f64 / (len as f64 * DT));
+        let yk: Vec<C64> = spec.iter().map(|s| s[k]).collect();
+        let u = lstsq(&h, n_out, m, &yk);
+        for o in 0..n_out {
+            let e = yk[o] - (0..m).map(|i| h[o * m + i] * u[i]).sum::<C64>();
+            res[o][k] = e;
+            if k != 0 && k != len - k {
+                res[o][len - k] = e.conj();
+            }
+        }
+    }
+    res.iter_mut()
+        .zip(y)
+        .map(|(r, c)| {
+            inv.process(r);
+            let e: Vec<f64> = r.iter().map(|z| z.re / len as f64).collect();
+            rms_of(&e) / rms_of(c)
+        })
+        .collect()
+}
+
+#[test]
+fn unreachable_target_reaches_the_least_squares_optimum() {
+    let dir = scratch("unreachable");
+    let sys = Sys::linplant();
+    let (frf, _, _) = identify(&dir, &sys, 60, 1e-3);
+    let n = (300.0 / DT) as usize;
+    let yt = band_noise(12, n, 0.5, 20.0, 1.0, 2.0, 4242);
+    let opt = ls_optimum(&linplant(), &yt);
+    let target = dir.join("target.rsp");
+    write_target(&target, &sys.inst(), yt, DT);
+    let r = iterate(&dir, &sys, &frf, &target, 10, &["--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2"]);
+    eprintln!("worst RMS error per pass: {:?}", worst_series(&r));
+    for (c, (m, o)) in r["best"].as_array().unwrap().iter().zip(&opt).enumerate() {
+        let e = m["rms_error"].as_f64().unwrap();
+        eprintln!("channel {c}: iterated {e:.4}, least-squares optimum {o:.4}");
+        assert!((e / o - 1.0).abs() < 0.05, "channel {c}: {e} vs optimum {o}");
+    }
+}
+
+#[test]
+fn clearance_fixed_gain_diverges_backoff_converges() {
+    let dir = scratch("clearance");
+    // identified at 30 % of the operating level (0.3 mm vs 1 mm RMS): the classic mismatch
+    let sys = Sys::clearance(2e-4);
+    let (frf, _, _) = identify(&dir, &sys, 30, 3e-4);
+    let n = (300.0 / DT) as usize;
+    let target = dir.join("target.rsp");
+    write_target(&target, &sys.inst(), clearance_simulate(2e-4, &band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 9)), DT);
+    let common = ["--beta", "1.0", "--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2"];
+    let mut fixed_args = common.to_vec();
+    fixed_args.push("--no-backoff");
+    let fixed = worst_series(&iterate(&dir, &sys, &frf, &target, 12, &fixed_args));
+    let backed_r = iterate(&dir, &sys, &frf, &target, 12, &common);
+    let backed = worst_series(&backed_r);
+    eprintln!("fixed β = 1: {fixed:.4?}\nback-off:    {backed:.4?}");
+    let best_fixed = fixed.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(best_fixed > 0.05, "fixed β = 1 reached {best_fixed}: it should stall above 5 %");
+    assert!(*fixed.last().unwrap() > 3.0 * best_fixed, "fixed β = 1 did not diverge: {fixed:?}");
+    let best = backed.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(best < 0.01, "back-off reached only {best}");
+    assert!(backed_r["passes"].as_array().unwrap().iter().any(|p| p["action"] == "Reverted"), "back-off never engaged");
+}
+
+fn fails_with(o: &Out, words: &[&str]) {
+    assert_eq!(o.code, 2, "expected a clean failure (exit 2), got {}: {}", o.code, o.stderr);
+    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
+    for w in words {
+        assert!(o.stderr.contains(w), "error does not say '{w}': {}", o.stderr);
+    }
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let dir = scratch("bad");
+    let sys = Sys::linplant();
+    // a quick FRF: 120 s of noise, 1024-sample frames
+    let case = dir.join("case.toml");
+    std::fs::write(&case, format!("[noise]\ndt = {DT}\nduration_s = 120\nrms_m = 1e-3\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n")).unwrap();
+    let noise = dir.join("noise.drv");
+    json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
+    let frf = dir.join("h.frf");
+    let mut a: Vec<String> = vec!["identify".into()];
+    a.extend(sys.args());
+    a.extend(["--noise", s(&noise), "--nfft", "1024", "--out", s(&frf), "--json"].map(String::from));
+    json(&railrig(&a.iter().map(String::as_str).collect::<Vec<_>>()));
+    let n = (60.0 / DT) as usize;
+    let yt = linplant().simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 5));
+    let drive = dir.join("drive.drv");
+    let run = |target: &Path, frf: &Path, extra: &[&str]| {
+        let mut a: Vec<String> = vec!["iterate".into()];
+        a.extend(sys.args());
+        a.extend(["--frf", s(frf), "--target", s(target), "--iterations", "2", "--out", s(&drive), "--json"].map(String::from));
+        a.extend(extra.iter().map(|x| x.to_string()));
+        railrig(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+
+    // a target with another channel count
+    let t11 = dir.join("t11.rsp");
+    write_target(&t11, "rr_linplant", yt[..11].to_vec(), DT);
+    fails_with(&run(&t11, &frf, &[]), &["11 channels", "12 responses"]);
+
+    // a target at another rate is resampled to the FRF's, and the report says so
+    let t100 = dir.join("t100.rsp");
+    let half: Vec<Vec<f64>> = yt.iter().map(|c| signals::preprocess::resample(c, c.len() / 2)).collect();
+    write_target(&t100, "rr_linplant", half, 2.0 * DT);
+    let r = json(&run(&t100, &frf, &[]));
+    assert!(r["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains("resampled")), "{}", r["notes"]);
+    assert_eq!(r["samples"].as_u64().unwrap() as usize, 2 * (n / 2));
+
+    // a singular FRF (drives 1 and 2 act identically) with no regularisation
+    let h = linplant();
+    let sing = twr::Frf::from_fn(DT, 1024, 6, 12, |f| {
+        let mut m = h.frf(f);
+        for o in 0..12 {
+            m[o * 6 + 1] = m[o * 6];
+        }
+        m
+    });
+    let sing_path = dir.join("singular.frf");
+    twr::files::write_frf(&sing_path, &sing).unwrap();
+    let t12 = dir.join("t12.rsp");
+    write_target(&t12, "rr_linplant", yt.clone(), DT);
+    fails_with(&run(&t12, &sing_path, &["--reg", "none"]), &["singular"]);
+
+    // a first drive over the displacement limit is refused before it is played
+    let lim = dir.join("limits.toml");
+    std::fs::write(&lim, "[limits]\ndisp_m = 1e-6\n").unwrap();
+    fails_with(&run(&t12, &frf, &["--case", s(&lim)]), &["limit", "lower α"]);
+
+    // measured files: different rates, NaN responses
+    let resp = dir.join("resp.rsp");
+    let nd = TimeHistory::read(&noise).unwrap();
+    let y = linplant().simulate(&nd.data);
+    write_target(&resp, "m", y.clone(), DT);
+    let mfrf = dir.join("m.frf");
+    let m = json(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf), "--json"]));
+    assert_eq!(m["skipped"], 0);
+    // the measured-file FRF is the system run's FRF (same records)
+    let (fa, fb) = (twr::files::read_frf(&mfrf).unwrap(), twr::files::read_frf(&frf).unwrap());
+    let d = fa.h.iter().zip(&fb.h).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+    let scale = fb.h.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    assert!(d < 1e-5 * scale, "measured-file FRF vs system FRF: {d:e}");
+    let resp50 = dir.join("resp50.rsp");
+    write_target(&resp50, "m", y.iter().map(|c| signals::preprocess::resample(c, c.len() / 2)).collect(), 2.0 * DT);
+    fails_with(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp50), "--nfft", "1024", "--out", s(&mfrf)]), &["sampled at"]);
+    let mut ynan = y.clone();
+    for v in &mut ynan[3][1000..1100] {
+        *v = f64::NAN;
+    }
+    write_target(&resp, "m", ynan, DT);
+    let m = json(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf), "--json"]));
+    assert!(m["skipped"].as_u64().unwrap() >= 1, "NaN frames not skipped: {m}");
+    write_target(&resp, "m", y.iter().map(|c| vec![f64::NAN; c.len()]).collect(), DT);
+    fails_with(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf)]), &["NaN"]);
+}
+
+#[test]
+fn nan_response_of_a_system_is_a_clear_error() {
+    let dir = scratch("nan");
+    // rr_gain (y = k·u): identify H = 1 with one drive, then iterate with k = NaN
+    let case = dir.join("case.toml");
+    std::fs::write(&case, format!("[noise]\ndt = {DT}\nduration_s = 60\nrms_m = [1e-3]\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n")).unwrap();
+    let noise = dir.join("noise.drv");
+    json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
+    let frf = dir.join("g.frf");
+    let g = s(&fmus().gain);
+    json(&railrig(&["identify", g, "--noise", s(&noise), "--nfft", "512", "--out", s(&frf), "--json"]));
+    let f = twr::files::read_frf(&frf).unwrap();
+    for k in (0..f.n_lines()).filter(|&k| (1.0..40.0).contains(&f.freq(k))) {
+        assert!((f.at(k, 0, 0) - C64::new(1.0, 0.0)).norm() < 1e-9, "gain FRF at {} Hz: {}", f.freq(k), f.at(k, 0, 0));
+    }
+    let target = dir.join("t.rsp");
+    let u = band_noise(1, (20.0 / DT) as usize, 0.5, 20.0, 1e-3, 1.0, 3);
+    TimeHistory::new(DT, vec![ChannelInfo::new("rr_gain.y", "")], u).unwrap().write(&target).unwrap();
+    let out = dir.join("d.drv");
+    fails_with(&railrig(&["iterate", g, "--set", "rr_gain.k=NaN", "--frf", s(&frf), "--target", s(&target), "--iterations", "3", "--out", s(&out)]), &["NaN"]);
+    assert!(!out.exists(), "no drive may be written when no pass succeeded");
+    // with k = 1 the same target is replicated (band edges and ramps aside)
+    let r = json(&railrig(&["iterate", g, "--frf", s(&frf), "--target", s(&target), "--iterations", "3", "--alpha", "1", "--out", s(&out), "--json"]));
+    assert!(r["best_worst_rms_error"].as_f64().unwrap() < 0.05, "{}", r["best_worst_rms_error"]);
+    assert!(out.exists());
+}
