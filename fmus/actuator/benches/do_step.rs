@@ -1,5 +1,8 @@
 //! One 0.25 ms fmi2DoStep of the vertical actuator through the C ABI (the `fmi2*` symbols this crate exports),
-//! with the inputs a master sets every step. Target (issue 6): ≤ 0.5 µs.
+//! with the inputs a master sets every step, and the peer: the model's own Rust step in the same run. Target
+//! (issue 6): ≤ 0.5 µs.
+//!
+//!     cargo bench -p rr_actuator --bench do_step -- --warm-up-time 1 --measurement-time 3
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi_export::ffi::*;
 use fmi_export::{describe, Model, Resources};
@@ -101,14 +104,20 @@ fn bench(c: &mut Criterion) {
                 })
             })
         });
+        // Peer: the model's own Rust step at the same operating point (inputs built the same way, outputs
+        // evaluated), without the FMI layer.
         let a = rr_actuator::Actuator::new(rr_actuator::Class::Vertical.params()).unwrap();
         let mut s = a.equilibrium(0.0, 0.0);
-        let inp = rr_actuator::StepInputs { y: 0.0, v: 0.0, a: 0.0, r: 1e-3, rdot: 0.0 };
-        c.bench_function("rr_actuator native advance 0.25 ms (model only), CPU time", |b| {
+        let mut k = 0u64;
+        c.bench_function("rr_actuator native advance 0.25 ms + outputs (model only, peer), CPU time", |b| {
             b.iter_custom(|n| {
                 cpu_time(n, || {
+                    let ph = 2.0 * std::f64::consts::PI * 5.0 * (k as f64) * h;
+                    let inp = rr_actuator::StepInputs { y: 2e-3 * ph.sin(), v: 2e-3 * 31.4 * ph.cos(), a: 0.0, r: 2e-3 * ph.sin(), rdot: 0.0 };
                     s = a.advance(black_box(&s), &inp, h);
-                    black_box(a.outputs(&s, 0.0, 0.0).force);
+                    let e = inp.at(h);
+                    black_box(a.outputs(&s, e.y, e.v).force);
+                    k += 1;
                 })
             })
         });

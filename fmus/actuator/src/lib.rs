@@ -156,6 +156,9 @@ impl Model for RrActuator {
         log_categories: &[],
     };
 
+    /// Every output is computed in `step` (at the end of the step, from that step's inputs) and none on
+    /// `fmi2SetReal`: no output depends directly on an input (`no_feedthrough`), so a Gauss-Seidel master can
+    /// open a loop through this FMU (docs/ports.md, "Output dependencies").
     fn variables(_res: &Resources) -> Result<Vec<Var>, ModelError> {
         let d = Class::Vertical.params();
         let mut v = vec![
@@ -165,16 +168,16 @@ impl Model for RrActuator {
             ),
             Var::real("rod.x", vr::ROD_X).input(0.0).unit("m").describe("Position of the attached point along the actuator axis (extension positive)"),
             Var::real("rod.v", vr::ROD_V).input(0.0).unit("m/s").describe("Velocity of the attached point along the actuator axis"),
-            Var::real("F", vr::F).output().unit("N").describe("Force on the attached body along the axis"),
-            Var::real("K", vr::K).output().unit("N/m").describe("Present stiffness seen from the rod, -dF/d(rod.x) (oil column + end stop)"),
-            Var::real("C", vr::C).output().unit("N.s/m").describe("Present damping seen from the rod, -dF/d(rod.v) (friction + end stop)"),
-            Var::real("x_meas", vr::X_MEAS).output().unit("m").describe("Measured rod position (LVDT): the position F, K, C refer to"),
-            Var::real("v_meas", vr::V_MEAS).output().unit("m/s").describe("Rod velocity F, K, C refer to (end of the step's extrapolation of rod.v)"),
-            Var::real("dp", vr::DP).output().unit("Pa").describe("Differential pressure p1 - p2"),
-            Var::real("xv", vr::XV).output().unit("1").describe("Spool position (1 = fully open toward extension)"),
-            Var::real("p1", vr::P1).output().unit("Pa").describe("Pressure of chamber 1 (extends the rod)"),
-            Var::real("p2", vr::P2).output().unit("Pa").describe("Pressure of chamber 2 (retracts the rod)"),
-            Var::integer("alarm", vr::ALARM).output().discrete().describe("Alarm bits: 1 force limit, 2 travel limit, 4 end stop"),
+            Var::real("F", vr::F).output().no_feedthrough().unit("N").describe("Force on the attached body along the axis"),
+            Var::real("K", vr::K).output().no_feedthrough().unit("N/m").describe("Present stiffness seen from the rod, -dF/d(rod.x) (oil column + end stop)"),
+            Var::real("C", vr::C).output().no_feedthrough().unit("N.s/m").describe("Present damping seen from the rod, -dF/d(rod.v) (friction + end stop)"),
+            Var::real("x_meas", vr::X_MEAS).output().no_feedthrough().unit("m").describe("Measured rod position (LVDT): the position F, K, C refer to"),
+            Var::real("v_meas", vr::V_MEAS).output().no_feedthrough().unit("m/s").describe("Rod velocity F, K, C refer to (end of the step's extrapolation of rod.v)"),
+            Var::real("dp", vr::DP).output().no_feedthrough().unit("Pa").describe("Differential pressure p1 - p2"),
+            Var::real("xv", vr::XV).output().no_feedthrough().unit("1").describe("Spool position (1 = fully open toward extension)"),
+            Var::real("p1", vr::P1).output().no_feedthrough().unit("Pa").describe("Pressure of chamber 1 (extends the rod)"),
+            Var::real("p2", vr::P2).output().no_feedthrough().unit("Pa").describe("Pressure of chamber 2 (retracts the rod)"),
+            Var::integer("alarm", vr::ALARM).output().no_feedthrough().discrete().describe("Alarm bits: 1 force limit, 2 travel limit, 4 end stop"),
             Var::integer("control", vr::CONTROL)
                 .parameter(d.control as i32)
                 .min(0.0)

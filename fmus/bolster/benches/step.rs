@@ -1,63 +1,138 @@
-//! One 0.25 ms communication step with the contacts closed (body at rest, preloaded) and chattering (bolster
-//! rattling across the bowl clearance under a lateral force), both for the model core (`dynamics::advance`)
-//! and through the export layer (`Instance::do_step`, which adds the layer's value-table access).
+//! One 0.25 ms communication step of the bolster, contacts closed (body at rest on the plate and the side
+//! bearings, two vertical oil columns of 7e8 N/m) and chattering (the plate rattling across the bowl clearance
+//! under an alternating lateral actuator force), each three ways in the same run:
+//! - through the C ABI, what a master does per step: fmi2SetReal of the 45 inputs, fmi2DoStep, fmi2GetReal of
+//!   the 27 outputs DESIGN.md §2 lists (attachment motion, contact forces, accelerations, contact states);
+//! - fmi2DoStep alone;
+//! - the peer: the model's own Rust step (`dynamics::advance` with its sub-step count), same operating point.
+//! Target (issue 7): ≤ 1 µs per step.
+//!
+//!     cargo bench -p rr_bolster --bench step -- --warm-up-time 1 --measurement-time 3
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fmi_export::{Instance, Resources, Status};
+use fmi_export::ffi::*;
+use fmi_export::{describe, Model, Resources};
 use rr_bolster::dynamics::{self, Drive};
 use rr_bolster::params::Params;
-use rr_bolster::{input, vr, Bolster};
+use rr_bolster::{input, output, vr, Bolster, INPUTS};
+use std::ffi::CString;
 
 const H: f64 = 2.5e-4;
 
-fn rest_drive(p: &Params) -> Drive {
+unsafe extern "C" {
+    fn fmi2Instantiate(
+        name: fmi2String,
+        ty: fmi2Type,
+        guid: fmi2String,
+        res: fmi2String,
+        functions: *const fmi2CallbackFunctions,
+        visible: fmi2Boolean,
+        logging_on: fmi2Boolean,
+    ) -> fmi2Component;
+    fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: f64, t0: f64, sd: fmi2Boolean, t1: f64) -> fmi2Status;
+    fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status;
+    fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status;
+    fn fmi2SetReal(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status;
+    fn fmi2GetReal(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status;
+    fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status;
+    fn fmi2FreeInstance(c: fmi2Component);
+}
+
+/// The 27 outputs of DESIGN.md §2 (value references).
+fn design_outputs() -> Vec<u32> {
+    let mut o: Vec<u32> = (0..10).map(|a| vr::output(output::act_x(0) + a)).collect(); // act.*.x/v
+    o.extend((0..10).map(|i| vr::output(output::cp_fz(0) + i))); // cp1..4.Fz, cp.Fx/Fy, sb*.Fz/Fx
+    o.extend([output::ACC_ZL, output::ACC_ZR, output::ACC_Y].map(vr::output));
+    o.extend((0..4).map(|i| vr::output(output::cp_gap(i))));
+    o.push(vr::output(output::RADIAL_GAP));
+    o
+}
+
+/// Input values for the operating point: body at rest, vertical actuators as oil columns about the rest
+/// attachment, and the lateral actuator force `fy`.
+fn inputs(p: &Params, fy: f64) -> Vec<f64> {
     let r = p.rest();
-    let mut d = Drive::default();
-    d.cp_z = [r.body_z; 4];
-    d.sb_z = [r.body_z; 2];
-    // vertical actuators in displacement control: their oil column stiffness
-    d.k[dynamics::ZL] = 7e8;
-    d.k[dynamics::ZR] = 7e8;
-    d.c[dynamics::ZL] = 2e5;
-    d.c[dynamics::ZR] = 2e5;
-    d
+    let mut u: Vec<f64> = (0..INPUTS.len()).map(|i| rr_bolster::input_start(i, &r)).collect();
+    for a in [dynamics::ZL, dynamics::ZR] {
+        u[input::act_k(a)] = 7e8;
+        u[input::act_c(a)] = 2e5;
+    }
+    u[input::act_f(dynamics::AY)] = fy;
+    u
 }
 
 fn bench(c: &mut Criterion) {
     let p = Params::default();
-    let mut d = rest_drive(&p);
-    let r = p.rest();
-    let n = dynamics::substeps(&p, &d, H).unwrap();
-    let (mut q, mut v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
-    c.bench_function("core step, contacts closed", |b| {
-        b.iter(|| black_box(dynamics::advance(&p, black_box(&d), &mut q, &mut v, H, n)))
-    });
-    // chattering: bolster moving at 0.2 m/s laterally, in and out of the 1 mm clearance every few steps
-    d.f[dynamics::AY] = 2e4;
-    let (mut q, mut v): ([f64; 5], [f64; 5]) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0, 0.2, 0.0, 0.0, 0.0]);
-    c.bench_function("core step, rim chattering", |b| {
-        b.iter(|| {
-            if q[1].abs() > 1.5e-3 {
-                q[1] = 0.0;
-                v[1] = 0.2 * v[1].signum();
-            }
-            black_box(dynamics::advance(&p, black_box(&d), &mut q, &mut v, H, n))
-        })
-    });
-
-    let mut inst = Instance::<Bolster>::new("bench", None, Resources::none(), None, false).unwrap();
-    let ks = [input::act_k(dynamics::ZL), input::act_k(dynamics::ZR)].map(vr::input);
-    assert_eq!(inst.set_real(&ks, &[7e8, 7e8]), Status::Ok);
-    let xm = [input::act_xm(dynamics::ZL), input::act_xm(dynamics::ZR)].map(vr::input);
-    assert_eq!(inst.set_real(&xm, &[r.z, r.z]), Status::Ok);
-    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
-    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
-    let mut t = 0.0;
-    c.bench_function("Instance::do_step, contacts closed", |b| {
-        b.iter(|| {
-            assert_eq!(inst.do_step(t, H, true), Status::Ok);
-            t += H;
-        })
-    });
+    let vars = describe::variables::<Bolster>(&Resources::none()).unwrap();
+    let guid = CString::new(describe::guid(&Bolster::INFO, &vars)).unwrap();
+    let name = CString::new("bench").unwrap();
+    let cb = fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    let in_vr: Vec<u32> = (0..INPUTS.len()).map(vr::input).collect();
+    let out_vr = design_outputs();
+    let mut out = vec![0.0; out_vr.len()];
+    // Lateral force alternating every 20 ms: the plate crosses the 1 mm clearance and hits the rim each time.
+    let chatter_force = |k: u64| if (k / 80) % 2 == 0 { 4e4 } else { -4e4 };
+    for (label, chatter) in [("contacts closed", false), ("rim chattering", true)] {
+        unsafe {
+            let inst = fmi2Instantiate(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+            assert!(!inst.is_null());
+            assert_eq!(fmi2SetupExperiment(inst, 0, 0.0, 0.0, 0, 0.0), 0);
+            assert_eq!(fmi2EnterInitializationMode(inst), 0);
+            let u0 = inputs(&p, 0.0);
+            assert_eq!(fmi2SetReal(inst, in_vr.as_ptr(), in_vr.len(), u0.as_ptr()), 0);
+            assert_eq!(fmi2ExitInitializationMode(inst), 0);
+            let (mut t, mut k) = (0.0, 0u64);
+            let mut u = u0.clone();
+            c.bench_function(&format!("rr_bolster {label}: set 45 inputs + fmi2DoStep 0.25 ms + get 27 outputs (C ABI)"), |b| {
+                b.iter(|| {
+                    if chatter {
+                        u[input::act_f(dynamics::AY)] = chatter_force(k);
+                    }
+                    fmi2SetReal(inst, in_vr.as_ptr(), in_vr.len(), u.as_ptr());
+                    let s = fmi2DoStep(inst, t, H, 1);
+                    fmi2GetReal(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr());
+                    t += H;
+                    k += 1;
+                    black_box((s, out[15]));
+                })
+            });
+            c.bench_function(&format!("rr_bolster {label}: fmi2DoStep alone"), |b| {
+                b.iter(|| {
+                    black_box(fmi2DoStep(inst, t, H, 1));
+                    t += H;
+                })
+            });
+            fmi2FreeInstance(inst);
+        }
+        // Peer: the model core, same operating point, the actuators' reference at the rest attachment.
+        let r = p.rest();
+        let mut d = Drive::default();
+        d.cp_z = [r.body_z; 4];
+        d.sb_z = [r.body_z; 2];
+        d.k[dynamics::ZL] = 7e8;
+        d.k[dynamics::ZR] = 7e8;
+        d.c[dynamics::ZL] = 2e5;
+        d.c[dynamics::ZR] = 2e5;
+        d.xk[dynamics::ZL] = r.z;
+        d.xk[dynamics::ZR] = r.z;
+        let (mut q, mut v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
+        let mut k = 0u64;
+        c.bench_function(&format!("rr_bolster {label}: peer, model core step (dynamics::advance)"), |b| {
+            b.iter(|| {
+                if chatter {
+                    d.f[dynamics::AY] = chatter_force(k);
+                }
+                let n = dynamics::substeps(&p, &d, H).unwrap();
+                k += 1;
+                black_box(dynamics::advance(&p, black_box(&d), &mut q, &mut v, H, n))
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -322,6 +322,9 @@ impl Model for Bolster {
         log_categories: &[("logModel", "Per step: sub-steps, radial gap, side bearing compressions")],
     };
 
+    /// Every output is computed in `step` (at the end of the step, from that step's inputs) and none on
+    /// `fmi2SetReal`: no output depends directly on an input (`no_feedthrough`; docs/ports.md, "Output
+    /// dependencies").
     fn variables(_res: &Resources) -> Result<Vec<Var>, ModelError> {
         let rest = Params::default().rest();
         let mut v = vec![Var::time(vr::TIME)];
@@ -337,7 +340,7 @@ impl Model for Bolster {
             v.push(Var::real(n, vr::input(i)).input(input_start(i, &rest)).unit(u).describe(d));
         }
         for (i, (n, u, d)) in OUTPUTS.iter().enumerate() {
-            v.push(Var::real(n, vr::output(i)).output().unit(u).describe(d));
+            v.push(Var::real(n, vr::output(i)).output().no_feedthrough().unit(u).describe(d));
         }
         for (i, (n, u, d)) in CALCULATED.iter().enumerate() {
             v.push(Var::real(n, vr::CALC0 + i as u32).calculated_parameter().unit(u).describe(d));
@@ -345,6 +348,7 @@ impl Model for Bolster {
         v.push(
             Var::integer("substeps", vr::SUBSTEPS)
                 .output()
+                .no_feedthrough()
                 .discrete()
                 .initial(Initial::Exact)
                 .start(0)
