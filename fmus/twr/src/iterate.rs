@@ -9,6 +9,7 @@
 //! ramp weights, so every drive ramps in and out from zero while any drive of the form ramp·v stays
 //! reachable.
 use crate::error::{input, TwrError};
+use crate::frf::Frf;
 use crate::inverse::{Applier, Inverse};
 use crate::metrics::{self, ChannelMetrics};
 use crate::spectral::{peak, peak_rate, ramp};
@@ -24,7 +25,8 @@ pub trait Plant {
 pub struct DriveLimits {
     pub disp: Vec<f64>,
     pub vel: Vec<f64>,
-    /// Force limits checked on the responses after a pass: (response channel, max |value|) [N].
+    /// Force limits: (response channel, max |value|) [N]. Checked on the measured responses after every
+    /// pass and, with a force model ([`Iteration::set_force_model`]), predicted before a drive is played.
     #[serde(default)]
     pub force: Vec<(usize, f64)>,
 }
@@ -130,6 +132,8 @@ pub struct Iteration {
     done: Option<Stop>,
     work: Vec<Vec<f64>>,
     delta: Vec<Vec<f64>>,
+    /// Forward model of the force channels (see [`Iteration::set_force_model`]) and its output buffer.
+    forces: Option<(Applier, Vec<Vec<f64>>)>,
 }
 
 impl Iteration {
@@ -190,6 +194,7 @@ impl Iteration {
             done: None,
             work: vec![vec![0.0; len]; n],
             delta: vec![vec![0.0; len]; inv.n_in],
+            forces: None,
             s,
         };
         // U₁ = α·H⁺·Y_t (Eq. 3)
@@ -256,6 +261,57 @@ impl Iteration {
     }
     pub fn finished(&self) -> Option<Stop> {
         self.done
+    }
+
+    /// Checks force limits *before* a drive is played: the force responses of every drive about to be
+    /// returned are predicted as `H_force·U` with this FRF (its rows for the `DriveLimits::force`
+    /// channels, applied by overlap-save like the inverse) and a drive whose predicted peak exceeds a
+    /// limit is backed off like a displacement or velocity violation. Without a model, force limits are
+    /// checked on the measured responses after each pass only. Fails if the current drive (U₁) is
+    /// already predicted over a limit.
+    pub fn set_force_model(&mut self, frf: &Frf) -> Result<(), TwrError> {
+        let Some(l) = &self.s.limits else { return Ok(()) };
+        if l.force.is_empty() {
+            return Ok(());
+        }
+        if frf.n_in != self.drive.len() || frf.n_out != self.target.len() {
+            return input(format!("force model: FRF is {}×{}, the iteration {}×{}", frf.n_out, frf.n_in, self.target.len(), self.drive.len()));
+        }
+        if (frf.dt - self.dt).abs() > 1e-9 * self.dt {
+            return input(format!("force model: FRF at dt {} s, drives at {} s", frf.dt, self.dt));
+        }
+        let (m, nf, nl) = (frf.n_in, l.force.len(), frf.n_lines());
+        // An `Inverse`-shaped filter from the m drives to the nf force channels: hp[(k·nf + a)·m + i].
+        let mut hp = Vec::with_capacity(nl * nf * m);
+        for k in 0..nl {
+            for &(c, _) in &l.force {
+                for i in 0..m {
+                    hp.push(if frf.excited[k] { frf.at(k, c, i) } else { Default::default() });
+                }
+            }
+        }
+        let fwd = Inverse { dt: frf.dt, nfft: frf.nfft, n_in: nf, n_out: m, hp, rank: vec![m; nl], cond: vec![1.0; nl] };
+        self.forces = Some((Applier::new(&fwd), vec![Vec::new(); nf]));
+        let d = std::mem::take(&mut self.drive);
+        let v = self.force_violation(&d);
+        self.drive = d;
+        match v? {
+            Some(msg) => Err(TwrError::Limit(format!("first drive (α = {}): {msg}; lower α or the target", self.s.alpha))),
+            None => Ok(()),
+        }
+    }
+
+    /// Predicted force peak over a limit, if a force model is set.
+    fn force_violation(&mut self, d: &[Vec<f64>]) -> Result<Option<String>, TwrError> {
+        let (Some((ap, out)), Some(l)) = (self.forces.as_mut(), self.s.limits.as_ref()) else { return Ok(None) };
+        ap.apply(d, out)?;
+        for (a, &(c, fmax)) in l.force.iter().enumerate() {
+            let p = peak(&out[a]);
+            if p > fmax {
+                return Ok(Some(format!("predicted force on response {c} peaks at {p:.4e} > {fmax:.4e}")));
+            }
+        }
+        Ok(None)
     }
 
     fn limit_violation(&self, d: &[Vec<f64>]) -> Option<String> {
@@ -372,7 +428,16 @@ impl Iteration {
                         Self::compose(&mut self.drive, &b.drive, &b.delta, &self.ramp, self.beta);
                     }
                 }
-                match self.limit_violation(&self.drive) {
+                let over = match self.limit_violation(&self.drive) {
+                    Some(m) => Some(m),
+                    None => {
+                        let d = std::mem::take(&mut self.drive);
+                        let v = self.force_violation(&d);
+                        self.drive = d;
+                        v?
+                    }
+                };
+                match over {
                     None => break,
                     Some(msg) => {
                         self.beta *= self.s.backoff_factor;
