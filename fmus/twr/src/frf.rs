@@ -19,6 +19,8 @@ pub enum Estimator {
     H1,
     H2,
     Hv,
+    /// Local polynomial method on the whole record ([`crate::lpm`]); `nfft` is only the output grid.
+    Lpm,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -190,6 +192,9 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
     if m == 0 || n == 0 {
         return input("FRF: need at least one drive and one response channel");
     }
+    if s.estimator == Estimator::Lpm {
+        return crate::lpm::estimate_lpm(u, y, dt, &crate::lpm::LpmSettings::for_inputs(s.nfft, m));
+    }
     let len = u[0].len();
     if let Some(c) = u.iter().chain(y).position(|c| c.len() != len) {
         return input(format!("FRF: channel {c} has a different length from drive 0 ({len} samples)"));
@@ -347,6 +352,7 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
                     (0..n).map(|p| gyy[o * n + p] * pi[p * m + q]).sum()
                 }).collect()
             }
+            Estimator::Lpm => unreachable!("LPM returns before the Welch averaging"),
             Estimator::Hv => {
                 let d = m + 1;
                 let mut out = vec![C64::default(); n * m];

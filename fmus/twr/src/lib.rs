@@ -5,6 +5,7 @@
 //! |---|---|
 //! | [`excitation`] | uncorrelated white + pink band-limited noise drives, ramps, actuator limits |
 //! | [`frf`] | Welch H1 / H2 / Hv MIMO FRF, multiple coherence, condition number per line |
+//! | [`lpm`] | leakage-free FRF by the local polynomial method on the whole record |
 //! | [`inverse`] | per-line weighted, regularised pseudo-inverse; FIR by overlap-save FFT |
 //! | [`iterate`] | drive iteration (paper Eq. 3–6) with metrics, β back-off, limits |
 //! | [`files`] | FRF and iteration-history files (docs/twr.md) |
@@ -20,6 +21,7 @@ pub mod frf;
 pub mod inverse;
 pub mod iterate;
 mod la;
+pub mod lpm;
 pub mod metrics;
 pub mod plant;
 mod spectral;

@@ -124,7 +124,7 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "limit.vel", vr::LIMIT_VEL, 0.5, "m/s", "Peak drive velocity allowed");
     v.push(Var::integer("noise.seed", vr::NOISE_SEED).parameter(1).min(0.0).describe("Seed of the noise (one stream per drive)"));
     v.push(Var::integer("frf.nfft", vr::FRF_NFFT).parameter(0).min(0.0).describe("Welch frame length; 0: from frf.zeta and frf.f_min"));
-    v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(3.0).describe("1 H1, 2 H2, 3 Hv"));
+    v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(4.0).describe("1 H1, 2 H2, 3 Hv (Welch), 4 local polynomial method"));
     v.push(Var::integer("inv.reg", vr::INV_REG).parameter(1).min(0.0).max(2.0).describe("0 plain pseudo-inverse, 1 Tikhonov, 2 truncation"));
     v.push(Var::integer("iter.passes", vr::ITER_PASSES).parameter(it.passes as i32).min(1.0).describe("Maximum number of iteration passes"));
     v.push(Var::boolean("iter.backoff", vr::ITER_BACKOFF).parameter(it.backoff).describe("Back off beta and return to the best drive on divergence"));
@@ -154,7 +154,8 @@ impl Config {
             1 => Estimator::H1,
             2 => Estimator::H2,
             3 => Estimator::Hv,
-            e => return Err(ModelError(format!("rr_twr: frf.estimator = {e}; use 1 (H1), 2 (H2) or 3 (Hv)"))),
+            4 => Estimator::Lpm,
+            e => return Err(ModelError(format!("rr_twr: frf.estimator = {e}; use 1 (H1), 2 (H2), 3 (Hv) or 4 (LPM)"))),
         };
         let reg = match io.integer(vr::INV_REG) {
             0 => Regularisation::None,

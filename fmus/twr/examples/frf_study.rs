@@ -1,0 +1,75 @@
+//! FRF accuracy study on the reference 6 × 12 plant (10 modes 1.5–30 Hz, ζ = 3 %, 200 Hz): for each
+//! estimator, frame length and number of averages, the identified |Ĥ| against the analytic FRF on every
+//! element of every line in 0.5–40 Hz whose output coherence is > 0.95 (the criterion as
+//! written), noise-free. Prints the worst element error, the share of elements over 2 % and the
+//! median coherence, so the error's cause (bias vs random leakage) can be read off its scaling.
+//! Run: cargo run --release -p twr --example frf_study
+use twr::excitation::{noise, NoiseSettings};
+use twr::frf::{estimate, Estimator, WelchSettings, Window};
+use twr::plant::ModalPlant;
+
+fn main() {
+    let dt = 1.0 / 200.0;
+    let p = ModalPlant::random(dt, 6, 12, 10, 1.5, 30.0, 0.03, 7);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let cases: Vec<(usize, usize)> = if args.is_empty() {
+        vec![(8192, 200), (16384, 100), (16384, 200), (16384, 400), (32768, 100), (32768, 200)]
+    } else {
+        args.chunks(2).map(|c| (c[0].parse().unwrap(), c[1].parse().unwrap())).collect()
+    };
+    for (nfft, avg) in cases {
+        let dur = ((avg + 1) * nfft / 2) as f64 * dt;
+        let s = NoiseSettings { dt, duration_s: dur, rms: vec![1e-3; 6], f_lo: 0.3, f_hi: 45.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed: 21 };
+        let u = noise(&s, None).unwrap().drives;
+        let y = p.simulate(&u);
+        for est in [Estimator::H1, Estimator::H2, Estimator::Hv, Estimator::Lpm] {
+            let w = WelchSettings { nfft, overlap: 0.5, window: Window::Hann, estimator: est };
+            let frf = estimate(&u, &y, dt, &w).unwrap();
+            let (mut worst, mut n, mut over, mut worst_f) = (0.0f64, 0usize, 0usize, 0.0);
+            // The same restricted to elements carrying ≥ 25 % of their row's largest magnitude.
+            let (mut worst25, mut n25, mut over25) = (0.0f64, 0usize, 0usize);
+            let mut coh = Vec::new();
+            for k in 0..frf.n_lines() {
+                let f = frf.freq(k);
+                if !(0.5..=40.0).contains(&f) || !frf.excited[k] {
+                    continue;
+                }
+                let h = p.frf(f);
+                for o in 0..12 {
+                    let g = frf.coherence[k * 12 + o];
+                    coh.push(g);
+                    if g <= 0.95 {
+                        continue;
+                    }
+                    let row_max = (0..6).map(|i| h[o * 6 + i].norm()).fold(0.0, f64::max);
+                    for i in 0..6 {
+                        let a = h[o * 6 + i].norm();
+                        let e = (frf.at(k, o, i).norm() - a).abs() / a;
+                        if e > worst {
+                            worst = e;
+                            worst_f = f;
+                        }
+                        n += 1;
+                        over += (e > 0.02) as usize;
+                        if a >= 0.25 * row_max {
+                            worst25 = worst25.max(e);
+                            n25 += 1;
+                            over25 += (e > 0.02) as usize;
+                        }
+                    }
+                }
+            }
+            coh.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            println!(
+                "nfft {nfft:6} avg {:4} {est:?}: all: worst {:.4} at {worst_f:.3} Hz, {over}/{n} over 2 % ({:.3} %); ≥25 %: worst {:.4}, {over25}/{n25} ({:.3} %); coherence median {:.5} p1 {:.4}",
+                frf.averages,
+                worst,
+                100.0 * over as f64 / n as f64,
+                worst25,
+                100.0 * over25 as f64 / n25 as f64,
+                coh[coh.len() / 2],
+                coh[coh.len() / 100]
+            );
+        }
+    }
+}
