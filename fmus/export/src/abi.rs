@@ -236,27 +236,28 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     with::<M>(c, Call::Reset, |comp| comp.inst.reset())
 }
 
-macro_rules! getter {
-    ($fname:ident, $call:expr, $t:ty, $conv:expr, $method:ident, $zero:expr) => {
-        pub unsafe fn $fname<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut $t) -> fmi2Status {
-            with::<M>(c, $call, |comp| {
-                let Some(vrs) = slice(vr, n) else { return null_arg(comp, $call, "vr[]") };
-                let Some(out) = slice_mut(value, n) else { return null_arg(comp, $call, "value[]") };
-                let mut tmp = vec![$zero; n];
-                let s = comp.inst.$method(vrs, &mut tmp);
-                if s.is_success() {
-                    for (o, x) in out.iter_mut().zip(tmp) {
-                        *o = $conv(x);
-                    }
-                }
-                s
-            })
-        }
-    };
+// The getters write straight into the host's array: no temporary per call (this is the per-step hot path).
+pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut f64) -> fmi2Status {
+    with::<M>(c, Call::GetReal, |comp| {
+        let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::GetReal, "vr[]") };
+        let Some(out) = slice_mut(value, n) else { return null_arg(comp, Call::GetReal, "value[]") };
+        comp.inst.get_real(vrs, out)
+    })
 }
-getter!(get_real, Call::GetReal, f64, |x: f64| x, get_real, 0.0f64);
-getter!(get_integer, Call::GetInteger, fmi2Integer, |x: i32| x, get_integer, 0i32);
-getter!(get_boolean, Call::GetBoolean, fmi2Boolean, |x: bool| x as fmi2Boolean, get_boolean, false);
+pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Integer) -> fmi2Status {
+    with::<M>(c, Call::GetInteger, |comp| {
+        let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::GetInteger, "vr[]") };
+        let Some(out) = slice_mut(value, n) else { return null_arg(comp, Call::GetInteger, "value[]") };
+        comp.inst.get_integer(vrs, out)
+    })
+}
+pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    with::<M>(c, Call::GetBoolean, |comp| {
+        let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::GetBoolean, "vr[]") };
+        let Some(out) = slice_mut(value, n) else { return null_arg(comp, Call::GetBoolean, "value[]") };
+        comp.inst.get_boolean_c(vrs, out)
+    })
+}
 
 pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2String) -> fmi2Status {
     with::<M>(c, Call::GetString, |comp| {
@@ -292,8 +293,7 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, 
     with::<M>(c, Call::SetBoolean, |comp| {
         let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::SetBoolean, "vr[]") };
         let Some(vals) = slice(value, n) else { return null_arg(comp, Call::SetBoolean, "value[]") };
-        let b: Vec<bool> = vals.iter().map(|&x| x != 0).collect();
-        comp.inst.set_boolean(vrs, &b)
+        comp.inst.set_boolean_c(vrs, vals)
     })
 }
 pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2String) -> fmi2Status {

@@ -124,3 +124,7 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
 
 /// Extra (non-FMI) symbol the packager calls: writes the model description XML for a resources directory.
 pub const DESCRIBE_SYMBOL: &str = "railrig_fmu_describe";
+
+/// The marker `export_fmu!` defines next to the fmi2* functions: a second export-enabled FMU crate in one link
+/// makes it a duplicate symbol, so the linker's error names the rule (docs/fmi-export.md).
+pub const ONCE_PER_LINK_SYMBOL: &str = "RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD";

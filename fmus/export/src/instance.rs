@@ -8,7 +8,7 @@
 use crate::blob::{self, Shape, Snapshot};
 use crate::describe;
 use crate::ffi::{Status, FMI2_DO_STEP_STATUS, FMI2_LAST_SUCCESSFUL_TIME, FMI2_PENDING_STATUS, FMI2_TERMINATED};
-use crate::io::{Io, VarTable};
+use crate::io::{Entry, Io, VarTable};
 use crate::log::{LogSink, Logger};
 use crate::model::{Model, StepOutcome};
 use crate::resources::Resources;
@@ -30,7 +30,8 @@ pub struct Instance<M: Model> {
     guid: String,
     resources: Resources,
     table: Arc<VarTable>,
-    time_vr: Option<u32>,
+    /// Storage slot of the independent variable, kept equal to the instance's time.
+    time_slot: Option<usize>,
     log: Logger,
     state: State,
     io: Io,
@@ -77,8 +78,13 @@ impl<M: Model> Instance<M> {
                 return fail(&mut log, format!("GUID {g} does not match this binary's {my_guid} (FMU and resources from different builds?)"));
             }
         }
-        let time_vr = vars.iter().find(|v| v.causality == Causality::Independent).map(|v| v.vr);
         let table = Arc::new(VarTable::new(vars));
+        let time_slot = table
+            .vars
+            .iter()
+            .find(|v| v.causality == Causality::Independent)
+            .and_then(|v| table.entry(v.kind, v.vr))
+            .map(|e| e.slot as usize);
         let io = Io::from_starts(table.clone(), M::INFO.input_derivative_order as usize);
         let model = match M::new(&resources, &io) {
             Ok(m) => m,
@@ -89,7 +95,7 @@ impl<M: Model> Instance<M> {
             guid: my_guid,
             resources,
             table,
-            time_vr,
+            time_slot,
             log,
             state: State::Instantiated,
             io,
@@ -126,7 +132,7 @@ impl<M: Model> Instance<M> {
 
     /// Logs `msg` as an error of `call`, moves to `Error` (unless already `Fatal`), returns `Status::Error`.
     pub fn fail(&mut self, call: Call, msg: &str) -> Status {
-        self.log.error(&format!("{}: {msg}", call.name()));
+        self.log.report_error(&format!("{}: {msg}", call.name()));
         if self.state != State::Fatal {
             self.state = State::Error;
         }
@@ -147,7 +153,7 @@ impl<M: Model> Instance<M> {
         let msg = format!("illegal call sequence: not allowed in state {} (allowed in: {})", self.state.name(), ok.join(", "));
         if self.state == State::Fatal {
             // No transition out of Fatal, and nothing more to report than the refusal.
-            self.log.error(&format!("{}: {msg}", call.name()));
+            self.log.report_error(&format!("{}: {msg}", call.name()));
             return Err(Status::Error);
         }
         Err(self.fail(call, &msg))
@@ -167,7 +173,7 @@ impl<M: Model> Instance<M> {
         if unknown.is_empty() {
             Status::Ok
         } else {
-            self.log.warning(&format!("fmi2SetDebugLogging: unknown log categories ignored: {}", unknown.join(", ")));
+            self.log.report_warning(&format!("fmi2SetDebugLogging: unknown log categories ignored: {}", unknown.join(", ")));
             Status::Warning
         }
     }
@@ -194,8 +200,8 @@ impl<M: Model> Instance<M> {
 
     fn set_time(&mut self, t: f64) {
         self.io.time = t;
-        if let Some(vr) = self.time_vr {
-            self.io.set_real(vr, t);
+        if let Some(s) = self.time_slot {
+            self.io.real[s] = t;
         }
     }
 
@@ -210,13 +216,27 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    fn run_initialize(&mut self, call: Call) -> Result<(), Status> {
+    /// Runs `Model::initialize`; `Ok(Warning)` when the model logged a warning.
+    fn run_initialize(&mut self, call: Call) -> Result<Status, Status> {
+        self.log.take_raised();
         match self.model.initialize(&mut self.io, &mut self.log) {
             Ok(()) => {
+                let s = self.model_status(call)?;
                 self.dirty = false;
-                Ok(())
+                Ok(s)
             }
             Err(e) => Err(self.fail(call, &e.0)),
+        }
+    }
+
+    /// The status of a call after the model ran successfully: what the model logged decides (FMI 2.0 §2.1.3).
+    /// A warning makes it fmi2Warning; an error the model logged but did not return fails the call, since the
+    /// host has already been told "fmi2Error".
+    fn model_status(&mut self, call: Call) -> Result<Status, Status> {
+        match self.log.take_raised() {
+            Status::Ok => Ok(Status::Ok),
+            Status::Warning => Ok(Status::Warning),
+            _ => Err(self.fail(call, "the model logged an error (see above) but did not fail the call; treated as fmi2Error")),
         }
     }
 
@@ -225,12 +245,13 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.trace(|| "fmi2ExitInitializationMode()".into());
-        if let Err(s) = self.run_initialize(Call::ExitInitializationMode) {
-            return s;
-        }
+        let status = match self.run_initialize(Call::ExitInitializationMode) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
         self.last_successful_time = self.io.time;
         self.state = State::StepComplete;
-        Status::Ok
+        status
     }
 
     pub fn terminate(&mut self) -> Status {
@@ -269,95 +290,96 @@ impl<M: Model> Instance<M> {
     }
 
     // ---- values ---------------------------------------------------------------------------------------------
+    //
+    // The hot path of a master (set inputs, step, get outputs): one array index per value through the
+    // `VarTable`, no allocation, no hashing; the declaration is only touched to word an error.
 
-    /// Slot of `vr` of `kind`, or the logged error.
-    fn slot(&mut self, call: Call, kind: Kind, vr: u32) -> Result<(Var, usize), Status> {
-        let table = self.table.clone();
-        match table.find(kind, vr) {
-            Some((v, s)) => Ok((v.clone(), s)),
+    /// Entry of `vr` of `kind`, or the logged error.
+    #[inline]
+    fn entry(&mut self, call: Call, kind: Kind, vr: u32) -> Result<Entry, Status> {
+        match self.table.entry(kind, vr) {
+            Some(e) => Ok(e),
             None => Err(self.fail(call, &format!("unknown {} value reference {vr}", kind.as_str()))),
         }
     }
+    fn var(&self, e: Entry) -> &Var {
+        &self.table.vars[e.var as usize]
+    }
 
-    fn before_get(&mut self, call: Call, n_vr: usize, n_out: usize) -> Result<(), Status> {
+    /// `Ok(status)`: the status the getter returns if every value reference is known (fmi2Warning when the
+    /// model warned while initialising for this read).
+    fn before_get(&mut self, call: Call, n_vr: usize, n_out: usize) -> Result<Status, Status> {
         self.begin(call)?;
         if n_vr != n_out {
             return Err(self.fail(call, &format!("{n_vr} value references but room for {n_out} values")));
         }
         // In initialization mode values depend on what was just set: recompute before the read.
         if self.state == State::InitializationMode && self.dirty {
-            self.run_initialize(call)?;
+            return self.run_initialize(call);
         }
-        Ok(())
+        Ok(Status::Ok)
+    }
+
+    /// Reads `vrs` of `kind` into `out` (same length, checked), converting with `read(io, slot)`. On an unknown
+    /// value reference `out` is left partly written (values are undefined after fmi2Error).
+    fn get_into<T>(&mut self, call: Call, kind: Kind, vrs: &[u32], out: &mut [T], read: impl Fn(&Io, usize) -> T) -> Status {
+        let status = match self.before_get(call, vrs.len(), out.len()) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            match self.entry(call, kind, vr) {
+                Ok(e) => *o = read(&self.io, e.slot as usize),
+                Err(st) => return st,
+            }
+        }
+        status
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        if let Err(s) = self.before_get(Call::GetReal, vrs.len(), out.len()) {
-            return s;
-        }
-        for (i, &vr) in vrs.iter().enumerate() {
-            match self.slot(Call::GetReal, Kind::Real, vr) {
-                Ok((_, s)) => out[i] = self.io.real[s],
-                Err(st) => return st,
-            }
-        }
-        Status::Ok
+        self.get_into(Call::GetReal, Kind::Real, vrs, out, |io, s| io.real[s])
     }
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        if let Err(s) = self.before_get(Call::GetInteger, vrs.len(), out.len()) {
-            return s;
-        }
-        for (i, &vr) in vrs.iter().enumerate() {
-            match self.slot(Call::GetInteger, Kind::Integer, vr) {
-                Ok((_, s)) => out[i] = self.io.integer[s],
-                Err(st) => return st,
-            }
-        }
-        Status::Ok
+        self.get_into(Call::GetInteger, Kind::Integer, vrs, out, |io, s| io.integer[s])
     }
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        if let Err(s) = self.before_get(Call::GetBoolean, vrs.len(), out.len()) {
-            return s;
-        }
-        for (i, &vr) in vrs.iter().enumerate() {
-            match self.slot(Call::GetBoolean, Kind::Boolean, vr) {
-                Ok((_, s)) => out[i] = self.io.boolean[s],
-                Err(st) => return st,
-            }
-        }
-        Status::Ok
+        self.get_into(Call::GetBoolean, Kind::Boolean, vrs, out, |io, s| io.boolean[s])
+    }
+    /// fmi2GetBoolean straight into the C array (`fmi2Boolean` = int), without a temporary.
+    pub fn get_boolean_c(&mut self, vrs: &[u32], out: &mut [crate::ffi::fmi2Boolean]) -> Status {
+        self.get_into(Call::GetBoolean, Kind::Boolean, vrs, out, |io, s| io.boolean[s] as crate::ffi::fmi2Boolean)
     }
     pub fn get_string(&mut self, vrs: &[u32], out: &mut Vec<String>) -> Status {
-        if let Err(s) = self.before_get(Call::GetString, vrs.len(), vrs.len()) {
-            return s;
-        }
+        let status = match self.before_get(Call::GetString, vrs.len(), vrs.len()) {
+            Ok(s) => s,
+            Err(s) => return s,
+        };
         out.clear();
         for &vr in vrs {
-            match self.slot(Call::GetString, Kind::String, vr) {
-                Ok((_, s)) => out.push(self.io.string[s].clone()),
+            match self.entry(Call::GetString, Kind::String, vr) {
+                Ok(e) => out.push(self.io.string[e.slot as usize].clone()),
                 Err(st) => return st,
             }
         }
-        Status::Ok
+        status
     }
 
-    /// Checks a write of `vr` in the current state and returns its slot. All checks run before any value is
-    /// written, so a refused call changes nothing but the state.
-    fn writable(&mut self, call: Call, kind: Kind, vr: u32) -> Result<usize, Status> {
-        let (var, slot) = self.slot(call, kind, vr)?;
-        if !var.settable_in(self.state) {
-            let st = self.state.name();
-            return Err(self.fail(
-                call,
-                &format!(
-                    "variable '{}' (causality {}, variability {}) cannot be set in state {st}",
-                    var.name,
-                    var.causality.as_str(),
-                    var.variability.as_str()
-                ),
-            ));
+    /// Checks a write of `vr` in the current state and returns its entry.
+    #[inline]
+    fn writable(&mut self, call: Call, kind: Kind, vr: u32) -> Result<Entry, Status> {
+        let e = self.entry(call, kind, vr)?;
+        if !self.table.settable(e, self.state) {
+            let var = self.var(e);
+            let msg = format!(
+                "variable '{}' (causality {}, variability {}) cannot be set in state {}",
+                var.name,
+                var.causality.as_str(),
+                var.variability.as_str(),
+                self.state.name()
+            );
+            return Err(self.fail(call, &msg));
         }
-        Ok(slot)
+        Ok(e)
     }
 
     fn before_set(&mut self, call: Call, n_vr: usize, n_val: usize) -> Result<(), Status> {
@@ -368,78 +390,68 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        if let Err(s) = self.before_set(Call::SetReal, vrs.len(), values.len()) {
+    /// The two passes of every setter: first every value reference is checked (known, settable in this state,
+    /// `valid(i)` for the value), then — only if all passed — `write(io, slot, i)` stores them. A refused call
+    /// thus changes nothing but the state, and no list of slots needs to be allocated in between.
+    fn set_with(
+        &mut self,
+        call: Call,
+        kind: Kind,
+        vrs: &[u32],
+        n_values: usize,
+        valid: impl Fn(usize) -> Result<(), String>,
+        mut write: impl FnMut(&mut Io, usize, usize),
+    ) -> Status {
+        if let Err(s) = self.before_set(call, vrs.len(), n_values) {
             return s;
         }
-        let mut slots = Vec::with_capacity(vrs.len());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            if !x.is_finite() {
-                return self.fail(Call::SetReal, &format!("value {x} for value reference {vr} is not finite"));
-            }
-            match self.writable(Call::SetReal, Kind::Real, vr) {
-                Ok(s) => slots.push(s),
+        for (i, &vr) in vrs.iter().enumerate() {
+            let e = match self.entry(call, kind, vr) {
+                Ok(e) => e,
                 Err(st) => return st,
+            };
+            if let Err(why) = valid(i) {
+                let msg = format!("variable '{}' (value reference {vr}): {why}", self.var(e).name);
+                return self.fail(call, &msg);
+            }
+            if let Err(st) = self.writable(call, kind, vr) {
+                return st;
             }
         }
-        for (s, &x) in slots.into_iter().zip(values) {
-            self.io.real[s] = x;
-            // A new input value without derivatives means: constant over the next step.
-            self.io.clear_input_derivatives_of(s);
+        for (i, &vr) in vrs.iter().enumerate() {
+            let e = self.table.entry(kind, vr).expect("checked in the first pass");
+            write(&mut self.io, e.slot as usize, i);
         }
         self.dirty = true;
         Status::Ok
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        let finite = |i: usize| match values.get(i) {
+            Some(x) if !x.is_finite() => Err(format!("value {x} is not finite")),
+            _ => Ok(()),
+        };
+        self.set_with(Call::SetReal, Kind::Real, vrs, values.len(), finite, |io, s, i| {
+            io.real[s] = values[i];
+            // A new input value without derivatives means: constant over the next step.
+            io.clear_input_derivatives_of(s);
+        })
     }
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        if let Err(s) = self.before_set(Call::SetInteger, vrs.len(), values.len()) {
-            return s;
-        }
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            match self.writable(Call::SetInteger, Kind::Integer, vr) {
-                Ok(s) => slots.push(s),
-                Err(st) => return st,
-            }
-        }
-        for (s, &x) in slots.into_iter().zip(values) {
-            self.io.integer[s] = x;
-        }
-        self.dirty = true;
-        Status::Ok
+        self.set_with(Call::SetInteger, Kind::Integer, vrs, values.len(), |_| Ok(()), |io, s, i| io.integer[s] = values[i])
     }
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        if let Err(s) = self.before_set(Call::SetBoolean, vrs.len(), values.len()) {
-            return s;
-        }
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            match self.writable(Call::SetBoolean, Kind::Boolean, vr) {
-                Ok(s) => slots.push(s),
-                Err(st) => return st,
-            }
-        }
-        for (s, &x) in slots.into_iter().zip(values) {
-            self.io.boolean[s] = x;
-        }
-        self.dirty = true;
-        Status::Ok
+        self.set_with(Call::SetBoolean, Kind::Boolean, vrs, values.len(), |_| Ok(()), |io, s, i| io.boolean[s] = values[i])
+    }
+    /// fmi2SetBoolean straight from the C array (any non-zero int is true), without a temporary.
+    pub fn set_boolean_c(&mut self, vrs: &[u32], values: &[crate::ffi::fmi2Boolean]) -> Status {
+        self.set_with(Call::SetBoolean, Kind::Boolean, vrs, values.len(), |_| Ok(()), |io, s, i| io.boolean[s] = values[i] != 0)
     }
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Status {
-        if let Err(s) = self.before_set(Call::SetString, vrs.len(), values.len()) {
-            return s;
-        }
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            match self.writable(Call::SetString, Kind::String, vr) {
-                Ok(s) => slots.push(s),
-                Err(st) => return st,
-            }
-        }
-        for (s, &x) in slots.into_iter().zip(values) {
-            self.io.string[s] = x.to_string();
-        }
-        self.dirty = true;
-        Status::Ok
+        self.set_with(Call::SetString, Kind::String, vrs, values.len(), |_| Ok(()), |io, s, i| {
+            io.string[s].clear();
+            io.string[s].push_str(values[i]);
+        })
     }
 
     // ---- input / output derivatives -------------------------------------------------------------------------
@@ -457,25 +469,27 @@ impl<M: Model> Instance<M> {
         if max == 0 {
             return self.fail(call, "this FMU cannot interpolate inputs (canInterpolateInputs=false)");
         }
-        let mut todo = Vec::with_capacity(vrs.len());
+        // check everything first (a refused call writes nothing), then write; no list in between
         for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
-            let (var, slot) = match self.slot(call, Kind::Real, vr) {
-                Ok(v) => v,
+            let e = match self.entry(call, Kind::Real, vr) {
+                Ok(e) => e,
                 Err(s) => return s,
             };
-            if var.causality != Causality::Input {
-                return self.fail(call, &format!("'{}' is not an input", var.name));
-            }
-            if order < 1 || order > max {
-                return self.fail(call, &format!("order {order} for '{}' outside 1..={max}", var.name));
-            }
-            if !x.is_finite() {
-                return self.fail(call, &format!("derivative {x} for '{}' is not finite", var.name));
-            }
-            todo.push((slot, order as usize - 1, x));
+            let var = self.var(e);
+            let why = if var.causality != Causality::Input {
+                format!("'{}' is not an input", var.name)
+            } else if order < 1 || order > max {
+                format!("order {order} for '{}' outside 1..={max}", var.name)
+            } else if !x.is_finite() {
+                format!("derivative {x} for '{}' (value reference {vr}) is not finite", var.name)
+            } else {
+                continue;
+            };
+            return self.fail(call, &why);
         }
-        for (slot, k, x) in todo {
-            self.io.input_derivatives[slot][k] = x;
+        for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
+            let e = self.table.entry(Kind::Real, vr).expect("checked above");
+            self.io.input_derivatives[e.slot as usize][order as usize - 1] = x;
         }
         Status::Ok
     }
@@ -490,20 +504,22 @@ impl<M: Model> Instance<M> {
         }
         let max = M::INFO.max_output_derivative_order as i32;
         for (i, (&vr, &order)) in vrs.iter().zip(orders).enumerate() {
-            let (var, _) = match self.slot(call, Kind::Real, vr) {
-                Ok(v) => v,
+            let e = match self.entry(call, Kind::Real, vr) {
+                Ok(e) => e,
                 Err(s) => return s,
             };
-            if var.causality != Causality::Output {
-                return self.fail(call, &format!("'{}' is not an output", var.name));
-            }
-            if order < 1 || order > max {
-                return self.fail(call, &format!("order {order} for '{}' outside 1..={max}", var.name));
-            }
-            match self.model.output_derivative(&self.io, vr, order as u32) {
-                Some(x) => out[i] = x,
-                None => return self.fail(call, &format!("the model gives no derivative of order {order} of '{}'", var.name)),
-            }
+            let var = self.var(e);
+            let why = if var.causality != Causality::Output {
+                format!("'{}' is not an output", var.name)
+            } else if order < 1 || order > max {
+                format!("order {order} for '{}' outside 1..={max}", var.name)
+            } else if let Some(x) = self.model.output_derivative(&self.io, vr, order as u32) {
+                out[i] = x;
+                continue;
+            } else {
+                format!("the model gives no derivative of order {order} of '{}'", var.name)
+            };
+            return self.fail(call, &why);
         }
         Status::Ok
     }
@@ -550,20 +566,25 @@ impl<M: Model> Instance<M> {
             }
         }
         self.set_time(t);
+        self.log.take_raised();
         let outcome = self.model.step(&mut self.io, h, &mut self.log);
         self.io.clear_input_derivatives();
         match outcome {
             Ok(StepOutcome::Done) => {
+                let status = match self.model_status(call) {
+                    Ok(s) => s,
+                    Err(s) => return s,
+                };
                 self.set_time(t + h);
                 self.last_successful_time = t + h;
-                Status::Ok
+                status
             }
             Ok(StepOutcome::Terminate(why)) => {
                 self.set_time(t + h);
                 self.last_successful_time = t + h;
                 self.terminated = true;
                 self.state = State::StepFailed;
-                self.log.warning(&format!("fmi2DoStep: the model ends the simulation at t={}: {why}", t + h));
+                self.log.report_warning(&format!("fmi2DoStep: the model ends the simulation at t={}: {why}", t + h));
                 Status::Discard
             }
             Err(e) => self.fail(call, &e.0),

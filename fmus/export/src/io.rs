@@ -1,17 +1,65 @@
 //! The variable values of one instance, owned by the layer. A model reads its inputs and parameters and writes
 //! its outputs here by value reference; the C getters/setters go through the same table, so what the host sees
 //! is exactly what the model computed.
+use crate::state::State;
 use crate::var::{Kind, Value, Var};
-use std::collections::HashMap;
 use std::sync::Arc;
+
+/// Where a (type, value reference) lives: its declaration (index into `VarTable::vars`) and its slot in the
+/// storage of its type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Entry {
+    pub var: u32,
+    pub slot: u32,
+}
+
+/// Value reference → entry for one base type, built once per model and shared by all its instances. Dense (one
+/// array index per lookup) when the value references are compact, which is how models number them; a model
+/// with far-apart value references (allowed by the standard) gets a sorted table and a binary search. Neither
+/// allocates or hashes per lookup: get/set and the model's `Io` accesses run on every step.
+#[derive(Debug)]
+enum VrIndex {
+    /// `entries[vr]`; `None` for undeclared value references below the largest.
+    Dense(Vec<Option<Entry>>),
+    /// Sorted by value reference.
+    Sorted(Vec<(u32, Entry)>),
+}
+
+impl VrIndex {
+    fn build(mut pairs: Vec<(u32, Entry)>) -> VrIndex {
+        let max = pairs.iter().map(|p| p.0 as usize).max();
+        match max {
+            // a few unused slots per variable are cheaper than a search
+            Some(max) if max < 4 * pairs.len() + 1024 => {
+                let mut dense = vec![None; max + 1];
+                for (vr, e) in pairs {
+                    dense[vr as usize] = Some(e);
+                }
+                VrIndex::Dense(dense)
+            }
+            _ => {
+                pairs.sort_by_key(|p| p.0);
+                VrIndex::Sorted(pairs)
+            }
+        }
+    }
+    #[inline]
+    fn get(&self, vr: u32) -> Option<Entry> {
+        match self {
+            VrIndex::Dense(d) => d.get(vr as usize).copied().flatten(),
+            VrIndex::Sorted(s) => s.binary_search_by_key(&vr, |p| p.0).ok().map(|i| s[i].1),
+        }
+    }
+}
 
 /// The declarations of a model with the lookup from (type, value reference) to storage slot.
 #[derive(Debug)]
 pub struct VarTable {
     pub vars: Vec<Var>,
-    /// (kind, vr) -> (index into `vars`, slot in the kind's storage)
-    lookup: HashMap<(Kind, u32), (usize, usize)>,
+    index: [VrIndex; 4],
     counts: [usize; 4],
+    /// Per variable: the state bits in which it may be set (`Var::settable_in`, evaluated once).
+    settable: Vec<u16>,
 }
 
 fn kind_index(k: Kind) -> usize {
@@ -26,18 +74,32 @@ fn kind_index(k: Kind) -> usize {
 impl VarTable {
     /// Builds the table; `vars` must have passed [`crate::var::validate`].
     pub fn new(vars: Vec<Var>) -> VarTable {
-        let mut lookup = HashMap::new();
         let mut counts = [0usize; 4];
+        let mut pairs: [Vec<(u32, Entry)>; 4] = Default::default();
         for (i, v) in vars.iter().enumerate() {
             let k = kind_index(v.kind);
-            lookup.insert((v.kind, v.vr), (i, counts[k]));
+            pairs[k].push((v.vr, Entry { var: i as u32, slot: counts[k] as u32 }));
             counts[k] += 1;
         }
-        VarTable { vars, lookup, counts }
+        let settable = vars
+            .iter()
+            .map(|v| State::ALL.iter().filter(|&&s| v.settable_in(s)).fold(0u16, |m, s| m | s.bit()))
+            .collect();
+        VarTable { index: pairs.map(VrIndex::build), vars, counts, settable }
+    }
+    /// The entry of a value reference of a type (no allocation, no hashing).
+    #[inline]
+    pub fn entry(&self, kind: Kind, vr: u32) -> Option<Entry> {
+        self.index[kind_index(kind)].get(vr)
     }
     /// The declaration and storage slot of a value reference of a type.
     pub fn find(&self, kind: Kind, vr: u32) -> Option<(&Var, usize)> {
-        self.lookup.get(&(kind, vr)).map(|&(i, slot)| (&self.vars[i], slot))
+        self.entry(kind, vr).map(|e| (&self.vars[e.var as usize], e.slot as usize))
+    }
+    /// May the variable of this entry be set in `state`?
+    #[inline]
+    pub fn settable(&self, e: Entry, state: State) -> bool {
+        self.settable[e.var as usize] & state.bit() != 0
     }
     pub fn by_name(&self, name: &str) -> Option<&Var> {
         self.vars.iter().find(|v| v.name == name)
@@ -87,9 +149,10 @@ impl Io {
     pub fn table(&self) -> &VarTable {
         &self.table
     }
+    #[inline]
     fn slot(&self, kind: Kind, vr: u32) -> usize {
-        match self.table.find(kind, vr) {
-            Some((_, s)) => s,
+        match self.table.entry(kind, vr) {
+            Some(e) => e.slot as usize,
             // A model addressing a variable it did not declare is a bug in the model; the layer turns the panic
             // into fmi2Fatal at the C boundary.
             None => panic!("model bug: no {} variable with value reference {vr}", kind.as_str()),

@@ -44,11 +44,26 @@ pub use modeldesc;
 /// Invoke once, in the FMU crate's root.
 ///
 /// The symbols are compiled only when the invoking crate's `export` feature is on (FMU crates make it a
-/// default feature), so several FMU crates can be linked into one Rust binary as plain libraries with
-/// `default-features = false` without duplicate `fmi2*` symbols.
+/// default feature). **One FMU per link**: the `fmi2*` names are fixed by the standard, so two crates whose
+/// `export_fmu!` is compiled in cannot be linked into one library or binary. Cargo unifies features, so a
+/// dependency on another FMU crate with `default-features = false` still gets its `export` feature as soon as
+/// that crate is built in the same invocation (`cargo build --workspace`, `cargo test --workspace`). Hence the
+/// rule (docs/fmi-export.md): an FMU crate is thin (its model and `export_fmu!`), nothing depends on it except
+/// tests; code another crate needs lives in a plain library crate.
+///
+/// A violation fails loudly at link time, naming the rule: besides the duplicate `fmi2*` symbols the linker
+/// reports `duplicate symbol: RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD` (a one-byte marker
+/// the macro defines next to them). Two invocations in one crate fail to compile with the name
+/// `export_fmu_may_be_invoked_once_per_crate` defined twice.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
+        // A second `export_fmu!` in the same crate: "the name `export_fmu_may_be_invoked_once_per_crate` is
+        // defined multiple times".
+        #[cfg(feature = "export")]
+        #[allow(dead_code, non_upper_case_globals)]
+        const export_fmu_may_be_invoked_once_per_crate: () = ();
+
         #[cfg(feature = "export")]
         #[allow(non_snake_case, clippy::missing_safety_doc)]
         mod __fmi2_exports {
@@ -57,6 +72,12 @@ macro_rules! export_fmu {
             use $crate::abi;
             use $crate::ffi::*;
             type M = $model;
+
+            /// Link-time guard of the one-FMU-per-link rule (see the macro's documentation): a second crate
+            /// with `export_fmu!` compiled in makes this symbol, and thus the error message, a duplicate.
+            #[unsafe(no_mangle)]
+            #[used]
+            pub static RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD: u8 = 0;
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {

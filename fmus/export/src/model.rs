@@ -56,9 +56,24 @@ impl<S: Into<String>> From<S> for ModelError {
 }
 
 /// Where a model logs: `log(category, message)` goes to the host logger when that category is enabled.
+///
+/// The status the host's logger receives follows the category: `logStatusWarning` → fmi2Warning,
+/// `logStatusError` → fmi2Error, any other (the model's own, e.g. `logModel`) → fmi2OK. A warning also makes
+/// the call that ran the model (fmi2DoStep, fmi2ExitInitializationMode, a getter in initialization mode)
+/// return fmi2Warning (FMI 2.0 §2.1.3: "things are not quite right, but the computation can continue"); an
+/// error logged by a model that then returns `Ok` makes the call fail with fmi2Error (the host was told the
+/// instance is in error). To fail a call, return `Err(ModelError)`; `error` is for detail lines before that.
 pub trait Log {
     fn log(&mut self, category: &str, message: &str);
     fn enabled(&self, category: &str) -> bool;
+    /// A warning: category `logStatusWarning`, status fmi2Warning.
+    fn warning(&mut self, message: &str) {
+        self.log("logStatusWarning", message)
+    }
+    /// An error: category `logStatusError`, status fmi2Error.
+    fn error(&mut self, message: &str) {
+        self.log("logStatusError", message)
+    }
 }
 
 /// A model of an FMI 2.0 co-simulation FMU.

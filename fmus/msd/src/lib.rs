@@ -9,7 +9,8 @@
 //! size. It exercises every capability of the export layer: variable step, get/set and serialized FMU state
 //! (with model-side state), input derivatives (order 1), output derivatives (order 2), Integer/Boolean/String
 //! variables, a tunable parameter, parameters read from `resources/parameters.txt`, and model-requested
-//! termination (`|x| > x_max` → fmi2Discard).
+//! warnings (`|x|` within 10 % of `x_max` → fmi2Warning with a `logStatusWarning` message) and termination
+//! (`|x| > x_max` → fmi2Discard).
 use fmi_export::{
     DefaultExperiment, DependencyKind::Fixed, Io, Known, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
 };
@@ -37,6 +38,9 @@ pub mod vr {
 }
 
 pub const G: f64 = 9.80665;
+
+/// Above this fraction of `x_max` each step (and the initialisation) warns.
+pub const WARN_FRACTION: f64 = 0.9;
 
 /// Test hook of the test FMU: a step with this label panics, so tests can prove that the layer turns a model
 /// panic into fmi2Fatal instead of unwinding into (and aborting) the host.
@@ -131,6 +135,13 @@ impl Msd {
             0.0
         }
     }
+    /// `WARN_FRACTION·x_max < |x| <= x_max`: still valid, but close to where the FMU stops (fmi2Warning).
+    fn warn_near_limit(io: &Io, log: &mut dyn Log) {
+        let (x, x_max) = (io.real(vr::X), io.real(vr::X_MAX));
+        if x.abs() > WARN_FRACTION * x_max && x.abs() <= x_max {
+            log.warning(&format!("{}: |x| = {} m is within 10 % of x_max = {x_max} m", io.string(vr::LABEL), x.abs()));
+        }
+    }
     fn accel(io: &Io, f: f64) -> f64 {
         let p = Self::params(io);
         (f + Self::extra_force(io) - p.c * io.real(vr::V) - p.k * io.real(vr::X)) / p.m
@@ -162,7 +173,11 @@ impl Model for Msd {
             Var::real("c", vr::C).parameter(c).tunable().unit("N.s/m").min(0.0).describe("Damping (tunable between steps)"),
             Var::real("x0", vr::X0).parameter(x0).unit("m").describe("Initial position"),
             Var::real("v0", vr::V0).parameter(v0).unit("m/s").describe("Initial velocity"),
-            Var::real("x_max", vr::X_MAX).parameter(1e3).unit("m").min(0.0).describe("The FMU ends the simulation (fmi2Discard) when |x| exceeds this"),
+            Var::real("x_max", vr::X_MAX)
+                .parameter(1e3)
+                .unit("m")
+                .min(0.0)
+                .describe("The FMU warns (fmi2Warning) when |x| exceeds 90 % of this and ends the simulation (fmi2Discard) above it"),
             // x, v are states: a new F shows in them only after a step. a = (F − c·v − k·x)/m − g·[gravity] takes
             // F with the factor 1/m, m fixed after initialization.
             Var::real("x", vr::X).output().unit("m").describe("Position").no_feedthrough().initial_depends_on(&[vr::X0]),
@@ -189,7 +204,7 @@ impl Model for Msd {
         Ok(Msd { f_end: 0.0, f_rate: 0.0 })
     }
 
-    fn initialize(&mut self, io: &mut Io, _log: &mut dyn Log) -> Result<(), ModelError> {
+    fn initialize(&mut self, io: &mut Io, log: &mut dyn Log) -> Result<(), ModelError> {
         let p = Self::params(io);
         if !(p.m > 0.0 && p.k > 0.0 && p.c >= 0.0) {
             return Err(ModelError(format!("need m > 0, k > 0, c >= 0 (m={}, k={}, c={})", p.m, p.k, p.c)));
@@ -204,6 +219,7 @@ impl Model for Msd {
         self.f_rate = io.input_derivative(vr::F, 1);
         let a = Self::accel(io, self.f_end);
         io.set_real(vr::A, a);
+        Self::warn_near_limit(io, log);
         Ok(())
     }
 
@@ -231,6 +247,7 @@ impl Model for Msd {
         if x.abs() > io.real(vr::X_MAX) {
             return Ok(StepOutcome::Terminate(format!("|x| = {} exceeds x_max = {}", x.abs(), io.real(vr::X_MAX))));
         }
+        Self::warn_near_limit(io, log);
         Ok(StepOutcome::Done)
     }
 
