@@ -8,7 +8,7 @@
 //! only error left is the master's coupling. `F` is computed with the inputs' values at the end of the step
 //! (direct feedthrough of `x1`, `v1`); `x`, `v` are states.
 use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
-use rr_mass::sdof_affine;
+use sdof::affine as sdof_affine;
 
 pub mod vr {
     pub const TIME: u32 = 0;
