@@ -54,9 +54,10 @@ fn linplant() -> rr_linplant::Plant {
     rr_linplant::Plant::new(rr_linplant::Params::default(), DT).unwrap()
 }
 
-/// The linear plant inside rr_clearance at its default parameters.
+/// The linear plant inside rr_clearance at its default parameters (`rr_clearance::plant`; built here from
+/// the `twr` library, since a test binary links at most one FMU crate — docs/fmi-export.md).
 fn clearance_linear() -> ModalPlant {
-    rr_clearance::plant(DT, 10, 1.5, 30.0, 0.03, 7)
+    ModalPlant::random(DT, 6, 12, 10, 1.5, 30.0, 0.03, 7)
 }
 
 /// rr_clearance natively: the free play on every drive, then the linear plant (end-of-step outputs).
