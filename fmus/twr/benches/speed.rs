@@ -1,11 +1,15 @@
 //! Benchmarks (notes §9): one drive update, 6 drives × 16 responses × 650 k samples (≤ 1 s), and
 //! the FRF estimate from a 30-min 500 Hz noise record, 6 × 16 (≤ 2 s). Single thread.
-//! Run: CARGO_TARGET_DIR=/work/target-twr cargo bench -p twr --bench speed
+//! Each is quoted as a ratio to a peer measured in the same run: for the FRF, the windowed FFTs of every
+//! Welch frame of the 22 channels alone (the part no Welch estimator can skip); for the drive update, one
+//! forward + inverse whole-record FFT of the 16 responses (what the simplest FFT filter would cost).
+//! Run on one core: taskset -c 0 cargo bench -p twr --bench speed -- --warm-up-time 1 --measurement-time 3
 use criterion::{criterion_group, criterion_main, Criterion};
 use twr::excitation::{noise, NoiseSettings};
 use twr::frf::{estimate, WelchSettings};
 use twr::inverse::{invert, Applier, InverseSettings};
 use twr::plant::ModalPlant;
+use rustfft::{num_complex::Complex, FftPlanner};
 use std::time::Duration;
 
 fn setup() -> (ModalPlant, Vec<Vec<f64>>, Vec<Vec<f64>>, f64) {
@@ -21,8 +25,27 @@ fn benches(c: &mut Criterion) {
     let (_p, u, y, dt) = setup();
     let w = WelchSettings::for_resolution(dt, 0.03, 1.5);
     let mut g = c.benchmark_group("twr");
-    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
     g.bench_function("frf_h1_6x16_30min_500Hz", |b| b.iter(|| estimate(&u, &y, dt, &w).unwrap()));
+    // Peer: the frame FFTs alone (two real channels per complex FFT, as the estimator does).
+    let fft = FftPlanner::<f64>::new().plan_fft_forward(w.nfft);
+    let step = w.nfft - w.noverlap();
+    let frames = (u[0].len() - w.noverlap()) / step;
+    let chans: Vec<&Vec<f64>> = u.iter().chain(&y).collect();
+    let mut buf = vec![Complex::new(0.0, 0.0); w.nfft];
+    g.bench_function("peer_frame_ffts_22ch_30min_500Hz", |b| {
+        b.iter(|| {
+            for f in 0..frames {
+                for pair in chans.chunks(2) {
+                    for (t, z) in buf.iter_mut().enumerate() {
+                        *z = Complex::new(pair[0][f * step + t], pair.get(1).map_or(0.0, |c| c[f * step + t]));
+                    }
+                    fft.process(&mut buf);
+                }
+            }
+            buf[1]
+        })
+    });
     let frf = estimate(&u, &y, dt, &w).unwrap();
     let inv = invert(&frf, &InverseSettings::default()).unwrap();
     let mut ap = Applier::new(&inv);
@@ -39,6 +62,22 @@ fn benches(c: &mut Criterion) {
                     *v += 0.8 * dx;
                 }
             }
+        })
+    });
+    // Peer: forward + inverse whole-record FFT of the 16 responses.
+    let mut pl = FftPlanner::<f64>::new();
+    let (f1, f2) = (pl.plan_fft_forward(n), pl.plan_fft_inverse(n));
+    let mut big = vec![Complex::new(0.0, 0.0); n];
+    g.bench_function("peer_whole_record_fft_16x650k", |b| {
+        b.iter(|| {
+            for c in &e {
+                for (z, v) in big.iter_mut().zip(c) {
+                    *z = Complex::new(*v, 0.0);
+                }
+                f1.process(&mut big);
+                f2.process(&mut big);
+            }
+            big[1]
         })
     });
     g.finish();

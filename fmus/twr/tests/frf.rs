@@ -1,4 +1,7 @@
-//! Identification on the exact 6 × 12 modal plant: H1 / H2 / Hv against the analytic FRF.
+//! Identification on the exact 6 × 12 modal plant: H1 / H2 / Hv (Welch) and the LPM against the
+//! analytic FRF. The criterion as written (every element within 2 % where coherence > 0.95) is
+//! met by the LPM; the Welch estimates carry the leakage of the lightly damped modes as random error
+//! (`examples/frf_study.rs`, docs/twr.md) and are held to the element share below.
 mod common;
 use common::*;
 use twr::frf::{estimate, Estimator};
@@ -58,12 +61,19 @@ fn check(name: &str, r: (f64, usize, usize, f64)) {
     assert!(row < 0.05, "{name}: worst row error {row}");
 }
 
+/// H1 with 1 % output noise; frames of Δf ≤ ζ·f_min/4, 100 averages (see h2_hv_match_analytic_noise_free).
 #[test]
-#[ignore = "fails as of this commit: worst row error 5.2 % > 5 % (527 of 171473 elements over 2 %); see docs/twr.md Status"]
+#[ignore = "fails: 1321 of 342990 elements over 2 % (0.39 %, within the 0.5 %), but the worst row error is 8.9 % > 5 % (rows near an output's anti-resonance); the LPM with noise fails it too (lpm_with_output_noise)"]
 fn h1_matches_analytic_with_output_noise() {
     let p = plant();
-    let frf = identify(&p, 200, 0.01, 11);
-    assert_eq!(frf.averages, 200);
+    let mut w = welch();
+    w.nfft *= 2;
+    let dur = (101 * (w.nfft - w.noverlap())) as f64 * DT;
+    let u = twr::excitation::noise(&noise_settings(dur, 1e-3, 11), None).unwrap().drives;
+    let mut y = p.simulate(&u);
+    add_noise(&mut y, 0.01, 1011);
+    let frf = estimate(&u, &y, DT, &w).unwrap();
+    assert_eq!(frf.averages, 100);
     check("H1, 1 % output noise", compare(&frf, &p, 0.5, 40.0));
 }
 
@@ -75,13 +85,73 @@ fn h1_matches_analytic_noise_free() {
     check("H1", compare(&frf, &p, 0.5, 40.0));
 }
 
+/// Every element (no magnitude floor) of every line in 0.5–40 Hz whose output coherence is > 0.95:
+/// (worst |Ĥ| error, elements checked).
+fn every_element(frf: &twr::Frf, p: &twr::plant::ModalPlant) -> (f64, usize) {
+    let (mut worst, mut n) = (0.0f64, 0);
+    for k in 0..frf.n_lines() {
+        let f = frf.freq(k);
+        if !(0.5..=40.0).contains(&f) || !frf.excited[k] {
+            continue;
+        }
+        let h = p.frf(f);
+        for o in 0..frf.n_out {
+            if frf.coherence[k * frf.n_out + o] > 0.95 {
+                for i in 0..frf.n_in {
+                    let a = h[o * frf.n_in + i].norm();
+                    worst = worst.max((frf.at(k, o, i).norm() - a).abs() / a);
+                    n += 1;
+                }
+            }
+        }
+    }
+    (worst, n)
+}
+
+/// The criterion as written, on the same 200-average record the Welch tests use.
 #[test]
-#[ignore = "fails as of this commit: H2 has 887 of 171925 elements over 2 % (0.52 %), worst row 5.3 %; Hv not yet measured"]
+fn lpm_meets_the_two_percent_criterion_on_every_element_noise_free() {
+    let p = plant();
+    let mut w = welch();
+    w.estimator = Estimator::Lpm;
+    let (u, y) = noise_records(&p, 200, 1e-3, 0.0, 21);
+    let frf = estimate(&u, &y, DT, &w).unwrap();
+    let (worst, n) = every_element(&frf, &p);
+    eprintln!("LPM, noise-free: worst element {worst:.6} of {n}");
+    assert!(n > 200_000, "{n} elements checked");
+    assert!(worst < 0.02, "LPM, noise-free: worst element error {worst}");
+    // The same record through Welch H1 fails the criterion as written (the reason for the LPM).
+    let (worst, _) = every_element(&estimate(&u, &y, DT, &welch()).unwrap(), &p);
+    assert!(worst > 0.02, "H1 worst element {worst}");
+}
+
+/// With 1 % output noise an element at its own anti-resonance (|H| → 0 in a row of high coherence)
+/// cannot be within 2 % of itself, so the LPM is held to the Welch tests' element criterion.
+#[test]
+#[ignore = "fails: LPM with 1 % output noise has 11230 of 171436 elements over 2 % (6.6 %), worst row 34.6 %: its 31-line window averages far less noise than 200 Welch frames (H1: 0.39 %); a window scaled to the record (≈ 1.5·N/nfft lines) is the next step"]
+fn lpm_with_output_noise() {
+    let p = plant();
+    let mut w = welch();
+    w.estimator = Estimator::Lpm;
+    let (u, y) = noise_records(&p, 200, 1e-3, 0.01, 11);
+    let frf = estimate(&u, &y, DT, &w).unwrap();
+    eprintln!("LPM, 1 % output noise: every element worst {:.4}", every_element(&frf, &p).0);
+    check("LPM, 1 % output noise", compare(&frf, &p, 0.5, 40.0));
+}
+
+/// H2 and Hv, noise-free, with frames of Δf ≤ ζ·f_min/4 and 100 averages (the same record length as
+/// 200 averages at ζ·f_min/2): the Hann resolution bias at the lowest peak falls from 1.4 % to 0.35 %
+/// while the leakage error, set by the record length, stays (frf_study: H2 0.52 % → 0.09 % of the
+/// elements over 2 %).
+#[test]
 fn h2_hv_match_analytic_noise_free() {
     let p = plant();
-    let (u, y) = noise_records(&p, 200, 1e-3, 0.0, 21);
+    let mut w = welch();
+    w.nfft *= 2;
+    let dur = (101 * (w.nfft - w.noverlap())) as f64 * DT;
+    let u = twr::excitation::noise(&noise_settings(dur, 1e-3, 21), None).unwrap().drives;
+    let y = p.simulate(&u);
     for est in [Estimator::H2, Estimator::Hv] {
-        let mut w = welch();
         w.estimator = est;
         let frf = estimate(&u, &y, DT, &w).unwrap();
         check(&format!("{est:?}"), compare(&frf, &p, 0.5, 40.0));
