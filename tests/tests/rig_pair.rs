@@ -137,7 +137,8 @@ impl Pair {
     fn step(&mut self, cmd: f64, gauss_seidel: bool) -> bool {
         for a in self.act.iter_mut() {
             a.set("cmd", cmd);
-            if a.inst.do_step(self.t, self.h, true) != Status::Ok {
+            // fmi2Warning: an actuator alarm rose (force or travel limit); the rig keeps running
+            if !matches!(a.inst.do_step(self.t, self.h, true), Status::Ok | Status::Warning) {
                 return false;
             }
         }

@@ -26,8 +26,17 @@ fn initialised(setup: &dyn Fn(&mut Inst)) -> Inst {
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     setup(&mut i);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
-    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    exit_init_checked(&mut i);
     i
+}
+
+/// fmi2ExitInitializationMode, checking its status: fmi2Warning exactly when the initial state raises an alarm
+/// (logged as a warning), else fmi2OK.
+fn exit_init_checked(i: &mut Inst) {
+    let s = i.exit_initialization_mode();
+    let mut a = [0];
+    assert_eq!(i.get_integer(&[vr::ALARM], &mut a), Status::Ok);
+    assert_eq!(s, if a[0] != 0 { Status::Warning } else { Status::Ok }, "exit initialization with alarm bits {}", a[0]);
 }
 
 fn get(i: &mut Inst, v: u32) -> f64 {
@@ -42,13 +51,24 @@ fn set(i: &mut Inst, v: &[u32], x: &[f64]) {
 
 const H: f64 = 2.5e-4;
 
+/// fmi2DoStep, checking its status: fmi2Warning exactly when an alarm bit rises in the step (the model logs a
+/// warning then, and the layer returns the warning status), else fmi2OK.
+fn step_checked(i: &mut Inst, t: f64, h: f64) {
+    let (mut a0, mut a1) = ([0], [0]);
+    assert_eq!(i.get_integer(&[vr::ALARM], &mut a0), Status::Ok);
+    let s = i.do_step(t, h, true);
+    assert_eq!(i.get_integer(&[vr::ALARM], &mut a1), Status::Ok);
+    let want = if a1[0] & !a0[0] != 0 { Status::Warning } else { Status::Ok };
+    assert_eq!(s, want, "doStep at t = {t}: alarm bits {} -> {}", a0[0], a1[0]);
+}
+
 /// Drives the instance for n steps along a rod motion x(t) with command cmd(t); returns the end time.
 fn drive(i: &mut Inst, t0: f64, n: usize, x: &dyn Fn(f64) -> (f64, f64), cmd: &dyn Fn(f64) -> f64) -> f64 {
     let mut t = t0;
     for _ in 0..n {
         let (p, v) = x(t);
         set(i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[cmd(t), p, v]);
-        assert_eq!(i.do_step(t, H, true), Status::Ok);
+        step_checked(i, t, H);
         t += H;
     }
     t
@@ -58,7 +78,7 @@ fn drive(i: &mut Inst, t0: f64, n: usize, x: &dyn Fn(f64) -> (f64, f64), cmd: &d
 fn f_after(i: &mut Inst, blob: &[u8], t: f64, h: f64, cmd: f64, x: f64, v: f64) -> (f64, f64, f64) {
     assert_eq!(i.restore_state(blob), Status::Ok);
     set(i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[cmd, x, v]);
-    assert_eq!(i.do_step(t, h, true), Status::Ok);
+    step_checked(i, t, h);
     (get(i, vr::F), get(i, vr::K), get(i, vr::C))
 }
 
@@ -121,7 +141,7 @@ fn internal_step_makes_a_quarter_millisecond_step_accurate() {
         for _ in 0..800 {
             let (x, v) = (5e-3 * (w * t).sin(), 5e-3 * w * (w * t).cos());
             set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[x + 1e-3, x, v]);
-            assert_eq!(i.do_step(t, H, true), Status::Ok);
+            step_checked(&mut i, t, H);
             out.push(get(&mut i, vr::F));
             t += H;
         }
@@ -149,7 +169,7 @@ fn fmu_state_reproduces_steps_bit_for_bit() {
         for _ in 0..50 {
             let (p, v) = x(tt);
             set(i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[2e-3 * (w * tt).cos(), p, v]);
-            assert_eq!(i.do_step(tt, H, true), Status::Ok);
+            step_checked(i, tt, H);
             let mut o = [0.0; 8];
             assert_eq!(i.get_real(&outs, &mut o), Status::Ok);
             rec.push(o.map(f64::to_bits));
@@ -174,14 +194,15 @@ fn travel_and_force_alarms_raise_bits_and_log_a_warning() {
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     set(&mut i, &[vr_of("F_limit"), vr::ROD_X], &[100e3, 0.072]);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
-    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    // the rod starts beyond x_limit: the travel alarm is raised (and logged) at initialization already
+    exit_init_checked(&mut i);
     assert_eq!(i.set_debug_logging(true, &[]), Status::Ok);
     let mut a = [0];
     // Rod held at 72 mm (beyond x_limit = 71.25 mm, inside the stroke), command at 0: the loop pushes hard.
     let mut t = 0.0;
     for _ in 0..400 {
         set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[0.0, 0.072, 0.0]);
-        assert_eq!(i.do_step(t, H, true), Status::Ok);
+        step_checked(&mut i, t, H);
         t += H;
     }
     assert_eq!(i.get_integer(&[vr::ALARM], &mut a), Status::Ok);
@@ -196,7 +217,7 @@ fn travel_and_force_alarms_raise_bits_and_log_a_warning() {
     assert!(log.iter().any(|m| m.contains("travel limit")) && log.iter().any(|m| m.contains("force limit")));
     // On the end stop: bit 4, and the stop pushes back (F < 0 beyond +stroke) however the rod got there.
     set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[0.0755, 0.0765, 0.0]);
-    assert_eq!(i.do_step(t, H, true), Status::Ok);
+    step_checked(&mut i, t, H);
     assert_eq!(i.get_integer(&[vr::ALARM], &mut a), Status::Ok);
     assert!(a[0] & rr_actuator::alarm::END_STOP != 0);
     assert!(msgs.lock().unwrap().iter().any(|m| m.1.contains("end stop")));
@@ -256,12 +277,12 @@ fn input_derivatives_move_the_rod_along_the_polynomial() {
     let mut i = initialised(&|_| {});
     let blob = i.save_state(Call::GetFmuState).unwrap();
     set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[0.0, x, v]);
-    assert_eq!(i.do_step(0.0, H, true), Status::Ok);
+    step_checked(&mut i, 0.0, H);
     let (f0, k, c) = (get(&mut i, vr::F), get(&mut i, vr::K), get(&mut i, vr::C));
     assert_eq!(i.restore_state(&blob), Status::Ok);
     set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[0.0, x, v]);
     assert_eq!(i.set_real_input_derivatives(&[vr::ROD_V], &[1], &[a]), Status::Ok);
-    assert_eq!(i.do_step(0.0, H, true), Status::Ok);
+    step_checked(&mut i, 0.0, H);
     let xm = get(&mut i, vr::X_MEAS);
     let f1 = get(&mut i, vr::F);
     let expect = x + v * H + 0.5 * a * H * H;
