@@ -267,7 +267,7 @@ fn symmetric_evd(a: &Mat<f64>) -> Result<(Vec<f64>, Vec<f64>), String> {
 pub struct Rest {
     /// ‖rigid-mode force‖ / (g √m): 0 when the start forces balance the weight.
     pub imbalance: f64,
-    /// Largest |z − rest.z| over the vertical contact points (their elastic sag differs), m.
+    /// Largest |z − rest.z| over the vertical contact points carrying ≥ 10 % of the largest force, m.
     pub spread: f64,
 }
 
@@ -358,7 +358,10 @@ impl Body {
 
     /// Static equilibrium under the inputs `u` (force ports) and the weight: elastic system modes at f/ω²,
     /// the rigid ones placed so that the contact points sit at `rest.z` vertically and at 0 horizontally
-    /// (least squares; the coupler port is left free), velocities zero.
+    /// (least squares; the coupler port is left free), velocities zero. The vertical rows are weighted by the
+    /// force each point carries (relative to the largest, floor 1e-6): the elastic body's sag makes the points
+    /// differ in height, and the stiff, loaded rim points are the ones whose height sets the contact forces,
+    /// not the lightly preloaded side bearings.
     pub fn rest(&mut self, u: &[f64]) -> Result<Rest, String> {
         let sys = self.sys.clone();
         let n = sys.n;
@@ -375,9 +378,14 @@ impl Body {
             .filter(|(_, p)| p.point != "coupler")
             .map(|(k, p)| (k, if p.dir == 2 { sys.settings.rest_z } else { 0.0 }))
             .collect();
+        let fmax = targets.iter().filter(|(k, _)| ports[*k].dir == 2).map(|(k, _)| u[*k].abs()).fold(0.0, f64::max);
+        let row_w: Vec<f64> = targets
+            .iter()
+            .map(|(k, _)| if ports[*k].dir == 2 { (if fmax > 0.0 { u[*k].abs() / fmax } else { 1.0 }).max(1e-6) } else { 1.0 })
+            .collect();
         if !rig.is_empty() {
-            let a = Mat::from_fn(targets.len(), rig.len(), |r, j| sys.input_row(targets[r].0)[rig[j]]);
-            let b = Mat::from_fn(targets.len(), 1, |r, _| targets[r].1 - dot(sys.input_row(targets[r].0), &self.p));
+            let a = Mat::from_fn(targets.len(), rig.len(), |r, j| row_w[r].sqrt() * sys.input_row(targets[r].0)[rig[j]]);
+            let b = Mat::from_fn(targets.len(), 1, |r, _| row_w[r].sqrt() * (targets[r].1 - dot(sys.input_row(targets[r].0), &self.p)));
             let llt = (a.transpose() * &a)
                 .llt(Side::Lower)
                 .map_err(|_| "the contact points do not fix the rigid-body position (modal file shapes degenerate)".to_string())?;
@@ -393,8 +401,9 @@ impl Body {
         let imbalance = if weight > 0.0 { fr / weight } else { fr };
         let spread = targets
             .iter()
-            .filter(|(k, _)| ports[*k].dir == 2)
-            .map(|&(k, z)| (dot(sys.input_row(k), &self.p) - z).abs())
+            .zip(&row_w)
+            .filter(|((k, _), w)| ports[*k].dir == 2 && **w >= 0.1)
+            .map(|(&(k, z), _)| (dot(sys.input_row(k), &self.p) - z).abs())
             .fold(0.0, f64::max);
         Ok(Rest { imbalance, spread })
     }
