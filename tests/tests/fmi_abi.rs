@@ -407,11 +407,19 @@ fn value_access_refusals() {
         let p: fmi2String = std::ptr::null();
         assert_eq!((a.SetString)(i.c, &vr::LABEL, 1, &p), ERROR);
         reset();
-        // NaN and infinities
+        // NaN and infinities: refused, and the message names the variable by name and value reference
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             assert_eq!(i.set_real(vr::F, bad), ERROR);
-            assert!(env.text().contains("is not finite"), "{}", env.text());
+            let m = env.messages();
+            assert_eq!(m.len(), 1, "{}", env.text());
+            assert_eq!((m[0].status, m[0].category.as_str()), (ERROR, "logStatusError"));
+            assert!(m[0].message.contains(&format!("variable 'F' (value reference {}): value {bad} is not finite", vr::F)), "{}", m[0].message);
             reset();
+            // the second of two values: named, and the first one is not written either
+            assert_eq!((a.SetReal)(i.c, [vr::F, vr::C].as_ptr(), 2, [5.0, bad].as_ptr()), ERROR);
+            assert!(env.text().contains(&format!("variable 'c' (value reference {})", vr::C)), "{}", env.text());
+            reset();
+            assert_eq!((i.real(vr::F), i.real(vr::C)), (0.0, 4.0));
             let o = 1;
             assert_eq!((a.SetRealInputDerivatives)(i.c, &vr::F, 1, &o, &bad), ERROR);
             reset();
@@ -629,6 +637,46 @@ fn log_categories_are_honoured_and_messages_are_never_formats() {
     assert_eq!(i.step(9.0, 0.1), ERROR);
     assert_eq!(env.messages().len(), 1);
     assert_eq!(env.messages()[0].category, "logStatusError");
+}
+
+/// What the model logs reaches the host's logger with the status of its kind, and the call returns it: a
+/// warning (rr_msd: |x| within 10 % of x_max) is fmi2Warning under logStatusWarning — at initialisation and per
+/// step, also with debug logging off —, a model failure fmi2Error under logStatusError.
+#[test]
+fn model_warnings_and_errors_reach_the_logger_with_their_status() {
+    let fmu = Fmu::msd();
+    let env = Env::default();
+    let i = fmu.instantiate("w", &env);
+    let a = i.api();
+    // x0 = 0.01 m (resources), x_max = 0.0105 m: inside the warning band from the start
+    assert_eq!(i.set_real(vr::X_MAX, 0.0105), OK);
+    assert_eq!(i.setup(None), OK);
+    assert_eq!(i.set_debug_logging(false, &[]), OK);
+    env.clear();
+    unsafe {
+        assert_eq!((a.EnterInitializationMode)(i.c), OK);
+        assert_eq!((a.ExitInitializationMode)(i.c), WARNING);
+    }
+    let m = env.messages();
+    assert_eq!(m.len(), 1, "{}", env.text());
+    assert_eq!((m[0].status, m[0].category.as_str(), m[0].format.as_str()), (WARNING, "logStatusWarning", "%s"));
+    assert!(m[0].message.contains("|x| = 0.01 m is within 10 % of x_max = 0.0105 m"), "{}", m[0].message);
+    // x = 0.01·cos(20 t) (undamped part; ω0 = 20 rad/s): still in the band after 1 ms …
+    env.clear();
+    assert_eq!(i.step(0.0, 0.001), WARNING);
+    assert_eq!(env.messages().iter().map(|m| (m.status, m.category.clone())).collect::<Vec<_>>(), [(WARNING, "logStatusWarning".to_string())]);
+    // … out of it after 50 ms more (cos(1.02) ≈ 0.52): fmi2OK and nothing logged
+    env.clear();
+    assert_eq!(i.step(0.001, 0.05), OK);
+    assert!(i.real(vr::X).abs() < 0.9 * 0.0105);
+    assert!(env.messages().is_empty(), "{}", env.text());
+    // a model failure (negative damping, tunable between steps): fmi2Error under logStatusError
+    assert_eq!(i.set_real(vr::C, -1.0), OK);
+    assert_eq!(i.step(0.051, 0.001), ERROR);
+    let m = env.messages();
+    assert_eq!(m.len(), 1, "{}", env.text());
+    assert_eq!((m[0].status, m[0].category.as_str()), (ERROR, "logStatusError"));
+    assert!(m[0].message.contains("fmi2DoStep: c = -1 must be >= 0"), "{}", m[0].message);
 }
 
 #[test]

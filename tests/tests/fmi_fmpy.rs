@@ -67,8 +67,10 @@ fn the_library_exports_the_34_functions_and_needs_only_the_c_runtime() {
     let mut want = fmi_export::ffi::FMI2_CS_FUNCTIONS.to_vec();
     want.sort();
     assert_eq!(fmi, want);
-    let others: Vec<&&str> = exported.iter().filter(|s| !s.starts_with("fmi2")).collect();
-    assert_eq!(others, [&"railrig_fmu_describe"], "unexpected exports");
+    let mut others: Vec<&str> = exported.iter().copied().filter(|s| !s.starts_with("fmi2")).collect();
+    others.sort();
+    // the packager's describe entry and the one-FMU-per-link marker (a byte of data, see export_fmu!)
+    assert_eq!(others, ["RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD", "railrig_fmu_describe"], "unexpected exports");
     let re = Command::new("readelf").arg("-d").arg(&so).output().expect("readelf (binutils)");
     let needed: Vec<String> = String::from_utf8_lossy(&re.stdout)
         .lines()
