@@ -207,7 +207,9 @@ fn identify_matches_the_library_and_the_analytic_frf() {
     let scale = lib.h.iter().map(|z| z.norm()).fold(0.0, f64::max);
     let diff = frf.h.iter().zip(&lib.h).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max) / scale;
     eprintln!("CLI FRF vs library on the same records: max |ΔH| / max |H| = {diff:.3e}");
-    assert!(diff < 1e-10, "CLI FRF differs from the library's: {diff:e}");
+    // not bit-exact: the master places drive sample k at (t_k − t0)/dt, which for k ≈ 5e5 rounds to within
+    // ~k·1e-16 of an integer, so the interpolated input differs by ≲ 1e-10 of a sample step (measured 1.1e-10)
+    assert!(diff < 1e-9, "CLI FRF differs from the library's: {diff:e}");
 
     // 2. against the analytic FRF, on lines 0.5–40 Hz where the coherence of the output is > 0.95
     let p = linplant();
