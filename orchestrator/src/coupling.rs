@@ -17,7 +17,7 @@ pub enum Source {
     Drive { channel: usize, factor: f64, offset: f64 },
 }
 
-/// A non-Real connection (Integer or Boolean): copied at communication points, never extrapolated.
+/// A non-Real connection (Integer, Boolean or String): copied at communication points, never extrapolated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscreteLink {
     pub from_member: usize,
@@ -32,8 +32,10 @@ pub struct Member {
     pub caps: Capabilities,
     /// Steps every `multiple` base steps.
     pub multiple: i64,
-    /// Exposed Real variables: read after every step (connected outputs first, then observed ones).
+    /// Exposed Real variables (connected outputs first, then observed ones). The first `live` are read after
+    /// every step; the rest only when someone watches them ([`Coupling::watch`]).
     pub out_vr: Vec<u32>,
+    pub live: usize,
     pub out_names: Vec<String>,
     pub out: Vec<f64>,
     pub out_time: Time,
@@ -48,8 +50,11 @@ pub struct Member {
     pub in_src: Vec<Source>,
     in_val: Vec<f64>,
     in_der: Vec<f64>,
+    /// Some input comes from the drive file (its slope is sent even when holding).
+    has_drive: bool,
     pub int_links: Vec<DiscreteLink>,
     pub bool_links: Vec<DiscreteLink>,
+    pub string_links: Vec<DiscreteLink>,
     /// Saved state for rollback.
     pub saved: Option<StateId>,
     pub steps: u64,
@@ -63,6 +68,7 @@ impl Member {
             caps,
             multiple,
             out_vr: Vec::new(),
+            live: 0,
             out_names: Vec::new(),
             out: Vec::new(),
             out_time: Time(0),
@@ -75,8 +81,10 @@ impl Member {
             in_src: Vec::new(),
             in_val: Vec::new(),
             in_der: Vec::new(),
+            has_drive: false,
             int_links: Vec::new(),
             bool_links: Vec::new(),
+            string_links: Vec::new(),
             saved: None,
             steps: 0,
         }
@@ -92,12 +100,14 @@ impl Member {
         self.out.push(0.0);
         self.prev.push(0.0);
         self.fresh.push(0.0);
+        self.live = self.out_vr.len();
         self.out_vr.len() - 1
     }
 
     pub fn add_input(&mut self, vr: u32, name: &str, src: Source) {
         self.in_vr.push(vr);
         self.in_names.push(name.to_string());
+        self.has_drive |= matches!(src, Source::Drive { .. });
         self.in_src.push(src);
         self.in_val.push(0.0);
         self.in_der.push(0.0);
@@ -144,8 +154,80 @@ impl Drive {
     }
 }
 
-/// Fresh values of an earlier member in the same Gauss-Seidel sweep: `(member, step end time)`.
-pub type FreshSet<'a> = &'a [bool];
+/// Routing of one non-Real type, fixed when the coupling is built: per member the outputs to read (one get call)
+/// and the inputs to set (one set call), with the source of each input as (member, index into its outputs).
+/// Buffers are preallocated; a step only copies values.
+#[derive(Debug, Default)]
+struct Routes<T> {
+    out_vr: Vec<Vec<u32>>,
+    out: Vec<Vec<T>>,
+    in_vr: Vec<Vec<u32>>,
+    inp: Vec<Vec<T>>,
+    src: Vec<Vec<(usize, usize)>>,
+}
+
+impl<T: Clone + Default> Routes<T> {
+    fn build(members: &[Member], links: impl Fn(&Member) -> &[DiscreteLink]) -> Routes<T> {
+        let n = members.len();
+        let mut r = Routes { out_vr: vec![Vec::new(); n], out: vec![Vec::new(); n], in_vr: vec![Vec::new(); n], inp: vec![Vec::new(); n], src: vec![Vec::new(); n] };
+        for (j, m) in members.iter().enumerate() {
+            for l in links(m) {
+                let i = l.from_member;
+                let o = match r.out_vr[i].iter().position(|&v| v == l.from_vr) {
+                    Some(o) => o,
+                    None => {
+                        r.out_vr[i].push(l.from_vr);
+                        r.out[i].push(T::default());
+                        r.out_vr[i].len() - 1
+                    }
+                };
+                r.in_vr[j].push(l.to_vr);
+                r.inp[j].push(T::default());
+                r.src[j].push((i, o));
+            }
+        }
+        r
+    }
+
+    fn is_empty(&self) -> bool {
+        self.in_vr.iter().all(|v| v.is_empty())
+    }
+
+    /// Reads every routed output (one call per source), then sets every routed input (one call per consumer).
+    #[allow(clippy::type_complexity)]
+    fn transfer(
+        &mut self,
+        members: &mut [Member],
+        get: fn(&mut dyn Slave, &[u32], &mut [T]) -> Result<(), SlaveError>,
+        set: fn(&mut dyn Slave, &[u32], &[T]) -> Result<(), SlaveError>,
+    ) -> Result<(), SlaveError> {
+        for (i, m) in members.iter_mut().enumerate() {
+            if !self.out_vr[i].is_empty() {
+                get(m.slave.as_mut(), &self.out_vr[i], &mut self.out[i])?;
+            }
+        }
+        for (j, m) in members.iter_mut().enumerate() {
+            if self.in_vr[j].is_empty() {
+                continue;
+            }
+            for (k, &(i, o)) in self.src[j].iter().enumerate() {
+                // clone_from reuses the destination's memory (Strings): no allocation once sizes settle
+                self.inp[j][k].clone_from(&self.out[i][o]);
+            }
+            set(m.slave.as_mut(), &self.in_vr[j], &self.inp[j])?;
+        }
+        Ok(())
+    }
+}
+
+/// Integer (and Enumeration), Boolean and String connections.
+#[derive(Debug, Default)]
+struct DiscreteRoutes {
+    ints: Routes<i32>,
+    bools: Routes<bool>,
+    strings: Routes<String>,
+    empty: bool,
+}
 
 pub struct Coupling {
     pub members: Vec<Member>,
@@ -153,13 +235,37 @@ pub struct Coupling {
     pub start: Time,
     /// Base communication step.
     pub step: Duration,
+    discrete: DiscreteRoutes,
 }
 
 impl Coupling {
+    /// Fixes the routing of the members' connections (their inputs, exposed outputs and discrete links must be
+    /// complete).
+    pub fn new(members: Vec<Member>, drive: Option<Drive>, start: Time, step: Duration) -> Coupling {
+        let ints = Routes::build(&members, |m| &m.int_links);
+        let bools = Routes::build(&members, |m| &m.bool_links);
+        let strings = Routes::build(&members, |m| &m.string_links);
+        let empty = ints.is_empty() && bools.is_empty() && strings.is_empty();
+        Coupling { members, drive, start, step, discrete: DiscreteRoutes { ints, bools, strings, empty } }
+    }
+
+    /// Which exposed variables must be read after every step: the connected ones always; of the others only
+    /// those in `watched` (`None`: all of them, the default). Unwatched values are refreshed only by
+    /// [`Coupling::read_all`] (initialization).
+    pub fn watch(&mut self, watched: Option<&[(usize, usize)]>, connected: &[usize]) {
+        for (j, m) in self.members.iter_mut().enumerate() {
+            m.live = match watched {
+                None => m.out_vr.len(),
+                Some(w) => w.iter().filter(|(mj, _)| *mj == j).map(|(_, k)| k + 1).fold(connected[j], usize::max),
+            };
+        }
+    }
+
     /// Computes and sets member `j`'s Real inputs for a step starting at `t` of length `dt`.
-    /// `fresh_from[i]`: member `i` has stepped in this sweep (Gauss-Seidel) and its `fresh` values at
-    /// `t + dt` may be used.
-    pub fn set_inputs(&mut self, j: usize, t: Time, dt: Duration, approx: InputApprox, fresh_from: Option<FreshSet>) -> Result<(), SlaveError> {
+    /// `use_fresh` (Gauss-Seidel): a source that has stepped beyond its published point (its `fresh` values
+    /// are newer than `out`) is interpolated between the two (or its fresh value held); otherwise sources are
+    /// held or extrapolated from their last two published points.
+    pub fn set_inputs(&mut self, j: usize, t: Time, dt: Duration, approx: InputApprox, use_fresh: bool) -> Result<(), SlaveError> {
         let linear = approx == InputApprox::Linear && self.members[j].caps.interpolate_inputs;
         let ts = t.secs();
         let n = self.members[j].in_src.len();
@@ -167,7 +273,7 @@ impl Coupling {
             let (v, d) = match self.members[j].in_src[k] {
                 Source::Output { member, index, factor, offset } => {
                     let m = &self.members[member];
-                    let fresh = fresh_from.is_some_and(|f| f[member]) && m.fresh_time > m.out_time;
+                    let fresh = use_fresh && m.fresh_time > m.out_time;
                     let (y, slope) = if fresh {
                         let h = m.fresh_time.since(m.out_time).secs();
                         if linear {
@@ -200,34 +306,23 @@ impl Coupling {
         let m = &mut self.members[j];
         if n > 0 {
             m.slave.set_real(&m.in_vr, &m.in_val)?;
-            let has_drive = m.in_src.iter().any(|s| matches!(s, Source::Drive { .. }));
-            if (linear || has_drive) && m.caps.interpolate_inputs {
+            if (linear || m.has_drive) && m.caps.interpolate_inputs {
                 m.slave.set_real_input_derivatives(&m.in_vr, &m.in_der)?;
             }
         }
         Ok(())
     }
 
-    /// Copies every Integer and Boolean connection (values as they are now). Algorithms call it at a
+    /// Copies every Integer, Boolean and String connection (values as they are now). Algorithms call it at a
     /// communication point before any member steps, so discrete values always lag one step (Jacobi).
     pub fn transfer_discrete(&mut self) -> Result<(), SlaveError> {
-        for j in 0..self.members.len() {
-            if self.members[j].int_links.is_empty() && self.members[j].bool_links.is_empty() {
-                continue;
-            }
-            let (ints, bools) = (self.members[j].int_links.clone(), self.members[j].bool_links.clone());
-            for l in ints {
-                let mut v = [0i32];
-                self.members[l.from_member].slave.get_integer(&[l.from_vr], &mut v)?;
-                self.members[j].slave.set_integer(&[l.to_vr], &v)?;
-            }
-            for l in bools {
-                let mut v = [false];
-                self.members[l.from_member].slave.get_boolean(&[l.from_vr], &mut v)?;
-                self.members[j].slave.set_boolean(&[l.to_vr], &v)?;
-            }
+        if self.discrete.empty {
+            return Ok(());
         }
-        Ok(())
+        let d = &mut self.discrete;
+        d.ints.transfer(&mut self.members, |s, vr, v| s.get_integer(vr, v), |s, vr, v| s.set_integer(vr, v))?;
+        d.bools.transfer(&mut self.members, |s, vr, v| s.get_boolean(vr, v), |s, vr, v| s.set_boolean(vr, v))?;
+        d.strings.transfer(&mut self.members, |s, vr, v| s.get_string(vr, v), |s, vr, v| s.set_string(vr, v))
     }
 
     /// Steps member `j` from `t` over `dt` and reads its exposed outputs into `fresh`.
@@ -235,7 +330,8 @@ impl Coupling {
         let m = &mut self.members[j];
         let r = m.slave.do_step(t, dt)?;
         m.steps += 1;
-        m.slave.get_real(&m.out_vr, &mut m.fresh)?;
+        let live = m.live;
+        m.slave.get_real(&m.out_vr[..live], &mut m.fresh[..live])?;
         m.fresh_time = t.after(dt);
         Ok(r)
     }
@@ -243,9 +339,11 @@ impl Coupling {
     /// Makes member `j`'s fresh values the published ones.
     pub fn publish(&mut self, j: usize) {
         let m = &mut self.members[j];
-        std::mem::swap(&mut m.prev, &mut m.out);
+        // only the live values move: the others keep their last read value in `out`
+        let live = m.live;
+        m.prev[..live].copy_from_slice(&m.out[..live]);
         m.prev_time = m.out_time;
-        m.out.copy_from_slice(&m.fresh);
+        m.out[..live].copy_from_slice(&m.fresh[..live]);
         m.out_time = m.fresh_time;
     }
 
@@ -264,23 +362,41 @@ impl Coupling {
 
     /// Saves every member's FMU state (reusing the previous save's memory).
     pub fn save_all(&mut self) -> Result<Snapshot, SlaveError> {
-        let mut published = Vec::with_capacity(self.members.len());
-        for m in &mut self.members {
+        let mut s = Snapshot::default();
+        self.save_into(&mut s)?;
+        Ok(s)
+    }
+
+    /// [`Coupling::save_all`] into an existing snapshot, reusing its buffers (rollback every step allocates
+    /// nothing once the sizes are known).
+    pub fn save_into(&mut self, snap: &mut Snapshot) -> Result<(), SlaveError> {
+        snap.published.resize_with(self.members.len(), Default::default);
+        for (m, p) in self.members.iter_mut().zip(&mut snap.published) {
             m.saved = Some(m.slave.save_state(m.saved)?);
-            published.push((m.out.clone(), m.out_time, m.prev.clone(), m.prev_time));
+            p.out.clone_from(&m.out);
+            p.prev.clone_from(&m.prev);
+            p.fresh.clone_from(&m.fresh);
+            p.times = [m.out_time, m.prev_time, m.fresh_time];
         }
-        Ok(Snapshot { published })
+        Ok(())
     }
 
     /// Restores what [`Coupling::save_all`] saved: FMU states and published values.
     pub fn restore_all(&mut self, snap: &Snapshot) -> Result<(), SlaveError> {
-        for (m, (out, ot, prev, pt)) in self.members.iter_mut().zip(&snap.published) {
-            let id = m.saved.expect("restore without save");
+        for (m, p) in self.members.iter_mut().zip(&snap.published) {
+            let Some(id) = m.saved else {
+                return Err(SlaveError {
+                    instance: m.name.clone(),
+                    call: "fmi2SetFMUstate",
+                    status: crate::slave::Status::Error,
+                    log: vec![crate::slave::LogLine { status: crate::slave::Status::Error, category: "master".into(), message: "restore without a saved state".into() }],
+                });
+            };
             m.slave.restore_state(id)?;
-            m.out.copy_from_slice(out);
-            m.out_time = *ot;
-            m.prev.copy_from_slice(prev);
-            m.prev_time = *pt;
+            m.out.copy_from_slice(&p.out);
+            m.prev.copy_from_slice(&p.prev);
+            m.fresh.copy_from_slice(&p.fresh);
+            [m.out_time, m.prev_time, m.fresh_time] = p.times;
         }
         Ok(())
     }
@@ -292,7 +408,16 @@ impl Coupling {
 }
 
 /// The master-side part of a saved system state (FMU states live in the slaves).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Snapshot {
-    published: Vec<(Vec<f64>, Time, Vec<f64>, Time)>,
+    published: Vec<Published>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Published {
+    out: Vec<f64>,
+    prev: Vec<f64>,
+    fresh: Vec<f64>,
+    /// out, prev, fresh
+    times: [Time; 3],
 }

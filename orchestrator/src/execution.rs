@@ -45,6 +45,9 @@ pub struct Options {
     pub init_tolerance: f64,
     /// fmpy `simulate_ssp` compatibility: no initial-value exchange, every connection starts at 0.0.
     pub zero_initial_connections: bool,
+    /// Refuse FMUs that break any FMI rule, minor ones included (`--strict`); default: minor ones are
+    /// warnings ([`Execution::import_warnings`]).
+    pub strict: bool,
 }
 
 impl Options {
@@ -60,6 +63,7 @@ impl Options {
             init_max_iterations: 100,
             init_tolerance: 1e-12,
             zero_initial_connections: false,
+            strict: false,
         }
     }
 }
@@ -91,6 +95,10 @@ pub struct Execution {
     bindings: Vec<Vec<(ScalarVariable, Value)>>,
     /// Initial-value dependencies: (member, output exposed index) depends directly on member's input k.
     feedthrough_edges: Vec<Vec<(usize, usize)>>,
+    /// Per member: how many exposed outputs feed connections (they come first and are always read).
+    connected_outputs: Vec<usize>,
+    /// Minor FMI rule violations of the FMUs, accepted: `component: [rule] ...`.
+    warnings: Vec<String>,
     time: Time,
     macro_steps: u64,
     initialized: bool,
@@ -135,7 +143,7 @@ impl Execution {
             let fmu = match cache.get(&c.source) {
                 Some(f) => f.clone(),
                 None => {
-                    let f = Fmu::open(&c.source).map_err(|e| match e {
+                    let f = Fmu::open_opts(&c.source, crate::import::Limits::default(), opts.strict).map_err(|e| match e {
                         ImportError::Unzip(_) | ImportError::TempDir { .. } => MasterError::Import(e),
                         other => MasterError::Structure(format!("component {}: {other}", c.name)),
                     })?;
@@ -144,6 +152,10 @@ impl Execution {
                 }
             };
             fmus.push(fmu);
+        }
+        let mut warnings = Vec::new();
+        for (c, fmu) in sys.components.iter().zip(&fmus) {
+            warnings.extend(fmu.warnings.iter().map(|w| format!("{} ({}): {w}", c.name, fmu.source.display())));
         }
         let mut members = Vec::new();
         let mut bindings = Vec::new();
@@ -167,7 +179,6 @@ impl Execution {
         let mut drive_targets: Vec<(String, usize, u32, String, f64, f64)> = Vec::new(); // (system input, member, vr, var name, factor, offset)
         let mut connected_inputs: HashMap<(usize, u32), String> = HashMap::new();
         let mut feedthrough_pairs: Vec<(usize, String, String)> = Vec::new(); // (member, output, input)
-        let mut gs_feedthrough = vec![false; members.len()];
         let mut link_list: Vec<(usize, String, usize, String)> = Vec::new();
         for conn in &sys.connections {
             let what = format!("connection {} → {}", conn.start, conn.end);
@@ -228,22 +239,22 @@ impl Execution {
                             members[ej].add_input(ev.value_reference, &ev.name, Source::Output { member: si, index, factor, offset });
                             link_list.push((si, sv.name.clone(), ej, ev.name.clone()));
                         }
-                        BaseType::Integer | BaseType::Enumeration | BaseType::Boolean => {
+                        other => {
                             if conn.transform.is_some() {
                                 return structure(format!("{what}: a LinearTransformation needs Real connectors, these are {}", type_of(sv)));
                             }
                             let l = DiscreteLink { from_member: si, from_vr: sv.value_reference, to_vr: ev.value_reference };
-                            if sv.value.base_type() == BaseType::Boolean {
-                                members[ej].bool_links.push(l)
-                            } else {
-                                members[ej].int_links.push(l)
+                            match other {
+                                BaseType::Boolean => members[ej].bool_links.push(l),
+                                BaseType::String => members[ej].string_links.push(l),
+                                _ => members[ej].int_links.push(l),
                             }
                         }
-                        BaseType::String => return structure(format!("{what}: String connections are not supported")),
                     }
                 }
             }
         }
+        let connected_outputs: Vec<usize> = members.iter().map(|m| m.out_vr.len()).collect();
         // feedthrough per member (for GS ordering and loop reports): a connected output depending on a connected input
         for (j, fmu) in fmus.iter().enumerate() {
             let outs: Vec<String> = link_list.iter().filter(|l| l.0 == j).map(|l| l.1.clone()).collect();
@@ -251,7 +262,6 @@ impl Execution {
             for o in &outs {
                 for i in &ins {
                     if fmu.output_depends_on(o, i) {
-                        gs_feedthrough[j] = true;
                         feedthrough_pairs.push((j, o.clone(), i.clone()));
                     }
                 }
@@ -305,15 +315,25 @@ impl Execution {
             feedthrough_edges[*j].push((oi, ii));
         }
 
-        let coupling = Coupling { members, drive, start: opts.start, step: opts.step };
+        let coupling = Coupling::new(members, drive, opts.start, opts.step);
         let mut algorithm: Box<dyn Algorithm> = match opts.algorithm {
             AlgorithmChoice::Jacobi(a) => Box::new(Jacobi::new(a)),
-            AlgorithmChoice::GaussSeidel(a) => Box::new(GaussSeidel::new(a, gs_feedthrough)),
+            AlgorithmChoice::GaussSeidel(a) => Box::new(GaussSeidel::new(a, feedthrough_edges.clone())),
             AlgorithmChoice::Variable(v) => Box::new(VariableStep::new(v, opts.step)),
         };
         algorithm.setup(&coupling)?;
         let time = opts.start;
-        Ok(Execution { coupling, algorithm, opts, probes, bindings, feedthrough_edges, time, macro_steps: 0, initialized: false, terminated: false })
+        Ok(Execution { coupling, algorithm, opts, probes, bindings, feedthrough_edges, connected_outputs, warnings, time, macro_steps: 0, initialized: false, terminated: false })
+    }
+
+    /// Minor FMI rule violations found in the FMUs and accepted (empty under `strict`, which refuses them).
+    pub fn import_warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The algorithm's stepping order (Gauss-Seidel), as member indices.
+    pub fn algorithm_order(&self) -> Option<&[usize]> {
+        self.algorithm.order()
     }
 
     pub fn algorithm_name(&self) -> &'static str {
@@ -329,9 +349,15 @@ impl Execution {
         self.probes.iter().find(|p| p.name == name)
     }
 
-    /// Current published value of a probe.
+    /// Current published value of a probe (see [`Execution::is_current`]).
     pub fn value(&self, p: &Probe) -> f64 {
         self.coupling.members[p.member].out[p.index]
+    }
+
+    /// Whether the probe is read after every step: always, except during and after [`Execution::run`] with
+    /// observers that watch only some variables, for the variables none of them watches and no connection uses.
+    pub fn is_current(&self, p: &Probe) -> bool {
+        p.index < self.coupling.members[p.member].live
     }
 
     pub fn time(&self) -> Time {
@@ -377,7 +403,7 @@ impl Execution {
             worst = (0.0, String::new());
             let mut changed = false;
             for j in 0..self.coupling.members.len() {
-                self.coupling.set_inputs(j, start, self.opts.step, InputApprox::Hold, None)?;
+                self.coupling.set_inputs(j, start, self.opts.step, InputApprox::Hold, false)?;
                 let now = self.coupling_inputs(j);
                 for (k, (&a, &b)) in now.iter().zip(&last_inputs[j]).enumerate() {
                     let d = (a - b).abs();
@@ -495,6 +521,9 @@ impl Execution {
         }
         for o in observers.iter_mut() {
             o.start(self)?;
+        }
+        self.watch(observers);
+        for o in observers.iter_mut() {
             o.record(self)?;
         }
         while self.time < self.opts.stop {
@@ -505,6 +534,21 @@ impl Execution {
             progress(self.time);
         }
         Ok(self.summary())
+    }
+
+    /// Reads after each step only the connected outputs and what the observers watch (all exposed
+    /// variables if one of them does not say). Without a run every exposed variable is read, so
+    /// [`Execution::value`] is current for every probe after [`Execution::step`].
+    fn watch(&mut self, observers: &[&mut dyn Observer]) {
+        let mut all = false;
+        let mut watched = Vec::new();
+        for o in observers {
+            match o.watched() {
+                Some(p) => watched.extend(p.iter().map(|p| (p.member, p.index))),
+                None => all = true,
+            }
+        }
+        self.coupling.watch(if all { None } else { Some(&watched) }, &self.connected_outputs);
     }
 
     pub fn summary(&self) -> RunSummary {

@@ -97,6 +97,8 @@ pub trait Slave {
     fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> SlaveResult<()>;
     fn get_boolean(&mut self, vr: &[u32], out: &mut [bool]) -> SlaveResult<()>;
     fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> SlaveResult<()>;
+    /// Strings are copied into `out` (reusing its Strings' memory).
+    fn get_string(&mut self, vr: &[u32], out: &mut [String]) -> SlaveResult<()>;
     fn set_string(&mut self, vr: &[u32], values: &[String]) -> SlaveResult<()>;
     /// First-order input derivatives (only for FMUs with canInterpolateInputs).
     fn set_real_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> SlaveResult<()>;

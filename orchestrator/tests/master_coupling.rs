@@ -10,8 +10,16 @@ use support::{test_fmus, two_mass};
 /// Runs the two-mass system at step `h` (s) for `steps` macro steps; returns (x1 − x2, x1 + x2) after each:
 /// the coupling mode and the slow ground mode.
 fn run_modes(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64) -> (Vec<f64>, Vec<f64>) {
+    run_multirate(kc, zeta, alg, h, steps, None)
+}
+
+/// As [`run_modes`], with `multiple = (component, N)`: that component steps N·h every N base steps.
+fn run_multirate(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64, multiple: Option<(&str, u32)>) -> (Vec<f64>, Vec<f64>) {
     let f = test_fmus();
-    let (sys, _) = two_mass(f, kc, zeta, 0.01);
+    let (mut sys, _) = two_mass(f, kc, zeta, 0.01);
+    if let Some((c, n)) = multiple {
+        sys.component_mut(c).unwrap().step_multiple = n;
+    }
     let opts = Options::new(Time(0), Time(h.0 * steps), h, alg);
     let mut ex = Execution::new(&sys, opts).unwrap();
     ex.initialize().unwrap();
@@ -27,10 +35,6 @@ fn run_modes(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64) 
         }
     }
     (d, s)
-}
-
-fn run(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64) -> Vec<f64> {
-    run_modes(kc, zeta, alg, h, steps).0
 }
 
 /// Least-squares slope of log(envelope) over the second half, per window; envelope = max |y| per window.
@@ -210,16 +214,20 @@ fn exact(kc: f64, zeta: f64, x0: f64, t: f64) -> (f64, f64) {
     (e[0][0] * x0, e[2][0] * x0)
 }
 
-/// Max error of x1 − x2 over [0, T] against the exact solution.
-fn coupling_error(alg: AlgorithmChoice, hw: f64) -> f64 {
+/// Max error of x1 − x2 at the communication points of the slowest member (where both are published; in
+/// between the slow member's value is held by definition) against the exact solution; `hw` is the base step.
+fn coupling_error_multirate(alg: AlgorithmChoice, hw: f64, multiple: Option<(&str, u32)>) -> f64 {
+    let every = multiple.map_or(1, |(_, n)| n as usize);
     let (kc, zeta, x0): (f64, f64, f64) = (1e4, 0.1, 0.01);
     let wc = (2.0 * kc).sqrt();
     let h = Duration(((hw / wc) * 1e9).round() as i64);
     let t_end = 0.2;
     let steps = (t_end / h.secs()).round() as i64;
-    let d = run(kc, zeta, alg, h, steps);
+    let d = run_multirate(kc, zeta, alg, h, steps, multiple).0;
+    assert_eq!(d.len(), steps as usize, "the run diverged");
     d.iter()
         .enumerate()
+        .filter(|(i, _)| (i + 1) % every == 0)
         .map(|(i, &di)| {
             let (e1, e2) = exact(kc, zeta, x0, (i as f64 + 1.0) * h.secs());
             (di - (e1 - e2)).abs()
@@ -228,8 +236,12 @@ fn coupling_error(alg: AlgorithmChoice, hw: f64) -> f64 {
 }
 
 fn order(alg: AlgorithmChoice, label: &str, expected: f64) {
+    order_multirate(alg, label, expected, None);
+}
+
+fn order_multirate(alg: AlgorithmChoice, label: &str, expected: f64, multiple: Option<(&str, u32)>) {
     let hs = [0.04, 0.02, 0.01];
-    let errs: Vec<f64> = hs.iter().map(|&hw| coupling_error(alg, hw)).collect();
+    let errs: Vec<f64> = hs.iter().map(|&hw| coupling_error_multirate(alg, hw, multiple)).collect();
     let p = (errs[1] / errs[2]).log2();
     eprintln!("{label}: errors {errs:?} at H·ω_c {hs:?}; observed order {p:.3} (expected {expected})");
     assert!((p - expected).abs() < 0.2, "{label}: observed order {p:.3}, expected {expected}");
@@ -248,4 +260,51 @@ fn convergence_order_jacobi_linear_is_two() {
 #[test]
 fn convergence_order_gauss_seidel_interpolated_is_two() {
     order(GS(Linear), "gauss-seidel/interpolated", 2.0);
+}
+
+#[test]
+fn convergence_order_multirate_gauss_seidel_interpolated_is_two() {
+    // the slow member interpolated by the fast one (slow spring: mass steps first, then the spring over 2h;
+    // on the second base step the mass interpolates the spring's fresh force) and the other way round
+    order_multirate(GS(Linear), "gauss-seidel/interpolated, spring ×2", 2.0, Some(("spring", 2)));
+    order_multirate(GS(Linear), "gauss-seidel/interpolated, mass ×3", 2.0, Some(("mass", 3)));
+    // holding the slow member's fresh value instead is first order
+    order_multirate(GS(Hold), "gauss-seidel/held, spring ×2", 1.0, Some(("spring", 2)));
+}
+
+#[test]
+fn multirate_gauss_seidel_beats_multirate_jacobi() {
+    let gs = coupling_error_multirate(GS(Linear), 0.02, Some(("spring", 2)));
+    let j = coupling_error_multirate(J(Linear), 0.02, Some(("spring", 2)));
+    eprintln!("H·ω_c = 0.02, spring ×2: gauss-seidel/interpolated {gs:.3e}, jacobi/linear {j:.3e}");
+    assert!(gs < j, "gauss-seidel {gs:e} vs jacobi {j:e}");
+}
+
+#[test]
+fn gauss_seidel_orders_the_loop_from_the_fmus_declared_dependencies() {
+    // rr_mass declares x, v without feedthrough (states) and a ← F; rr_coupler declares F ← x1, v1 (fixed
+    // factors): the mass–coupler loop is opened at the mass, which steps first, and the coupler sees its
+    // fresh displacement. No patching of the packaged XML: this is what the FMUs say.
+    let f = test_fmus();
+    for (fmu, out, inp, dep) in [(&f.mass, "x", "F", false), (&f.mass, "v", "F", false), (&f.mass, "a", "F", true), (&f.coupler, "F", "x1", true), (&f.coupler, "F", "v1", true), (&f.coupler, "x", "x1", false)] {
+        let fmu = railrig::import::Fmu::open(fmu).unwrap();
+        assert_eq!(fmu.output_depends_on(out, inp), dep, "{}: {out} ← {inp}", fmu.identifier());
+    }
+    let (sys, _) = two_mass(f, 1e4, 0.0, 0.01);
+    // components listed coupler first, so the order cannot come from the listing
+    let mut sys2 = sys.clone();
+    sys2.components.reverse();
+    for s in [&sys, &sys2] {
+        let ex = Execution::new(s, Options::new(Time(0), Time(1_000_000), Duration(100_000), GS(Linear))).unwrap();
+        let names: Vec<&str> = ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
+        assert_eq!(names, ["mass", "spring"]);
+    }
+    // a third member fed by the mass's feedthrough output `a` (through a gain) steps after the mass
+    let mut sys3 = sys.clone();
+    sys3.add_component("g", &f.gain).real("k", 2.0);
+    sys3.connect("mass.a", "g.u");
+    let ex = Execution::new(&sys3, Options::new(Time(0), Time(1_000_000), Duration(100_000), GS(Linear))).unwrap();
+    let names: Vec<&str> = ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
+    let pos = |n: &str| names.iter().position(|x| *x == n).unwrap();
+    assert!(pos("mass") < pos("spring") && pos("mass") < pos("g"), "{names:?}");
 }

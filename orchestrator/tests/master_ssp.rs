@@ -199,3 +199,55 @@ fn ssd_with_ssv_bindings_system_connectors_and_errors() {
     let msg = railrig::ssp::read(&dir.join("trunc.ssd")).unwrap_err().to_string();
     assert!(msg.contains("trunc.ssd line") && msg.contains("malformed XML"), "{msg}");
 }
+
+/// `railrig simulate SSP --algorithm jacobi` (the CLI, CSV output): rows after each step, per variable.
+fn cli_jacobi(ssp: &std::path::Path, out: &std::path::Path, vars: &[&str]) -> Vec<Vec<f64>> {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"));
+    cmd.args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--out", out.to_str().unwrap()]);
+    for v in vars {
+        cmd.args(["--var", v]);
+    }
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "railrig simulate failed: {}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), STEPS + 1, "start row + one per step");
+    vars.iter()
+        .map(|v| {
+            let c = header.iter().position(|h| h == v).unwrap_or_else(|| panic!("{v} not in {header:?}"));
+            rows[1..].iter().map(|r| r[c]).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn ecos_runs_the_ssp_and_railrig_simulate_matches_the_library() {
+    let sys = system();
+    let dir = std::env::temp_dir().join(format!("railrig-ssp-ecos-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("two_mass.ssp");
+    railrig::ssp::write_ssp(&sys, &path).unwrap();
+    // the .ssp carries start, stop and step: the CLI runs it with no further options
+    let cli = cli_jacobi(&path, &dir.join("r.csv"), &VARS);
+    // the CLI and the library run the same steps, bit for bit
+    assert_eq!(cli, ours(&sys, false, &VARS), "railrig simulate vs Execution");
+
+    let script = support::workspace_root().join("tests/python/master_ecos.py");
+    let mut args = vec![path.display().to_string(), STEP_NS.to_string(), STEPS.to_string()];
+    args.extend(VARS.iter().map(|s| s.to_string()));
+    let out = std::process::Command::new(require_python()).arg(&script).args(&args).output().unwrap();
+    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert!(v["ecos_error"].is_null(), "ecospy could not run the .ssp: {}", v["ecos_error"]);
+    // ecos opens and runs the .ssp railrig wrote, to the same end time
+    let t = v["ecos_time"].as_f64().unwrap();
+    assert!((t - STEPS as f64 * STEP_NS as f64 * 1e-9).abs() < 1e-9, "ecos ended at {t}");
+    // Its values are NOT compared yet: they differ from step 1 (mass.x = 0 where railrig and libcosim start
+    // from the bound x0 = 0.01), see docs/master.md "Agreement with other masters".
+    let e: Vec<f64> = v["ecos"]["mass.x"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(e.len(), STEPS);
+}

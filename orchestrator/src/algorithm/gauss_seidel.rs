@@ -8,6 +8,13 @@
 //! Order: topological over "A feeds B"; a cycle is opened at a member whose connected outputs do not depend
 //! directly on its connected inputs (ModelStructure), which steps first with extrapolated inputs. A cycle in
 //! which every member feeds through is an algebraic loop with no delay: refused in [`Algorithm::setup`].
+//!
+//! Step multiples (multirate): member `j` steps `multiple·h` every `multiple` base steps, in its place in the
+//! order, and publishes when the base clock reaches its step end (as in Jacobi). Until then its fresh values
+//! stay available, so a faster consumer interpolates between the slow member's published value and its
+//! fresh one on every base step in between (slowest-first in effect when the slow member comes first in the
+//! order); a slower consumer stepping after a faster source extrapolates the line through the source's
+//! published and fresh values over its longer step.
 use super::{require_complete, Algorithm};
 use crate::coupling::{Coupling, InputApprox, Source};
 use crate::error::{MasterError, Result};
@@ -15,20 +22,58 @@ use crate::time::Time;
 
 pub struct GaussSeidel {
     pub approx: InputApprox,
-    /// For each member: does any connected output depend directly on a connected input? Set by the execution.
-    pub feedthrough: Vec<bool>,
+    /// For each member: its direct dependencies (exposed output index, input index) between connected
+    /// outputs and inputs fed by members (ModelStructure). Set by the execution.
+    pub feedthrough: Vec<Vec<(usize, usize)>>,
     order: Vec<usize>,
-    stepped: Vec<bool>,
 }
 
 impl GaussSeidel {
-    pub fn new(approx: InputApprox, feedthrough: Vec<bool>) -> GaussSeidel {
-        GaussSeidel { approx, feedthrough, order: Vec::new(), stepped: Vec::new() }
+    pub fn new(approx: InputApprox, feedthrough: Vec<Vec<(usize, usize)>>) -> GaussSeidel {
+        GaussSeidel { approx, feedthrough, order: Vec::new() }
     }
     /// The stepping order found by `setup` (member indices).
     pub fn order(&self) -> &[usize] {
         &self.order
     }
+}
+
+impl GaussSeidel {
+    /// Whether member `j`, among the unplaced members `rest`, passes a value straight through: one of its
+    /// outputs that feeds a member of `rest` depends directly on one of its inputs fed from `rest`. Only such
+    /// pairs matter: an output on another path (e.g. a mass's acceleration going elsewhere) does not stop the
+    /// loop from being opened at `j`.
+    fn feeds_through(&self, c: &Coupling, j: usize, rest: &[usize]) -> bool {
+        let out_feeds_rest = |o: usize| {
+            rest.iter().any(|&k| c.members[k].in_src.iter().any(|s| matches!(*s, Source::Output { member, index, .. } if member == j && index == o)))
+        };
+        let in_from_rest = |i: usize| matches!(c.members[j].in_src[i], Source::Output { member, .. } if rest.contains(&member));
+        self.feedthrough[j].iter().any(|&(o, i)| in_from_rest(i) && out_feeds_rest(o))
+    }
+}
+
+/// Members of `rest` reachable from `from` along `f` (not counting `from` itself unless on a cycle).
+fn reachable(f: &[Vec<bool>], rest: &[usize], from: usize) -> Vec<bool> {
+    let mut seen = vec![false; f.len()];
+    let mut stack = vec![from];
+    while let Some(i) = stack.pop() {
+        for &k in rest {
+            if f[i][k] && !seen[k] {
+                seen[k] = true;
+                stack.push(k);
+            }
+        }
+    }
+    seen
+}
+
+/// The strongly connected set of `j` within `rest` (the members on a cycle through `j`), if `j` is on one.
+fn cycle_of(f: &[Vec<bool>], rest: &[usize], j: usize) -> Option<Vec<usize>> {
+    let from_j = reachable(f, rest, j);
+    if !from_j[j] {
+        return None;
+    }
+    Some(rest.iter().copied().filter(|&k| from_j[k] && reachable(f, rest, k)[j]).collect())
 }
 
 /// `feeds[i][j]`: member i's output feeds member j's input.
@@ -69,13 +114,11 @@ impl Algorithm for GaussSeidel {
         "gauss-seidel"
     }
 
+    fn order(&self) -> Option<&[usize]> {
+        Some(&self.order)
+    }
+
     fn setup(&mut self, c: &Coupling) -> Result<()> {
-        if let Some(m) = c.members.iter().find(|m| m.multiple != 1) {
-            return Err(MasterError::Unsupported(format!(
-                "gauss-seidel steps every member with the base step; {} has a step multiple of {} (use jacobi for multirate)",
-                m.name, m.multiple
-            )));
-        }
         let n = c.members.len();
         let f = feeds(c);
         let mut placed = vec![false; n];
@@ -86,7 +129,8 @@ impl Algorithm for GaussSeidel {
             let ready = rest.iter().copied().find(|&j| !rest.iter().any(|&i| i != j && f[i][j]));
             let pick = match ready {
                 Some(j) => j,
-                None => match rest.iter().copied().find(|&j| !self.feedthrough[j]) {
+                // open a cycle: only members on one count, and only the pairs inside their own cycle
+                None => match rest.iter().copied().find(|&j| cycle_of(&f, &rest, j).is_some_and(|cyc| !self.feeds_through(c, j, &cyc))) {
                     Some(j) => j,
                     None => return Err(MasterError::AlgebraicLoop { cycle: cycle_text(c, &f, &rest) }),
                 },
@@ -95,24 +139,28 @@ impl Algorithm for GaussSeidel {
             order.push(pick);
         }
         self.order = order;
-        self.stepped = vec![false; n];
         Ok(())
     }
 
     fn step(&mut self, c: &mut Coupling, t: Time, limit: Time) -> Result<Time> {
-        let end = t.after(c.step).min(limit);
-        let dt = end.since(t);
+        let h = c.step;
+        let n = t.since(c.start).0 / h.0;
+        let end = t.after(h).min(limit);
         c.transfer_discrete()?;
-        self.stepped.iter_mut().for_each(|s| *s = false);
-        for k in 0..self.order.len() {
-            let j = self.order[k];
-            c.set_inputs(j, t, dt, self.approx, Some(&self.stepped))?;
+        for &j in &self.order {
+            let multiple = c.members[j].multiple;
+            if n % multiple != 0 {
+                continue;
+            }
+            let dt = t.after(h.times(multiple)).min(limit).since(t);
+            c.set_inputs(j, t, dt, self.approx, true)?;
             let r = c.step_member(j, t, dt)?;
             require_complete(c, j, t, r)?;
-            self.stepped[j] = true;
         }
         for j in 0..c.members.len() {
-            c.publish(j);
+            if c.members[j].fresh_time == end && c.members[j].out_time < end {
+                c.publish(j);
+            }
         }
         Ok(end)
     }

@@ -23,6 +23,10 @@ pub trait Algorithm {
     /// Advances every member from `t` (a communication point) to at most `limit`; returns the time reached,
     /// where every member's outputs are published.
     fn step(&mut self, c: &mut Coupling, t: Time, limit: Time) -> Result<Time>;
+    /// The stepping order (member indices) of a sequential algorithm; `None` when members step independently.
+    fn order(&self) -> Option<&[usize]> {
+        None
+    }
     /// Rejected (rolled back) steps so far; 0 for algorithms without rollback.
     fn rejected_steps(&self) -> u64 {
         0

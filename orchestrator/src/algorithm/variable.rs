@@ -5,7 +5,7 @@
 //! smaller. The extrapolation error is O(h²), so the step scales with `err^(-1/2)` (safety 0.9, change limited
 //! to [0.2, 2]). Offered only when every FMU can get and set its state and handle a variable step.
 use super::{require_complete, Algorithm};
-use crate::coupling::{Coupling, InputApprox, Source};
+use crate::coupling::{Coupling, InputApprox, Snapshot, Source};
 use crate::error::{MasterError, Result};
 use crate::time::{Duration, Time};
 
@@ -22,11 +22,12 @@ pub struct VariableStep {
     h: Duration,
     rejected: u64,
     accepted: u64,
+    snap: Snapshot,
 }
 
 impl VariableStep {
     pub fn new(opts: VariableStepOptions, initial: Duration) -> VariableStep {
-        VariableStep { opts, h: initial, rejected: 0, accepted: 0 }
+        VariableStep { opts, h: initial, rejected: 0, accepted: 0, snap: Snapshot::default() }
     }
     pub fn accepted_steps(&self) -> u64 {
         self.accepted
@@ -93,13 +94,13 @@ impl Algorithm for VariableStep {
     }
 
     fn step(&mut self, c: &mut Coupling, t: Time, limit: Time) -> Result<Time> {
-        let snap = c.save_all()?;
+        c.save_into(&mut self.snap)?;
         c.transfer_discrete()?;
         loop {
             let end = t.after(self.h).min(limit);
             let dt = end.since(t);
             for j in 0..c.members.len() {
-                c.set_inputs(j, t, dt, InputApprox::Linear, None)?;
+                c.set_inputs(j, t, dt, InputApprox::Linear, false)?;
                 let r = c.step_member(j, t, dt)?;
                 require_complete(c, j, t, r)?;
             }
@@ -120,7 +121,7 @@ impl Algorithm for VariableStep {
                 return Err(MasterError::StepTooSmall { t: t.secs(), min_step: self.opts.min_step.secs(), error: err, culprit });
             }
             self.rejected += 1;
-            c.restore_all(&snap)?;
+            c.restore_all(&self.snap)?;
             self.h = scaled(dt, factor.min(0.9)).clamp(self.opts.min_step, self.opts.max_step);
         }
     }

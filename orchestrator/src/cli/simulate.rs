@@ -65,6 +65,10 @@ pub struct Args {
     /// Parameter override `component.variable=value` (Real), repeatable.
     #[arg(long = "set")]
     pub sets: Vec<String>,
+    /// Refuse FMUs that break any FMI 2.0 rule; by default minor ones (bounds, units, InitialUnknowns, ...)
+    /// are reported as warnings and accepted (docs/master.md, "Import").
+    #[arg(long)]
+    pub strict: bool,
     /// Print the run summary as JSON (docs/json.md).
     #[arg(long)]
     pub json: bool,
@@ -103,6 +107,8 @@ struct Report {
     wall_seconds: f64,
     final_values: serde_json::Map<String, serde_json::Value>,
     power_bonds: Vec<railrig::observer::PowerBondReport>,
+    /// Minor FMI rule violations accepted (without --strict).
+    warnings: Vec<String>,
 }
 
 /// Loads the system; the returned guard keeps an extracted `.ssp` alive.
@@ -170,6 +176,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }),
     };
     let mut opts = Options::new(Time::from_secs("--start", start)?, Time::from_secs("--stop", stop)?, h, algorithm);
+    opts.strict = a.strict;
     if let Some(d) = &a.drive {
         let th = signals::TimeHistory::read(d).with_context(|| format!("drive file {}", d.display()))?;
         opts.drive = Some(Drive { t0: start, dt: th.dt, names: th.channels.iter().map(|c| c.name.clone()).collect(), data: th.data });
@@ -208,6 +215,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let is_csv = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let wall = std::time::Instant::now();
     let mut ex = Execution::new(&sys, opts.clone())?;
+    if !a.json {
+        for w in ex.import_warnings() {
+            eprintln!("warning: {w} (accepted; --strict refuses it)");
+        }
+    }
     let mut csv = CsvObserver::new(&out, selection.clone());
     let mut rpc = Rpc3Observer::new(&out, selection);
     let mut pb = PowerBondObserver::new(bonds);
@@ -237,7 +249,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let summary = ex.summary();
     let mut final_values = serde_json::Map::new();
-    for p in ex.probes() {
+    // the variables read every step: connected and recorded ones (others were not fetched during the run)
+    for p in ex.probes().iter().filter(|p| ex.is_current(p)) {
         final_values.insert(p.name.clone(), serde_json::json!(ex.value(p)));
     }
     let _ = ex.terminate();
@@ -259,6 +272,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         wall_seconds: wall.elapsed().as_secs_f64(),
         final_values,
         power_bonds: pb.reports(),
+        warnings: ex.import_warnings().to_vec(),
     };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

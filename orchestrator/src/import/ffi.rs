@@ -54,6 +54,7 @@ api! {
     get_real: "fmi2GetReal" => fn(Component, *const u32, usize, *mut f64) -> Status;
     get_integer: "fmi2GetInteger" => fn(Component, *const u32, usize, *mut c_int) -> Status;
     get_boolean: "fmi2GetBoolean" => fn(Component, *const u32, usize, *mut c_int) -> Status;
+    get_string: "fmi2GetString" => fn(Component, *const u32, usize, *mut *const c_char) -> Status;
     set_real: "fmi2SetReal" => fn(Component, *const u32, usize, *const f64) -> Status;
     set_integer: "fmi2SetInteger" => fn(Component, *const u32, usize, *const c_int) -> Status;
     set_boolean: "fmi2SetBoolean" => fn(Component, *const u32, usize, *const c_int) -> Status;

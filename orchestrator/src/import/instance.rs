@@ -37,7 +37,11 @@ pub struct Fmi2Slave {
     _callbacks: Box<CallbackFunctions>,
     states: Vec<FmuState>,
     terminated: bool,
+    // Call buffers, reused so that a step allocates nothing.
     bool_buf: Vec<c_int>,
+    order_buf: Vec<c_int>,
+    str_buf: Vec<Vec<u8>>,
+    ptr_buf: Vec<*const c_char>,
 }
 
 // SAFETY: the instance is used from one thread at a time (the master owns it exclusively); FMI 2.0 allows an
@@ -76,7 +80,13 @@ impl Fmi2Slave {
                 format!("fmi2Instantiate returned NULL (GUID {} from modelDescription.xml of {})", fmu.md.guid, fmu.source.display()),
             ));
         }
-        let mut slave = Fmi2Slave { fmu, name: name.to_string(), c, env, _callbacks: callbacks, states: Vec::new(), terminated: false, bool_buf: Vec::new() };
+        let mut slave = Fmi2Slave { fmu, name: name.to_string(), c, env, _callbacks: callbacks, states: Vec::new(),
+            terminated: false,
+            bool_buf: Vec::new(),
+            order_buf: Vec::new(),
+            str_buf: Vec::new(),
+            ptr_buf: Vec::new(),
+        };
         slave.quiet_logging();
         Ok(slave)
     }
@@ -203,18 +213,41 @@ impl Slave for Fmi2Slave {
         self.check("fmi2SetBoolean", s)
     }
 
+    fn get_string(&mut self, vr: &[u32], out: &mut [String]) -> SlaveResult<()> {
+        lens("fmi2GetString", &self.name, vr.len(), out.len())?;
+        self.ptr_buf.clear();
+        self.ptr_buf.resize(vr.len(), std::ptr::null());
+        let s = unsafe { (self.fmu.api.get_string)(self.c, vr.as_ptr(), vr.len(), self.ptr_buf.as_mut_ptr()) };
+        self.check("fmi2GetString", s)?;
+        for (o, &p) in out.iter_mut().zip(&self.ptr_buf) {
+            o.clear();
+            if !p.is_null() {
+                // SAFETY: FMI 2.0: the strings stay valid until the next call on this instance; copied now.
+                o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+            }
+        }
+        Ok(())
+    }
+
     fn set_string(&mut self, vr: &[u32], values: &[String]) -> SlaveResult<()> {
         lens("fmi2SetString", &self.name, vr.len(), values.len())?;
-        let owned: Vec<CString> = values.iter().map(|v| CString::new(v.replace('\0', "")).unwrap_or_default()).collect();
-        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        let s = unsafe { (self.fmu.api.set_string)(self.c, vr.as_ptr(), vr.len(), ptrs.as_ptr()) };
+        self.str_buf.resize_with(values.len(), Vec::new);
+        for (b, v) in self.str_buf.iter_mut().zip(values) {
+            b.clear();
+            // a C string ends at the first NUL: drop embedded ones rather than truncate silently
+            b.extend(v.bytes().filter(|&c| c != 0));
+            b.push(0);
+        }
+        self.ptr_buf.clear();
+        self.ptr_buf.extend(self.str_buf.iter().map(|b| b.as_ptr() as *const c_char));
+        let s = unsafe { (self.fmu.api.set_string)(self.c, vr.as_ptr(), vr.len(), self.ptr_buf.as_ptr()) };
         self.check("fmi2SetString", s)
     }
 
     fn set_real_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> SlaveResult<()> {
         lens("fmi2SetRealInputDerivatives", &self.name, vr.len(), values.len())?;
-        let order = vec![1 as c_int; vr.len()];
-        let s = unsafe { (self.fmu.api.set_real_input_derivatives)(self.c, vr.as_ptr(), vr.len(), order.as_ptr(), values.as_ptr()) };
+        self.order_buf.resize(vr.len(), 1);
+        let s = unsafe { (self.fmu.api.set_real_input_derivatives)(self.c, vr.as_ptr(), vr.len(), self.order_buf.as_ptr(), values.as_ptr()) };
         self.check("fmi2SetRealInputDerivatives", s)
     }
 

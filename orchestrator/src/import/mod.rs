@@ -5,6 +5,7 @@
 //! extraction folder and library) lives as long as its last instance, through an `Arc`.
 pub mod ffi;
 pub mod instance;
+pub mod rules;
 pub mod unzip;
 
 use modeldesc::{BaseType, Causality, ModelDescription, ScalarVariable};
@@ -27,8 +28,8 @@ pub enum ImportError {
     NoModelDescription { fmu: PathBuf },
     #[error("{fmu}: {source}")]
     ModelDescription { fmu: PathBuf, source: modeldesc::ReadError },
-    #[error("{fmu}: modelDescription.xml breaks the FMI 2.0 rules:\n    {}", .violations.join("\n    "))]
-    Rules { fmu: PathBuf, violations: Vec<String> },
+    #[error("{fmu}: modelDescription.xml breaks the FMI 2.0 rules{}:\n    {}", if *.strict { " (--strict: minor rules count too)" } else { "" }, .violations.join("\n    "))]
+    Rules { fmu: PathBuf, violations: Vec<String>, strict: bool },
     #[error("{fmu}: not a co-simulation FMU (no <CoSimulation> element)")]
     NotCoSimulation { fmu: PathBuf },
     #[error("{fmu}: no binary for this platform: binaries/{PLATFORM}/{identifier}.so is missing ({})", platforms_text(.found))]
@@ -53,6 +54,10 @@ fn platforms_text(found: &[String]) -> String {
 pub struct Fmu {
     pub source: PathBuf,
     pub md: ModelDescription,
+    /// Minor rules the description breaks, accepted (see [`rules`]); each line names the rule.
+    pub warnings: Vec<String>,
+    /// False when the ModelStructure is broken: every output is then taken to depend on every input.
+    dependencies_trusted: bool,
     pub(crate) api: ffi::Api,
     // Field order matters: the library is unloaded before the folder holding it is deleted.
     _lib: libloading::Library,
@@ -72,16 +77,23 @@ impl Fmu {
     }
 
     pub fn open_with(path: &Path, limits: Limits) -> Result<Arc<Fmu>, ImportError> {
+        Self::open_opts(path, limits, false)
+    }
+
+    /// `strict`: refuse an FMU that breaks any rule, minor ones included (default: minor ones are warnings).
+    pub fn open_opts(path: &Path, limits: Limits, strict: bool) -> Result<Arc<Fmu>, ImportError> {
         let fmu = path.to_path_buf();
         let dir = ExtractDir::new("railrig-fmu").map_err(|source| ImportError::TempDir { fmu: fmu.clone(), source })?;
         unzip::extract(path, dir.path(), limits)?;
         let md_path = dir.path().join("modelDescription.xml");
         let bytes = std::fs::read(&md_path).map_err(|_| ImportError::NoModelDescription { fmu: fmu.clone() })?;
         let md = ModelDescription::parse_bytes(&bytes).map_err(|source| ImportError::ModelDescription { fmu: fmu.clone(), source })?;
-        let violations = md.check();
-        if !violations.is_empty() {
-            return Err(ImportError::Rules { fmu, violations: violations.iter().map(|v| v.to_string()).collect() });
+        let verdict = rules::judge(md.check(), strict);
+        if !verdict.errors.is_empty() {
+            return Err(ImportError::Rules { fmu, violations: verdict.errors.iter().map(|v| v.to_string()).collect(), strict });
         }
+        let dependencies_trusted = !verdict.warnings.iter().any(|v| rules::breaks_dependencies(v.rule));
+        let warnings: Vec<String> = verdict.warnings.iter().map(|v| v.to_string()).collect();
         let identifier = md.co_simulation.as_ref().ok_or_else(|| ImportError::NotCoSimulation { fmu: fmu.clone() })?.model_identifier.clone();
         let so = dir.path().join("binaries").join(PLATFORM).join(format!("{identifier}.so"));
         if !so.is_file() {
@@ -110,7 +122,7 @@ impl Fmu {
         if !version.starts_with("2.") {
             return Err(ImportError::Version { fmu, found: version });
         }
-        Ok(Arc::new(Fmu { source: fmu, md, api, _lib: lib, dir }))
+        Ok(Arc::new(Fmu { source: fmu, md, warnings, dependencies_trusted, api, _lib: lib, dir }))
     }
 
     /// The extraction folder (holds `resources/`).
@@ -136,16 +148,10 @@ impl Fmu {
         }
     }
 
-    /// Whether output `output` may depend directly on input `input` (ModelStructure; no `dependencies`
-    /// attribute means it may depend on every input).
+    /// Whether output `output` may depend directly on input `input` (see [`output_depends_on`]); always true
+    /// when the ModelStructure breaks a rule.
     pub fn output_depends_on(&self, output: &str, input: &str) -> bool {
-        let (Some((oi, _)), Some((ii, _))) = (self.md.variable_by_name(output), self.md.variable_by_name(input)) else {
-            return true;
-        };
-        match self.md.model_structure.outputs.iter().find(|u| u.index == oi) {
-            Some(u) => u.dependencies.as_ref().is_none_or(|d| d.contains(&ii)),
-            None => true,
-        }
+        !self.dependencies_trusted || output_depends_on(&self.md, output, input)
     }
 
     /// Names of the variables with this causality, in model order.
@@ -156,6 +162,22 @@ impl Fmu {
     /// New instance in the `Instantiated` state (fmi2Instantiate with loggingOn).
     pub fn instantiate(self: &Arc<Fmu>, instance_name: &str) -> Result<Fmi2Slave, crate::slave::SlaveError> {
         Fmi2Slave::new(self.clone(), instance_name)
+    }
+}
+
+/// Whether output `output` may depend directly on input `input`, from ModelStructure/Outputs (FMI 2.0
+/// §2.2.8): no `dependencies` attribute means it may depend on every input, `dependencies=""` on none; every
+/// listed index is a direct dependency whatever its `dependenciesKind` (`dependent`, or `constant`, `fixed`,
+/// `tunable`, `discrete`: the kinds say how the output depends on the input, e.g. linearly with a fixed
+/// factor, not whether — for the stepping order each is feedthrough). An output missing from the list, or an
+/// unknown name, counts as dependent (the safe side).
+pub fn output_depends_on(md: &ModelDescription, output: &str, input: &str) -> bool {
+    let (Some((oi, _)), Some((ii, _))) = (md.variable_by_name(output), md.variable_by_name(input)) else {
+        return true;
+    };
+    match md.model_structure.outputs.iter().find(|u| u.index == oi) {
+        Some(u) => u.dependencies.as_ref().is_none_or(|d| d.contains(&ii)),
+        None => true,
     }
 }
 
@@ -174,4 +196,52 @@ pub fn type_name(v: &ScalarVariable) -> &'static str {
 
 pub fn is_real(v: &ScalarVariable) -> bool {
     v.value.base_type() == BaseType::Real
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="deps" guid="{0}">
+  <CoSimulation modelIdentifier="deps"/>
+  <ModelVariables>
+    <ScalarVariable name="u1" valueReference="1" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="u2" valueReference="2" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y_fixed" valueReference="3" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="y_none" valueReference="4" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="y_all" valueReference="5" causality="output" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="y_dep" valueReference="6" causality="output" variability="continuous"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies="2" dependenciesKind="fixed"/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5"/>
+      <Unknown index="6" dependencies="1 2" dependenciesKind="dependent tunable"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn dependencies_follow_model_structure_with_kinds_and_defaults() {
+        let md = ModelDescription::parse(XML).unwrap();
+        assert!(md.check().is_empty(), "{:?}", md.check());
+        // dependenciesKind="fixed": still a direct dependency, only on the listed input
+        assert!(output_depends_on(&md, "y_fixed", "u2"));
+        assert!(!output_depends_on(&md, "y_fixed", "u1"));
+        // dependencies="": no feedthrough at all
+        assert!(!output_depends_on(&md, "y_none", "u1") && !output_depends_on(&md, "y_none", "u2"));
+        // no attribute: depends on every input
+        assert!(output_depends_on(&md, "y_all", "u1") && output_depends_on(&md, "y_all", "u2"));
+        assert!(output_depends_on(&md, "y_dep", "u1") && output_depends_on(&md, "y_dep", "u2"));
+        // unknown names: the safe side
+        assert!(output_depends_on(&md, "nope", "u1"));
+    }
 }

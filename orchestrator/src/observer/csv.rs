@@ -60,6 +60,10 @@ impl Observer for CsvObserver {
         Ok(())
     }
 
+    fn watched(&self) -> Option<Vec<Probe>> {
+        Some(self.probes.clone())
+    }
+
     fn finish(&mut self) -> Result<()> {
         if let Some(mut w) = self.out.take() {
             w.flush().map_err(|e| self.io(e))?;

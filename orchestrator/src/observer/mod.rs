@@ -18,6 +18,12 @@ pub trait Observer {
     fn start(&mut self, ex: &Execution) -> Result<()>;
     fn record(&mut self, ex: &Execution) -> Result<()>;
     fn finish(&mut self) -> Result<()>;
+    /// The variables `record` reads, known after `start`; `None` (the default) means any of them. A run reads
+    /// after each step only the connected outputs and what its observers watch, so an observer of a few
+    /// variables does not pay for fetching every output of a large FMU.
+    fn watched(&self) -> Option<Vec<Probe>> {
+        None
+    }
 }
 
 /// Variables to record and how often.

@@ -89,6 +89,10 @@ impl Observer for PowerBondObserver {
         Ok(())
     }
 
+    fn watched(&self) -> Option<Vec<Probe>> {
+        Some(self.probes.iter().flatten().cloned().collect())
+    }
+
     fn finish(&mut self) -> Result<()> {
         Ok(())
     }

@@ -49,6 +49,10 @@ impl Observer for Rpc3Observer {
         Ok(())
     }
 
+    fn watched(&self) -> Option<Vec<Probe>> {
+        Some(self.probes.clone())
+    }
+
     fn finish(&mut self) -> Result<()> {
         if self.times.len() < 2 {
             return Err(self.err("fewer than two recorded points: nothing to write as RPC III".into()));

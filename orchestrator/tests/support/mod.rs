@@ -26,14 +26,6 @@ pub struct TestFmus {
     pub dir: PathBuf,
 }
 
-/// Which outputs depend on which inputs, written into the packaged XML's ModelStructure. The export layer
-/// cannot declare output dependencies yet (every output "may depend on every input"), which would make
-/// Gauss-Seidel see an algebraic loop in every mass–spring cycle.
-const DEPENDENCIES: &[(&str, &[(&str, &[&str])])] = &[
-    ("rr_mass", &[("x", &[]), ("v", &[]), ("a", &["F"])]),
-    ("rr_coupler", &[("F", &["x1", "v1"]), ("x", &[]), ("v", &[])]),
-];
-
 /// Builds (release) and packages rr_mass, rr_coupler and rr_gain into `<target>/master-test-fmus`, once.
 pub fn test_fmus() -> &'static TestFmus {
     static FMUS: OnceLock<TestFmus> = OnceLock::new();
@@ -41,33 +33,11 @@ pub fn test_fmus() -> &'static TestFmus {
         let root = workspace_root();
         let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
         let dir = target.join("master-test-fmus");
+        // the FMUs declare their own output dependencies (x, v of the masses are states: no feedthrough)
         railrig::package::package_selected(&root, &dir, Some(&["rr_mass", "rr_coupler", "rr_gain"]))
             .unwrap_or_else(|e| panic!("packaging the master test FMUs failed: {e:#}"));
-        for (id, deps) in DEPENDENCIES {
-            set_dependencies(&dir.join(format!("{id}.fmu")), deps).unwrap_or_else(|e| panic!("{id}: {e}"));
-        }
         TestFmus { mass: dir.join("rr_mass.fmu"), coupler: dir.join("rr_coupler.fmu"), gain: dir.join("rr_gain.fmu"), dir }
     })
-}
-
-/// Rewrites an FMU's ModelStructure output dependencies (by variable name).
-pub fn set_dependencies(fmu: &Path, deps: &[(&str, &[&str])]) -> Result<(), String> {
-    let x = railrig::import::ExtractDir::new("railrig-test-patch").map_err(|e| e.to_string())?;
-    railrig::import::unzip::extract(fmu, x.path(), Default::default()).map_err(|e| e.to_string())?;
-    let mdp = x.path().join("modelDescription.xml");
-    let mut md = modeldesc::ModelDescription::parse(&std::fs::read_to_string(&mdp).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
-    for (out, ins) in deps {
-        let (oi, _) = md.variable_by_name(out).ok_or(format!("no variable {out}"))?;
-        let idx: Vec<u32> = ins.iter().map(|n| md.variable_by_name(n).map(|(i, _)| i).ok_or(format!("no variable {n}"))).collect::<Result<_, _>>()?;
-        if !md.model_structure.set_output_dependencies(oi, idx) {
-            return Err(format!("{out} is not an output"));
-        }
-    }
-    std::fs::write(&mdp, md.to_xml()).map_err(|e| e.to_string())?;
-    let entries = railrig::package::archive::read_tree(x.path()).map_err(|e| e.to_string())?;
-    let entries = entries.into_iter().map(|(n, b)| (n.clone(), b, n.starts_with("binaries/"))).collect();
-    railrig::package::archive::write_zip(fmu, entries).map_err(|e| e.to_string())?;
-    Ok(())
 }
 
 /// The two-mass system of the cosim notes §7.2: m1 = m2 = 1 kg, coupling spring `kc` with damping ratio
