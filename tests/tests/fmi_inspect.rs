@@ -31,7 +31,8 @@ fn inspect_finds_rule_violations_and_archive_problems() {
     let (_tmp, dir) = fmi_common::extract(&fmi_common::msd_fmu(), "x");
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
     // an output without its ModelStructure entry, as bare XML
-    let broken = xml.replacen("<Unknown index=\"9\"/>", "", 1);
+    // (x declares no feedthrough: its Outputs entry is the first `index="9"` with `dependencies=""`)
+    let broken = xml.replacen("<Unknown index=\"9\" dependencies=\"\"/>", "", 1);
     assert_ne!(broken, xml, "the test needs the Outputs entry of x");
     let p = dir.join("broken.xml");
     std::fs::write(&p, &broken).unwrap();
