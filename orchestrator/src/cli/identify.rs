@@ -129,6 +129,8 @@ pub enum Est {
     H1,
     H2,
     Hv,
+    /// Local polynomial method (leakage-free; docs/twr.md).
+    Lpm,
 }
 
 impl WelchArgs {
@@ -162,6 +164,7 @@ impl WelchArgs {
             Est::H1 => Estimator::H1,
             Est::H2 => Estimator::H2,
             Est::Hv => Estimator::Hv,
+            Est::Lpm => Estimator::Lpm,
         };
         Ok((w, note))
     }
