@@ -72,21 +72,34 @@ impl Peer {
             .map_err(|e| e.to_string())?;
         let stdin = child.stdin.take().unwrap();
         let mut stdout = BufReader::new(child.stdout.take().unwrap());
-        let mut line = String::new();
-        stdout.read_line(&mut line).map_err(|e| e.to_string())?;
-        if line.trim() != "READY" {
+        let line = peer_line(&mut stdout);
+        if line.as_deref() != Some("READY") {
+            let _ = child.kill();
             let _ = child.wait();
-            return Err(if line.is_empty() { "the peer process ended before it was ready".into() } else { line.trim().to_string() });
+            return Err(line.unwrap_or_else(|| "the peer process ended before it was ready".into()));
         }
         Ok(Peer { child, stdin, stdout })
     }
 
     fn run(&mut self, steps: u64) -> std::time::Duration {
         writeln!(self.stdin, "{steps}").expect("peer stdin");
-        let mut line = String::new();
-        self.stdout.read_line(&mut line).expect("peer stdout");
-        let secs: f64 = line.trim().parse().unwrap_or_else(|_| panic!("peer answered '{}'", line.trim()));
+        let line = peer_line(&mut self.stdout).expect("the peer process ended");
+        let secs: f64 = line.parse().unwrap_or_else(|_| panic!("peer answered '{line}'"));
         std::time::Duration::from_secs_f64(secs)
+    }
+}
+
+/// The next protocol line ("PEER ..."), skipping whatever else the tools print on stdout; None at EOF.
+fn peer_line(r: &mut BufReader<ChildStdout>) -> Option<String> {
+    let mut line = String::new();
+    loop {
+        line.clear();
+        if r.read_line(&mut line).ok()? == 0 {
+            return None;
+        }
+        if let Some(rest) = line.trim_end().strip_prefix("PEER ") {
+            return Some(rest.to_string());
+        }
     }
 }
 

@@ -20,12 +20,13 @@ h = step_ns * 1e-9
 
 
 def serve(run):
-    print("READY", flush=True)
+    # tools log on stdout too: the protocol lines are marked, the reader skips everything else
+    print("PEER READY", flush=True)
     for line in sys.stdin:
         n = int(line)
         t0 = time.perf_counter()
         run(n)
-        print(repr(time.perf_counter() - t0), flush=True)
+        print("PEER " + repr(time.perf_counter() - t0), flush=True)
 
 
 if tool == "fmpy":
@@ -34,6 +35,10 @@ if tool == "fmpy":
     serve(lambda n: simulate_ssp(ssp, stop_time=n * h, step_size=h))
 elif tool == "libcosim":
     from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    # its default logs every FMI call (trace): that would time the logging, not the master
+    log_output_level(CosimLogLevel.ERROR)
 
     with tempfile.TemporaryDirectory() as d:
         with zipfile.ZipFile(ssp) as z:
@@ -48,9 +53,9 @@ elif tool == "ecos":
         sim = EcosSimulation(ssp_path=ssp, step_size=h)
         sim.init()
     except Exception as e:  # not installed (needs Debian's libtbb12) or failed: reported, not hidden
-        print("UNAVAILABLE " + str(e).replace("\n", " ")[:300], flush=True)
+        print("PEER UNAVAILABLE " + str(e).replace("\n", " ")[:300], flush=True)
         sys.exit(0)
     serve(lambda n: sim.step(n))
     sim.terminate()
 else:
-    print("UNAVAILABLE unknown tool " + tool, flush=True)
+    print("PEER UNAVAILABLE unknown tool " + tool, flush=True)
