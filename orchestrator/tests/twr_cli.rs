@@ -244,6 +244,7 @@ fn identify_matches_the_library_and_the_analytic_frf() {
     // criterion is the LPM estimator's (`--estimator lpm`, twr library)
     assert!(worst_row < 0.08, "worst row error {worst_row}");
     assert!((over as f64) < 0.04 * n as f64, "{over} of {n} elements over 2 %");
+
 }
 
 /// Iterates on the system through the CLI; returns the JSON report.
@@ -516,4 +517,32 @@ fn nan_response_of_a_system_is_a_clear_error() {
     let r = json(&railrig(&["iterate", g, "--frf", s(&frf), "--target", s(&target), "--iterations", "3", "--alpha", "1", "--out", s(&out), "--json"]));
     assert!(r["best_worst_rms_error"].as_f64().unwrap() < 0.05, "{}", r["best_worst_rms_error"]);
     assert!(out.exists());
+}
+
+/// The criterion (|H| within 2 % on every element where γ² > 0.95) with the leakage-free LPM
+/// estimator through the CLI. Fails: 13 of 232992 elements over 2 % (worst 18.8 %), measured 11:47.
+#[test]
+#[ignore = "fails: LPM through the CLI leaves 13 of 232992 coherent elements over 2 % (worst 18.8 %)"]
+fn identify_lpm_meets_two_percent_per_element() {
+    let dir = scratch("identify-lpm");
+    let (_, noise_path, _) = identify(&dir, &Sys::linplant(), 60, 1e-3);
+    let p = linplant();
+    let lpm_path = dir.join("lpm.frf");
+    let nfft = NFFT.to_string();
+    json(&railrig(&["identify", s(&fmus().linplant), "--noise", s(&noise_path), "--nfft", &nfft, "--estimator", "lpm", "--out", s(&lpm_path), "--json"]));
+    let l = twr::files::read_frf(&lpm_path).unwrap();
+    let (mut n, mut over, mut worst) = (0usize, 0usize, 0.0f64);
+    for k in (0..l.n_lines()).filter(|&k| (0.5..=40.0).contains(&l.freq(k))) {
+        let h = p.frf(l.freq(k));
+        for o in (0..12).filter(|&o| l.coherence[k * 12 + o] > 0.95) {
+            for i in 0..6 {
+                let rel = (l.at(k, o, i).norm() - h[o * 6 + i].norm()).abs() / h[o * 6 + i].norm();
+                n += 1;
+                over += (rel > 0.02) as usize;
+                worst = worst.max(rel);
+            }
+        }
+    }
+    eprintln!("LPM vs analytic: {n} elements with γ² > 0.95, {over} over 2 %, worst {:.3} %", 100.0 * worst);
+    assert!(n > 6 * 12 * 1000 && over == 0, "LPM: {over} of {n} elements over 2 % (worst {worst})");
 }
