@@ -1,4 +1,5 @@
-//! `railrig package [--out DIR]`: build the FMU crates (release) and write `<modelIdentifier>.fmu` files.
+//! `railrig package [--out DIR] [--modal FILE]`: build the FMU crates (release) and write `<modelIdentifier>.fmu`
+//! files; with `--modal`, only the car body FMU, carrying the given modal file (docs/modal-file.md).
 use anyhow::{anyhow, Result};
 use railrig::package;
 use std::path::PathBuf;
@@ -15,6 +16,10 @@ pub struct Args {
     /// Print the written FMUs as JSON
     #[arg(long)]
     pub json: bool,
+    /// Build only rr_carbody, with this modal file as its resources/modal.json (its measuring points, gauges
+    /// and modes); default output directory target/fmu/<file stem>
+    #[arg(long, value_name = "FILE")]
+    pub modal: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -26,8 +31,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .ok_or_else(|| anyhow!("not inside a Cargo workspace ({}); pass --workspace", cwd.display()))?
         }
     };
-    let out = a.out.unwrap_or_else(|| root.join("target/fmu"));
-    let written = package::package_all(&root, &out)?;
+    let written = match &a.modal {
+        Some(modal) => {
+            let stem = modal.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "modal".into());
+            let out = a.out.clone().unwrap_or_else(|| root.join("target/fmu").join(stem));
+            vec![package::package_carbody_with_modal(&root, &out, modal)?]
+        }
+        None => package::package_all(&root, &a.out.clone().unwrap_or_else(|| root.join("target/fmu")))?,
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&written)?);
     } else {

@@ -195,7 +195,50 @@ pub fn package_selected(root: &Path, out_dir: &Path, only: Option<&[&str]>) -> R
 
 /// Writes `<out_dir>/<modelIdentifier>.fmu` for one crate from its built library.
 pub fn package_one(c: &FmuCrate, lib: &Path, out_dir: &Path) -> Result<Packaged> {
-    let res = c.resources_dir();
+    package_one_with(c, lib, out_dir, c.resources_dir().as_deref())
+}
+
+/// The car body FMU crate, whose variables come from its modal file.
+pub const CARBODY_PACKAGE: &str = "rr_carbody";
+
+/// `railrig package --modal FILE`: builds `rr_carbody` and writes `<out_dir>/rr_carbody.fmu` with `modal` as
+/// its `resources/modal.json`, so the FMU's measuring points, gauges and modes are the user's. The file is read
+/// and checked first (docs/modal-file.md), so a bad file fails here with the reader's message rather than at
+/// instantiation.
+pub fn package_carbody_with_modal(root: &Path, out_dir: &Path, modal: &Path) -> Result<Packaged> {
+    let file = carbody::ModalFile::read(modal).with_context(|| format!("modal file {}", modal.display()))?;
+    carbody::ports::check_points(&file).map_err(|e| anyhow!("modal file {}: {e}", modal.display()))?;
+    carbody::dynamics::System::new(&file, &carbody::dynamics::Settings::default()).map_err(|e| anyhow!("modal file {}: {e}", modal.display()))?;
+    let (target, crates) = discover(root)?;
+    let c = crates
+        .into_iter()
+        .find(|c| c.package == CARBODY_PACKAGE)
+        .ok_or_else(|| anyhow!("{CARBODY_PACKAGE} is not an FMU crate of {}", root.display()))?;
+    // The crate's other resources (if any) plus the user's modal file, staged in a private folder.
+    let stage = std::env::temp_dir().join(format!("railrig-modal-{}", std::process::id()));
+    let res = stage.join("resources");
+    let _ = std::fs::remove_dir_all(&stage);
+    std::fs::create_dir_all(&res).with_context(|| format!("creating {}", res.display()))?;
+    if let Some(own) = c.resources_dir() {
+        for (rel, bytes) in archive::read_tree(&own)? {
+            let p = res.join(&rel);
+            if let Some(d) = p.parent() {
+                std::fs::create_dir_all(d)?;
+            }
+            std::fs::write(&p, bytes)?;
+        }
+    }
+    std::fs::copy(modal, res.join("modal.json")).with_context(|| format!("copying {}", modal.display()))?;
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let r = build_release(root, std::slice::from_ref(&c))
+        .and_then(|_| package_one_with(&c, &target.join("release").join(format!("lib{}.so", c.lib_name)), out_dir, Some(&res)));
+    let _ = std::fs::remove_dir_all(&stage);
+    r
+}
+
+/// As [`package_one`] with the resources taken from `res` (copied into the FMU and given to the model).
+pub fn package_one_with(c: &FmuCrate, lib: &Path, out_dir: &Path, res: Option<&Path>) -> Result<Packaged> {
+    let res = res.map(Path::to_path_buf);
     let xml = describe(lib, res.as_deref())?;
     let md = ModelDescription::parse(&xml).map_err(|e| anyhow!("{}: generated XML does not parse: {e}", c.package))?;
     let problems = md.check();
