@@ -50,11 +50,16 @@ fn native() -> (HashMap<String, Vec<f64>>, f64) {
     (out, start)
 }
 
+/// Packaged once per test binary: the tests run in parallel and share the archive.
 fn package() -> PathBuf {
-    let root = railrig_tests::workspace_root();
-    let out = root.join("target/fmu-test/carbody_fmpy");
-    railrig::package::package_selected(&root, &out, Some(&["rr_carbody"])).expect("packaging rr_carbody");
-    out.join("rr_carbody.fmu")
+    static FMU: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    FMU.get_or_init(|| {
+        let root = railrig_tests::workspace_root();
+        let out = root.join("target/fmu-test/carbody_fmpy");
+        railrig::package::package_selected(&root, &out, Some(&["rr_carbody"])).expect("packaging rr_carbody");
+        out.join("rr_carbody.fmu")
+    })
+    .clone()
 }
 
 #[test]

@@ -33,7 +33,11 @@ pub fn write_zip(path: &Path, mut entries: Vec<(String, Vec<u8>, bool)>) -> Resu
             bail!("duplicate archive entry {}", w[0].0);
         }
     }
-    let tmp = path.with_extension(format!("fmu.tmp{}", std::process::id()));
+    // Unique per call, not only per process: two threads packaging the same FMU (parallel tests) must not share
+    // one temporary file; the final rename is atomic, so the last writer wins with a complete archive.
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let seq = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = path.with_extension(format!("fmu.tmp{}-{seq}", std::process::id()));
     let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let mut names = Vec::new();
