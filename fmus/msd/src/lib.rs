@@ -59,36 +59,10 @@ pub struct Params {
     pub c: f64,
 }
 
-/// Exact solution of `m x'' + c x' + k x = f0 + f1·τ` from `(x0, v0)` after time `t` (any damping: under-,
-/// critically or over-damped). Needs `m > 0`, `k > 0`, `c >= 0`.
-///
-/// With the particular solution `x_p = A + B τ` (`B = f1/k`, `A = (f0 − c B)/k`) and `y = x − x_p`,
-/// `y'' + 2α y' + ω0² y = 0` with `α = c/2m`, `ω0² = k/m`, `Δ = α² − ω0²`:
-/// `y(t) = e^{−αt}(y0 C + (y0' + α y0) S)`, `y'(t) = e^{−αt}(y0' C − (α y0' + ω0² y0) S)`, where `C'' = ΔC`,
-/// `S'' = ΔS`, `C(0)=1, C'(0)=0, S(0)=0, S'(0)=1` (cos/sin, cosh/sinh, or their series near critical damping).
+/// Exact solution of `m x'' + c x' + k x = f0 + f1·τ` from `(x0, v0)` after time `t` (any damping);
+/// the one implementation lives in `sdof::affine`.
 pub fn response(p: &Params, x0: f64, v0: f64, f0: f64, f1: f64, t: f64) -> (f64, f64) {
-    let b = f1 / p.k;
-    let a = (f0 - p.c * b) / p.k;
-    let y0 = x0 - a;
-    let yd0 = v0 - b;
-    let alpha = p.c / (2.0 * p.m);
-    let w0sq = p.k / p.m;
-    let delta = alpha * alpha - w0sq;
-    let z = delta * t * t;
-    let (cc, ss) = if z.abs() < 1e-6 {
-        // series: C = Σ Δ^n t^2n/(2n)!, S = t Σ Δ^n t^2n/(2n+1)!  (|z| < 1e-6: four terms reach 1e-24)
-        (1.0 + z / 2.0 + z * z / 24.0 + z * z * z / 720.0, t * (1.0 + z / 6.0 + z * z / 120.0 + z * z * z / 5040.0))
-    } else if delta < 0.0 {
-        let wd = (-delta).sqrt();
-        ((wd * t).cos(), (wd * t).sin() / wd)
-    } else {
-        let l = delta.sqrt();
-        ((l * t).cosh(), (l * t).sinh() / l)
-    };
-    let e = (-alpha * t).exp();
-    let y = e * (y0 * cc + (yd0 + alpha * y0) * ss);
-    let yd = e * (yd0 * cc - (alpha * yd0 + w0sq * y0) * ss);
-    (y + a + b * t, yd + b)
+    sdof::affine(p.m, p.c, p.k, x0, v0, f0, f1, t)
 }
 
 /// Reads `name = value` lines (`#` comments) of `parameters.txt`.
