@@ -10,4 +10,11 @@ if ! ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 && ! ls /usr/lib/x86_64
     apt-get update -qq && apt-get install -y -qq libclang-dev
 fi
 # --- end fmi-export ---
+# A cold debug build of the workspace needs about 10 GB; say so before the linker dies of a full disk.
+target_dir="${CARGO_TARGET_DIR:-target}"
+mkdir -p "$target_dir"
+free_kb=$(df -Pk "$target_dir" | awk 'NR==2 {print $4}')
+if [ "${free_kb:-0}" -lt $((12 * 1024 * 1024)) ]; then
+    echo "warning: only $((free_kb / 1024)) MB free under $target_dir; a cold build needs about 12 GB" >&2
+fi
 cargo test --workspace --no-fail-fast 2>&1
