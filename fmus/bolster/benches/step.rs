@@ -9,33 +9,12 @@
 //!
 //!     cargo bench -p rr_bolster --bench step -- --warm-up-time 1 --measurement-time 3
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use fmi_export::ffi::*;
-use fmi_export::{describe, Model, Resources};
+use fmi_export::testing::Fmu;
 use rr_bolster::dynamics::{self, Drive};
 use rr_bolster::params::Params;
 use rr_bolster::{input, output, vr, Bolster, INPUTS};
-use std::ffi::CString;
 
 const H: f64 = 2.5e-4;
-
-unsafe extern "C" {
-    fn fmi2Instantiate(
-        name: fmi2String,
-        ty: fmi2Type,
-        guid: fmi2String,
-        res: fmi2String,
-        functions: *const fmi2CallbackFunctions,
-        visible: fmi2Boolean,
-        logging_on: fmi2Boolean,
-    ) -> fmi2Component;
-    fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: f64, t0: f64, sd: fmi2Boolean, t1: f64) -> fmi2Status;
-    fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status;
-    fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status;
-    fn fmi2SetReal(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status;
-    fn fmi2GetReal(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status;
-    fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status;
-    fn fmi2FreeInstance(c: fmi2Component);
-}
 
 /// The 27 outputs of DESIGN.md §2 (value references).
 fn design_outputs() -> Vec<u32> {
@@ -62,30 +41,19 @@ fn inputs(p: &Params, fy: f64) -> Vec<f64> {
 
 fn bench(c: &mut Criterion) {
     let p = Params::default();
-    let vars = describe::variables::<Bolster>(&Resources::none()).unwrap();
-    let guid = CString::new(describe::guid(&Bolster::INFO, &vars)).unwrap();
-    let name = CString::new("bench").unwrap();
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let api = fmi_export::linked_fmu!(rr_bolster);
     let in_vr: Vec<u32> = (0..INPUTS.len()).map(vr::input).collect();
     let out_vr = design_outputs();
     let mut out = vec![0.0; out_vr.len()];
     // Lateral force alternating every 20 ms: the plate crosses the 1 mm clearance and hits the rim each time.
     let chatter_force = |k: u64| if (k / 80) % 2 == 0 { 4e4 } else { -4e4 };
     for (label, chatter) in [("contacts closed", false), ("rim chattering", true)] {
-        unsafe {
-            let inst = fmi2Instantiate(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
-            assert!(!inst.is_null());
-            assert_eq!(fmi2SetupExperiment(inst, 0, 0.0, 0.0, 0, 0.0), 0);
-            assert_eq!(fmi2EnterInitializationMode(inst), 0);
+        {
             let u0 = inputs(&p, 0.0);
-            assert_eq!(fmi2SetReal(inst, in_vr.as_ptr(), in_vr.len(), u0.as_ptr()), 0);
-            assert_eq!(fmi2ExitInitializationMode(inst), 0);
+            let mut fmu = Fmu::initialized::<Bolster>(&api, None, |f| {
+                fmi_export::testing::check(f.set_real(&in_vr, &u0), "fmi2SetReal of the start inputs")
+            })
+            .expect("rr_bolster initialised");
             let (mut t, mut k) = (0.0, 0u64);
             let mut u = u0.clone();
             c.bench_function(&format!("rr_bolster {label}: set 45 inputs + fmi2DoStep 0.25 ms + get 27 outputs (C ABI)"), |b| {
@@ -93,21 +61,21 @@ fn bench(c: &mut Criterion) {
                     if chatter {
                         u[input::act_f(dynamics::AY)] = chatter_force(k);
                     }
-                    fmi2SetReal(inst, in_vr.as_ptr(), in_vr.len(), u.as_ptr());
-                    let s = fmi2DoStep(inst, t, H, 1);
-                    fmi2GetReal(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr());
+                    let s = fmu.master_step(&in_vr, &u, t, H, &out_vr, &mut out);
                     t += H;
                     k += 1;
-                    black_box((s, out[15]));
+                    black_box((s, out[15]))
                 })
             });
             c.bench_function(&format!("rr_bolster {label}: fmi2DoStep alone"), |b| {
                 b.iter(|| {
-                    black_box(fmi2DoStep(inst, t, H, 1));
+                    black_box(fmu.do_step(t, H));
                     t += H;
                 })
             });
-            fmi2FreeInstance(inst);
+            // Every call above must have succeeded: a refused one would have left the instance in Error.
+            assert_eq!(fmu.get_real(&out_vr, &mut out), 0, "rr_bolster still steps ({label})");
+            assert!(out.iter().all(|x| x.is_finite()));
         }
         // Peer: the model core, same operating point, the actuators' reference at the rest attachment.
         let r = p.rest();

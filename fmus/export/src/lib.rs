@@ -26,6 +26,9 @@ pub mod log;
 pub mod model;
 pub mod resources;
 pub mod state;
+/// Bench and test support: drive an FMU through its C ABI (feature `testing`; see the module).
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod var;
 
 pub use ffi::Status;
@@ -64,9 +67,11 @@ macro_rules! export_fmu {
         #[allow(dead_code, non_upper_case_globals)]
         const export_fmu_may_be_invoked_once_per_crate: () = ();
 
+        // Public (hidden) so that `fmi_export::linked_fmu!(crate)` can take these functions by path in a bench.
         #[cfg(feature = "export")]
         #[allow(non_snake_case, clippy::missing_safety_doc)]
-        mod __fmi2_exports {
+        #[doc(hidden)]
+        pub mod __fmi2_exports {
             use super::*;
             use std::ffi::{c_char, c_int};
             use $crate::abi;
