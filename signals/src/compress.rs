@@ -51,7 +51,7 @@ const NEAR_MEAN: f64 = 0.15;
 /// Runs `f` on every item, the items split into contiguous runs over the machine's cores
 /// (channels are independent in counting, so each core takes a share of them; the calling
 /// thread works one share itself). Few items or one core: in this thread.
-fn par_each<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync) {
+pub(crate) fn par_each<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync) {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let nt = cores.min(items.len());
     if nt <= 1 {

@@ -1,0 +1,452 @@
+//! Invalid stretches, found and cut in one streaming pass with a bounded delay.
+//!
+//! * NaN/±inf: every non-finite sample;
+//! * dropouts: a run of at least `dropout_samples` identical finite samples on one channel;
+//! * spikes: the Hampel identifier — sample i of a channel is a spike when
+//!   |x_i − med_i| > `spike_k` · max(1.4826·MAD_i, `spike_floor`), with med_i and MAD_i the median
+//!   and the median absolute deviation of the 2·`spike_half`+1 samples centred on i (the first
+//!   and last `spike_half` samples of the record are not tested; a window holding a non-finite
+//!   sample is not tested; a window with MAD = 0 and no floor flags nothing).
+//!
+//! Each mark is widened by `margin` samples on each side and cut from **all** channels, so the
+//! channels stay aligned. A sample is passed on once nothing later in the record can still mark
+//! it: at most `margin` + max(`spike_half`, `dropout_samples`) samples behind the input, so the
+//! memory is bounded whatever the record length. A stuck or NaN channel does not hold samples
+//! back: a run already long enough to be cut is cut as it grows.
+//!
+//! Why Hampel (replacing "both first differences above k·σ_d of the whole channel"): the old rule
+//! needed the whole channel before the first decision; the Hampel window is local (streamable,
+//! one implementation for files and memory, chunk-independent) and its scale follows the signal,
+//! so a quiet stretch does not hide a spike behind a loud one and a loud one does not flag its own
+//! peaks. The median of a centred window follows a smooth signal's trend (its centre sample sits
+//! on the median up to curvature), while an isolated excursion of one or a few samples (fewer than
+//! `spike_half`+1) leaves median and MAD unchanged and stands out by its full height.
+use super::Stretch;
+
+/// Rules for invalid data.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InvalidRule {
+    /// A run of identical samples at least this long is a dropout (0 or 1 = off).
+    pub dropout_samples: usize,
+    /// Hampel threshold in units of the window's robust σ = 1.4826·MAD (0 = spikes off).
+    pub spike_k: f64,
+    /// Hampel half window: median and MAD over 2·spike_half+1 samples centred on the sample.
+    pub spike_half: usize,
+    /// Least robust σ in the channel's unit (e.g. its int16 quantum), so that a stretch of
+    /// near-identical samples does not make every small step a spike.
+    pub spike_floor: f64,
+    /// Samples removed on each side of an invalid stretch.
+    pub margin: usize,
+}
+
+impl Default for InvalidRule {
+    fn default() -> Self {
+        InvalidRule { dropout_samples: 250, spike_k: 8.0, spike_half: 5, spike_floor: 0.0, margin: 5 }
+    }
+}
+
+impl InvalidRule {
+    pub(crate) fn check(&self) -> Result<(), String> {
+        if !(self.spike_k >= 0.0 && self.spike_k.is_finite()) {
+            return Err(format!("spike_k = {} must be ≥ 0", self.spike_k));
+        }
+        if !(self.spike_floor >= 0.0 && self.spike_floor.is_finite()) {
+            return Err(format!("spike_floor = {} must be ≥ 0", self.spike_floor));
+        }
+        if self.spike_k > 0.0 && !(1..=64).contains(&self.spike_half) {
+            return Err(format!("spike_half = {} must be 1 to 64", self.spike_half));
+        }
+        Ok(())
+    }
+}
+
+/// Batcher's odd-even merge sort network for `w` values, as compare-exchange pairs (a < b: the
+/// smaller value goes to a). Built for the next power of two with +∞ in the extra places and
+/// pruned of every pair touching them (+∞ never moves, so those pairs exchange nothing).
+pub(crate) fn sort_network(w: usize) -> Vec<(usize, usize)> {
+    let n = w.next_power_of_two();
+    let mut pairs = Vec::new();
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                for i in 0..k.min(n - j - k) {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) && i + j + k < w {
+                        pairs.push((i + j, i + j + k));
+                    }
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    pairs
+}
+
+/// Centres tested per vectorised batch (the w window arrays of a batch stay in L1).
+const BATCH: usize = 256;
+
+/// The Hampel identifier of one channel, over a stream: the window values of BATCH centres are
+/// sorted side by side by the network (each compare-exchange one vectorised loop over centres).
+struct Hampel {
+    h: usize,
+    k: f64,
+    floor: f64,
+    pairs: Vec<(usize, usize)>,
+    /// The last ≤ 2h samples before the next block.
+    hist: Vec<f64>,
+    /// Absolute index of the next centre to test.
+    next: u64,
+    v: Vec<Vec<f64>>,
+    ext: Vec<f64>,
+}
+
+impl Hampel {
+    fn new(h: usize, k: f64, floor: f64) -> Self {
+        let w = 2 * h + 1;
+        Hampel { h, k, floor, pairs: sort_network(w), hist: Vec::new(), next: h as u64, v: vec![vec![0.0; BATCH]; w], ext: Vec::new() }
+    }
+
+    /// Tests the centres that `x` (samples from absolute index `pos`) completes; calls `flag` with
+    /// the absolute index of each spike.
+    fn push(&mut self, x: &[f64], pos: u64, mut flag: impl FnMut(u64)) {
+        let (h, w) = (self.h, 2 * self.h + 1);
+        let ext_start = pos - self.hist.len() as u64;
+        self.ext.clear();
+        self.ext.extend_from_slice(&self.hist);
+        self.ext.extend_from_slice(x);
+        let ext = &self.ext;
+        let first = self.next.max(ext_start + h as u64);
+        let end = (ext_start + ext.len() as u64).saturating_sub(h as u64); // centres < end have full windows
+        let mut c0 = first;
+        while c0 < end {
+            let nb = ((end - c0) as usize).min(BATCH);
+            let e0 = (c0 - h as u64 - ext_start) as usize; // ext index of the first window's start
+            let span = &ext[e0..e0 + nb + w - 1];
+            let all_finite = span.iter().all(|v| v.is_finite());
+            for (r, v) in self.v.iter_mut().enumerate() {
+                v[..nb].copy_from_slice(&ext[e0 + r..e0 + r + nb]);
+            }
+            for &(a, b) in &self.pairs {
+                let (lo, hi) = self.v.split_at_mut(b);
+                let (va, vb) = (&mut lo[a][..nb], &mut hi[0][..nb]);
+                for (p, q) in va.iter_mut().zip(vb.iter_mut()) {
+                    let (x, y) = (*p, *q);
+                    // min/max as a select: one vector instruction each.
+                    *p = if x < y { x } else { y };
+                    *q = if x < y { y } else { x };
+                }
+            }
+            let med = &self.v[h];
+            for j in 0..nb {
+                let m = med[j];
+                // MAD = the h-th smallest of {m − s_(h−i)} ∪ {s_(h+i) − m}, i = 1..h (two sorted
+                // lists): min over splits of the larger of the two i-th / (h−i)-th elements.
+                let mut mad = (self.v[2 * h][j] - m).min(m - self.v[0][j]);
+                for i in 1..h {
+                    mad = mad.min((m - self.v[h - i][j]).max(self.v[h + h - i][j] - m));
+                }
+                let scale = (1.4826 * mad).max(self.floor);
+                let xc = ext[e0 + j + h];
+                if scale > 0.0 && (xc - m).abs() > self.k * scale {
+                    let ok = all_finite || ext[e0 + j..e0 + j + w].iter().all(|v| v.is_finite());
+                    if ok {
+                        flag(c0 + j as u64);
+                    }
+                }
+            }
+            c0 += nb as u64;
+        }
+        self.next = self.next.max(end);
+        let keep = (2 * h).min(ext.len());
+        self.hist.clear();
+        self.hist.extend_from_slice(&self.ext[self.ext.len() - keep..]);
+    }
+}
+
+/// Reason order as in the report (alphabetical, as the whole-record rule sorted them).
+const REASONS: [&str; 3] = ["dropout", "nan", "spike"];
+
+#[derive(Debug, Clone)]
+struct Cut {
+    start: u64,
+    end: u64,
+    /// (raw start, reason, channel) of the first mark in it: the stretch is reported by it.
+    key: (u64, u8, usize),
+}
+
+/// The invalid-stretch stage: detects (first pass) or replays known stretches, and cuts them.
+pub(crate) struct InvalidStage {
+    rule: InvalidRule,
+    names: Vec<String>,
+    known: Option<Vec<Stretch>>,
+    known_i: usize,
+    hampel: Vec<Hampel>,
+    /// Per channel: start and value of the current run of identical samples.
+    run: Vec<(u64, f64)>,
+    /// Per channel: start of the current run of non-finite samples.
+    nan_run: Vec<Option<u64>>,
+    active: Vec<Cut>,
+    pub(crate) done: Vec<Stretch>,
+    fifo: Vec<Vec<f64>>,
+    fifo_start: u64,
+    pos: u64,
+    pub(crate) removed: u64,
+    finished: bool,
+}
+
+impl InvalidStage {
+    pub(crate) fn new(rule: &InvalidRule, names: Vec<String>, known: Option<Vec<Stretch>>) -> Self {
+        let nch = names.len();
+        let spikes = rule.spike_k > 0.0;
+        InvalidStage {
+            hampel: if spikes && known.is_none() { (0..nch).map(|_| Hampel::new(rule.spike_half, rule.spike_k, rule.spike_floor)).collect() } else { Vec::new() },
+            rule: rule.clone(),
+            names,
+            known,
+            known_i: 0,
+            run: vec![(0, f64::NAN); nch],
+            nan_run: vec![None; nch],
+            active: Vec::new(),
+            done: Vec::new(),
+            fifo: vec![Vec::new(); nch],
+            fifo_start: 0,
+            pos: 0,
+            removed: 0,
+            finished: false,
+        }
+    }
+
+    fn dropouts_on(&self) -> bool {
+        self.rule.dropout_samples > 1
+    }
+
+    /// Adds the raw mark [s, e) of `reason` on channel `c` (margins added, merged).
+    fn mark(&mut self, s: u64, e: u64, reason: u8, c: usize) {
+        let m = self.rule.margin as u64;
+        let mut cut = Cut { start: s.saturating_sub(m), end: e + m, key: (s, reason, c) };
+        // Merge with every active cut it overlaps or touches (they are sorted and disjoint).
+        let i = self.active.partition_point(|a| a.end < cut.start);
+        while i < self.active.len() && self.active[i].start <= cut.end {
+            let a = self.active.remove(i);
+            cut.start = cut.start.min(a.start);
+            cut.end = cut.end.max(a.end);
+            cut.key = cut.key.min(a.key);
+        }
+        self.active.insert(i, cut);
+    }
+
+    fn detect(&mut self, x: &[Vec<f64>]) {
+        let pos = self.pos;
+        let n = x.first().map_or(0, Vec::len) as u64;
+        let drop_len = self.rule.dropout_samples as u64;
+        for (c, v) in x.iter().enumerate() {
+            let mut flags = Vec::new();
+            if let Some(hp) = self.hampel.get_mut(c) {
+                hp.push(v, pos, |i| flags.push(i));
+            }
+            for i in flags {
+                self.mark(i, i + 1, 2, c);
+            }
+            for (j, &s) in v.iter().enumerate() {
+                let i = pos + j as u64;
+                match (s.is_finite(), self.nan_run[c]) {
+                    (false, None) => self.nan_run[c] = Some(i),
+                    (true, Some(st)) => {
+                        self.nan_run[c] = None;
+                        self.mark(st, i, 1, c);
+                    }
+                    _ => {}
+                }
+            }
+            if self.dropouts_on() {
+                let (mut rs, mut rv) = self.run[c];
+                let mut j = 0usize;
+                while j < v.len() {
+                    // The rest of the current run in this block.
+                    let same = v[j..].iter().position(|&s| s != rv).unwrap_or(v.len() - j);
+                    j += same;
+                    if j < v.len() {
+                        let i = pos + j as u64;
+                        if i - rs >= drop_len && rv.is_finite() {
+                            self.mark(rs, i, 0, c);
+                        }
+                        rs = i;
+                        rv = v[j];
+                        j += 1;
+                    }
+                }
+                self.run[c] = (rs, rv);
+            }
+        }
+        self.pos += n;
+    }
+
+    /// First sample that a later mark may still cut (all before it are final).
+    fn horizon(&self) -> u64 {
+        if self.known.is_some() {
+            return self.pos;
+        }
+        let m = self.rule.margin as u64;
+        let h = if self.rule.spike_k > 0.0 { self.rule.spike_half as u64 } else { 0 };
+        let mut hz = self.pos.saturating_sub(h + m + 1);
+        if self.dropouts_on() {
+            for &(rs, rv) in &self.run {
+                if self.pos - rs < self.rule.dropout_samples as u64 && rv.is_finite() {
+                    hz = hz.min(rs.saturating_sub(m));
+                }
+            }
+        }
+        hz
+    }
+
+    /// Open cuts: runs already certain to be cut whose end is not yet known.
+    fn open_from(&self) -> Option<u64> {
+        if self.known.is_some() {
+            return None;
+        }
+        let m = self.rule.margin as u64;
+        let mut o = self.nan_run.iter().flatten().min().map(|s| s.saturating_sub(m));
+        if self.dropouts_on() {
+            for &(rs, rv) in &self.run {
+                if self.pos - rs >= self.rule.dropout_samples as u64 && rv.is_finite() {
+                    let s = rs.saturating_sub(m);
+                    o = Some(o.map_or(s, |x: u64| x.min(s)));
+                }
+            }
+        }
+        o
+    }
+
+    /// Passes on the final samples before `hz`, skipping cuts.
+    fn emit(&mut self, hz: u64, out: &mut [Vec<f64>]) {
+        let open = self.open_from();
+        let mut i = self.fifo_start;
+        let hz = hz.max(i);
+        while i < hz {
+            // The next cut at or after i.
+            let next = match &self.known {
+                Some(k) => {
+                    while self.known_i < k.len() && k[self.known_i].end as u64 <= i {
+                        self.known_i += 1;
+                    }
+                    k.get(self.known_i).map(|s| (s.start as u64, s.end as u64))
+                }
+                None => {
+                    let a = self.active.iter().find(|a| a.end > i).map(|a| (a.start, a.end));
+                    match (a, open) {
+                        (Some(a), Some(o)) if o < a.0 => Some((o, u64::MAX)),
+                        (None, Some(o)) => Some((o, u64::MAX)),
+                        (a, _) => a,
+                    }
+                }
+            };
+            let (cs, ce) = next.unwrap_or((u64::MAX, u64::MAX));
+            if cs <= i {
+                let to = ce.min(hz);
+                self.removed += to - i;
+                i = to;
+                continue;
+            }
+            let to = cs.min(hz);
+            let (lo, hi) = ((i - self.fifo_start) as usize, (to - self.fifo_start) as usize);
+            for (o, f) in out.iter_mut().zip(&self.fifo) {
+                o.extend_from_slice(&f[lo..hi]);
+            }
+            i = to;
+        }
+        let k = (hz - self.fifo_start) as usize;
+        for f in self.fifo.iter_mut() {
+            f.drain(..k);
+        }
+        self.fifo_start = hz;
+        // Cuts that end before the horizon can no longer grow: report them.
+        while let Some(a) = self.active.first() {
+            if a.end >= hz && !self.finished {
+                break;
+            }
+            let a = self.active.remove(0);
+            self.done.push(Stretch {
+                start: a.start as usize,
+                end: a.end.min(self.pos) as usize,
+                reason: REASONS[a.key.1 as usize].into(),
+                channel: self.names[a.key.2].clone(),
+            });
+        }
+    }
+}
+
+impl InvalidStage {
+    /// Takes a block of input samples, passes on every sample that is final and not cut.
+    pub(crate) fn push(&mut self, x: &[Vec<f64>], out: &mut [Vec<f64>]) {
+        if self.known.is_none() {
+            self.detect(x);
+        } else {
+            self.pos += x.first().map_or(0, Vec::len) as u64;
+        }
+        for (f, v) in self.fifo.iter_mut().zip(x) {
+            f.extend_from_slice(v);
+        }
+        let hz = self.horizon();
+        self.emit(hz, out);
+    }
+
+    /// End of the record: closes the open runs and passes on the rest.
+    pub(crate) fn finish(&mut self, out: &mut [Vec<f64>]) {
+        if self.known.is_none() {
+            let pos = self.pos;
+            for c in 0..self.names.len() {
+                if let Some(st) = self.nan_run[c].take() {
+                    self.mark(st, pos, 1, c);
+                }
+                let (rs, rv) = self.run[c];
+                if self.dropouts_on() && pos - rs >= self.rule.dropout_samples as u64 && rv.is_finite() {
+                    self.mark(rs, pos, 0, c);
+                }
+            }
+            // Runs are closed: nothing is open any more.
+            self.run.iter_mut().for_each(|r| *r = (pos, f64::NAN));
+        }
+        self.finished = true;
+        let pos = self.pos;
+        self.emit(pos, out);
+        if let Some(k) = self.known.take() {
+            self.done = k;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn network_sorts() {
+        let mut seed = 12345u64;
+        for w in 1..=41 {
+            let pairs = sort_network(w);
+            for _ in 0..200 {
+                let mut v: Vec<f64> = (0..w)
+                    .map(|_| {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 7;
+                        seed ^= seed << 17;
+                        (seed % 7) as f64 // ties included
+                    })
+                    .collect();
+                let mut want = v.clone();
+                want.sort_by(f64::total_cmp);
+                for &(a, b) in &pairs {
+                    if v[b] < v[a] {
+                        v.swap(a, b);
+                    }
+                }
+                assert_eq!(v, want, "w = {w}");
+            }
+        }
+    }
+}
