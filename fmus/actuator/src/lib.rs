@@ -91,54 +91,52 @@ fn inputs(io: &Io) -> Result<(f64, f64, f64), String> {
     Ok((r, y, v))
 }
 
-impl RrActuator {
-    fn actuator(&mut self, io: &Io) -> Result<Actuator, ModelError> {
-        if let Some(a) = self.act {
-            return Ok(a);
-        }
-        let a = Actuator::new(read_params(io)?)?;
-        self.act = Some(a);
-        Ok(a)
+/// The actuator in `act`, built from the parameters on first use. By reference: `Actuator` is ~100 doubles,
+/// and copying it out per step cost three `memcpy`s (~230 instructions, a tenth of the model's step).
+fn actuator<'a>(act: &'a mut Option<Actuator>, io: &Io) -> Result<&'a Actuator, ModelError> {
+    if act.is_none() {
+        *act = Some(Actuator::new(read_params(io)?)?);
     }
+    act.as_ref().ok_or_else(|| ModelError("actuator not built".into()))
+}
 
-    /// Writes the outputs at rod position y, velocity v; logs a warning for each alarm bit that rises.
-    fn publish(&self, a: &Actuator, io: &mut Io, t: f64, y: f64, v: f64, log: &mut dyn Log) {
-        let o = a.outputs(&self.state, y, v);
-        let mut bits = 0;
-        if o.force.abs() > a.p.f_limit {
-            bits |= alarm::FORCE;
-        }
-        if y.abs() > a.p.x_limit {
-            bits |= alarm::TRAVEL;
-        }
-        if o.stop_engaged {
-            bits |= alarm::END_STOP;
-        }
-        let risen = bits & !io.integer(vr::ALARM);
-        if risen != 0 {
-            let mut what = Vec::new();
-            if risen & alarm::FORCE != 0 {
-                what.push(format!("force limit: |F| = {:.0} N > F_limit = {:.0} N", o.force.abs(), a.p.f_limit));
-            }
-            if risen & alarm::TRAVEL != 0 {
-                what.push(format!("travel limit: |x| = {:.5} m > x_limit = {:.5} m", y.abs(), a.p.x_limit));
-            }
-            if risen & alarm::END_STOP != 0 {
-                what.push(format!("end stop: |x| = {:.5} m beyond stroke {:.5} m", y.abs(), a.p.stroke));
-            }
-            log.log("logStatusWarning", &format!("actuator alarm at t = {t} s: {}", what.join("; ")));
-        }
-        io.set_real(vr::F, o.force);
-        io.set_real(vr::K, o.k);
-        io.set_real(vr::C, o.c);
-        io.set_real(vr::X_MEAS, y);
-        io.set_real(vr::V_MEAS, v);
-        io.set_real(vr::DP, o.p1 - o.p2);
-        io.set_real(vr::XV, self.state.xv);
-        io.set_real(vr::P1, o.p1);
-        io.set_real(vr::P2, o.p2);
-        io.set_integer(vr::ALARM, bits);
+/// Writes the outputs at rod position y, velocity v; logs a warning for each alarm bit that rises.
+fn publish(a: &Actuator, state: &State, io: &mut Io, t: f64, y: f64, v: f64, log: &mut dyn Log) {
+    let o = a.outputs(state, y, v);
+    let mut bits = 0;
+    if o.force.abs() > a.p.f_limit {
+        bits |= alarm::FORCE;
     }
+    if y.abs() > a.p.x_limit {
+        bits |= alarm::TRAVEL;
+    }
+    if o.stop_engaged {
+        bits |= alarm::END_STOP;
+    }
+    let risen = bits & !io.integer(vr::ALARM);
+    if risen != 0 {
+        let mut what = Vec::new();
+        if risen & alarm::FORCE != 0 {
+            what.push(format!("force limit: |F| = {:.0} N > F_limit = {:.0} N", o.force.abs(), a.p.f_limit));
+        }
+        if risen & alarm::TRAVEL != 0 {
+            what.push(format!("travel limit: |x| = {:.5} m > x_limit = {:.5} m", y.abs(), a.p.x_limit));
+        }
+        if risen & alarm::END_STOP != 0 {
+            what.push(format!("end stop: |x| = {:.5} m beyond stroke {:.5} m", y.abs(), a.p.stroke));
+        }
+        log.log("logStatusWarning", &format!("actuator alarm at t = {t} s: {}", what.join("; ")));
+    }
+    io.set_real(vr::F, o.force);
+    io.set_real(vr::K, o.k);
+    io.set_real(vr::C, o.c);
+    io.set_real(vr::X_MEAS, y);
+    io.set_real(vr::V_MEAS, v);
+    io.set_real(vr::DP, o.p1 - o.p2);
+    io.set_real(vr::XV, state.xv);
+    io.set_real(vr::P1, o.p1);
+    io.set_real(vr::P2, o.p2);
+    io.set_integer(vr::ALARM, bits);
 }
 
 impl Model for RrActuator {
@@ -200,22 +198,23 @@ impl Model for RrActuator {
 
     fn initialize(&mut self, io: &mut Io, log: &mut dyn Log) -> Result<(), ModelError> {
         self.act = None;
-        let a = self.actuator(io)?;
         let (r, y, v) = inputs(io)?;
-        self.state = a.equilibrium(y, r);
+        let a = actuator(&mut self.act, io)?;
+        let state = a.equilibrium(y, r);
         io.set_real(vr::V_MAX, a.v_max());
         io.set_real(vr::F_MAX, a.f_max());
         io.set_real(vr::K_H, a.cyl.oil_stiffness(0.0));
         io.set_real(vr::KV, a.valve.kv);
         io.set_integer(vr::ALARM, 0);
         let t = io.time();
-        self.publish(&a, io, t, y, v, log);
+        publish(a, &state, io, t, y, v, log);
+        self.state = state;
         Ok(())
     }
 
     fn step(&mut self, io: &mut Io, h: f64, log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
-        let a = self.actuator(io)?;
         let (r, y, v) = inputs(io)?;
+        let a = actuator(&mut self.act, io)?;
         // Acceleration over the step from whichever derivative the host set (both mean the same).
         let dv = io.input_derivative(vr::ROD_V, 1);
         let acc = if dv != 0.0 { dv } else { io.input_derivative(vr::ROD_X, 2) };
@@ -228,10 +227,10 @@ impl Model for RrActuator {
                 a.p.h_int
             )));
         }
-        self.state = next;
         let end = inp.at(h);
         let t = io.time() + h;
-        self.publish(&a, io, t, end.y, end.v, log);
+        publish(a, &next, io, t, end.y, end.v, log);
+        self.state = next;
         Ok(StepOutcome::Done)
     }
 

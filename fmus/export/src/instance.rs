@@ -294,13 +294,19 @@ impl<M: Model> Instance<M> {
     // The hot path of a master (set inputs, step, get outputs): one array index per value through the
     // `VarTable`, no allocation, no hashing; the declaration is only touched to word an error.
 
-    /// Entry of `vr` of `kind`, or the logged error.
-    #[inline]
+    /// Entry of `vr` of `kind`, or the logged error. The lookup is inlined into the get/set loops; the error
+    /// (formatting, logging) stays out of line so it does not weigh on every value of every call.
+    #[inline(always)]
     fn entry(&mut self, call: Call, kind: Kind, vr: u32) -> Result<Entry, Status> {
         match self.table.entry(kind, vr) {
             Some(e) => Ok(e),
-            None => Err(self.fail(call, &format!("unknown {} value reference {vr}", kind.as_str()))),
+            None => Err(self.unknown_vr(call, kind, vr)),
         }
+    }
+    #[cold]
+    #[inline(never)]
+    fn unknown_vr(&mut self, call: Call, kind: Kind, vr: u32) -> Status {
+        self.fail(call, &format!("unknown {} value reference {vr}", kind.as_str()))
     }
     fn var(&self, e: Entry) -> &Var {
         &self.table.vars[e.var as usize]
@@ -364,22 +370,25 @@ impl<M: Model> Instance<M> {
         status
     }
 
-    /// Checks a write of `vr` in the current state and returns its entry.
-    #[inline]
-    fn writable(&mut self, call: Call, kind: Kind, vr: u32) -> Result<Entry, Status> {
-        let e = self.entry(call, kind, vr)?;
-        if !self.table.settable(e, self.state) {
-            let var = self.var(e);
-            let msg = format!(
-                "variable '{}' (causality {}, variability {}) cannot be set in state {}",
-                var.name,
-                var.causality.as_str(),
-                var.variability.as_str(),
-                self.state.name()
-            );
-            return Err(self.fail(call, &msg));
-        }
-        Ok(e)
+    /// The refusal of a write of the variable of `e` in the current state.
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&mut self, call: Call, e: Entry) -> Status {
+        let var = self.var(e);
+        let msg = format!(
+            "variable '{}' (causality {}, variability {}) cannot be set in state {}",
+            var.name,
+            var.causality.as_str(),
+            var.variability.as_str(),
+            self.state.name()
+        );
+        self.fail(call, &msg)
+    }
+    #[cold]
+    #[inline(never)]
+    fn invalid_value(&mut self, call: Call, e: Entry, vr: u32, why: String) -> Status {
+        let msg = format!("variable '{}' (value reference {vr}): {why}", self.var(e).name);
+        self.fail(call, &msg)
     }
 
     fn before_set(&mut self, call: Call, n_vr: usize, n_val: usize) -> Result<(), Status> {
@@ -411,16 +420,18 @@ impl<M: Model> Instance<M> {
                 Err(st) => return st,
             };
             if let Err(why) = valid(i) {
-                let msg = format!("variable '{}' (value reference {vr}): {why}", self.var(e).name);
-                return self.fail(call, &msg);
+                return self.invalid_value(call, e, vr, why);
             }
-            if let Err(st) = self.writable(call, kind, vr) {
-                return st;
+            if !self.table.settable(e, self.state) {
+                return self.not_settable(call, e);
             }
         }
         for (i, &vr) in vrs.iter().enumerate() {
-            let e = self.table.entry(kind, vr).expect("checked in the first pass");
-            write(&mut self.io, e.slot as usize, i);
+            // Known: the first pass checked every value reference (a miss here would be a layer bug; skipping
+            // it is the safe reaction at the C boundary).
+            if let Some(e) = self.table.entry(kind, vr) {
+                write(&mut self.io, e.slot as usize, i);
+            }
         }
         self.dirty = true;
         Status::Ok
@@ -489,7 +500,7 @@ impl<M: Model> Instance<M> {
         }
         for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
             let e = self.table.entry(Kind::Real, vr).expect("checked above");
-            self.io.input_derivatives[e.slot as usize][order as usize - 1] = x;
+            self.io.set_input_derivative(e.slot as usize, order as usize, x);
         }
         Status::Ok
     }
@@ -646,7 +657,7 @@ impl<M: Model> Instance<M> {
             integer: self.io.integer.clone(),
             boolean: self.io.boolean.clone(),
             string: self.io.string.clone(),
-            input_derivatives: self.io.input_derivatives.iter().flatten().copied().collect(),
+            input_derivatives: self.io.input_derivatives.clone(),
             model,
         };
         Ok(blob::encode(M::INFO.identifier, &self.guid, &snap))
@@ -676,9 +687,9 @@ impl<M: Model> Instance<M> {
         io.integer = snap.integer;
         io.boolean = snap.boolean;
         io.string = snap.string;
-        let order = M::INFO.input_derivative_order as usize;
-        if order > 0 {
-            io.input_derivatives = snap.input_derivatives.chunks(order).map(|c| c.to_vec()).collect();
+        if M::INFO.input_derivative_order > 0 {
+            io.derivatives_set = snap.input_derivatives.iter().any(|&x| x != 0.0);
+            io.input_derivatives = snap.input_derivatives;
         }
         io.time = snap.time;
         let mut model = match M::new(&self.resources, &io) {

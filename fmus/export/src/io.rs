@@ -43,7 +43,7 @@ impl VrIndex {
             }
         }
     }
-    #[inline]
+    #[inline(always)]
     fn get(&self, vr: u32) -> Option<Entry> {
         match self {
             VrIndex::Dense(d) => d.get(vr as usize).copied().flatten(),
@@ -117,8 +117,15 @@ pub struct Io {
     pub(crate) integer: Vec<i32>,
     pub(crate) boolean: Vec<bool>,
     pub(crate) string: Vec<String>,
-    /// Per real slot, derivatives of order 1..=N set by fmi2SetRealInputDerivatives for the next step.
-    pub(crate) input_derivatives: Vec<Vec<f64>>,
+    /// Derivatives of order 1..=N of each real slot set by fmi2SetRealInputDerivatives for the next step,
+    /// flat: slot `s`, order `k` at `s·N + k − 1` (one allocation, saved and restored as is).
+    pub(crate) input_derivatives: Vec<f64>,
+    /// N, the model's `input_derivative_order`.
+    pub(crate) derivative_order: usize,
+    /// Some derivative may be non-zero. Clearing happens on every fmi2DoStep and every fmi2SetReal of an
+    /// input, so it must cost nothing in the common case where the host sets no derivatives (a model with 47
+    /// real slots spent ~500 instructions per step zeroing them).
+    pub(crate) derivatives_set: bool,
     pub(crate) time: f64,
 }
 
@@ -130,7 +137,9 @@ impl Io {
             integer: vec![0; table.count(Kind::Integer)],
             boolean: vec![false; table.count(Kind::Boolean)],
             string: vec![String::new(); table.count(Kind::String)],
-            input_derivatives: vec![vec![0.0; derivative_order]; table.count(Kind::Real)],
+            input_derivatives: vec![0.0; derivative_order * table.count(Kind::Real)],
+            derivative_order,
+            derivatives_set: false,
             time: 0.0,
             table: table.clone(),
         };
@@ -153,32 +162,38 @@ impl Io {
     fn slot(&self, kind: Kind, vr: u32) -> usize {
         match self.table.entry(kind, vr) {
             Some(e) => e.slot as usize,
-            // A model addressing a variable it did not declare is a bug in the model; the layer turns the panic
-            // into fmi2Fatal at the C boundary.
-            None => panic!("model bug: no {} variable with value reference {vr}", kind.as_str()),
+            None => undeclared(kind, vr),
         }
     }
     /// Current time of the instance (the independent variable).
+    #[inline]
     pub fn time(&self) -> f64 {
         self.time
     }
+    // The accessors are `#[inline]`: models call them a dozen times per step from another crate.
+    #[inline]
     pub fn real(&self, vr: u32) -> f64 {
         self.real[self.slot(Kind::Real, vr)]
     }
+    #[inline]
     pub fn set_real(&mut self, vr: u32, x: f64) {
         let s = self.slot(Kind::Real, vr);
         self.real[s] = x;
     }
+    #[inline]
     pub fn integer(&self, vr: u32) -> i32 {
         self.integer[self.slot(Kind::Integer, vr)]
     }
+    #[inline]
     pub fn set_integer(&mut self, vr: u32, x: i32) {
         let s = self.slot(Kind::Integer, vr);
         self.integer[s] = x;
     }
+    #[inline]
     pub fn boolean(&self, vr: u32) -> bool {
         self.boolean[self.slot(Kind::Boolean, vr)]
     }
+    #[inline]
     pub fn set_boolean(&mut self, vr: u32, x: bool) {
         let s = self.slot(Kind::Boolean, vr);
         self.boolean[s] = x;
@@ -191,17 +206,83 @@ impl Io {
         self.string[s] = x.to_string();
     }
     /// Derivative of order `order` (1-based) of a real input, as set for the step now being taken; 0 when the
-    /// host set none (the input is then held constant over the step).
+    /// host set none (the input is then held constant over the step) or `order` is outside 1..=N.
+    #[inline]
     pub fn input_derivative(&self, vr: u32, order: usize) -> f64 {
         let s = self.slot(Kind::Real, vr);
-        self.input_derivatives[s].get(order.wrapping_sub(1)).copied().unwrap_or(0.0)
+        if !self.derivatives_set || order == 0 || order > self.derivative_order {
+            return 0.0;
+        }
+        self.input_derivatives[s * self.derivative_order + order - 1]
     }
+    /// Stores a derivative (the caller has checked slot, order ≥ 1 and order ≤ N).
+    pub(crate) fn set_input_derivative(&mut self, slot: usize, order: usize, x: f64) {
+        self.input_derivatives[slot * self.derivative_order + order - 1] = x;
+        self.derivatives_set = true;
+    }
+    #[inline]
     pub(crate) fn clear_input_derivatives(&mut self) {
-        for d in &mut self.input_derivatives {
-            d.iter_mut().for_each(|x| *x = 0.0);
+        if self.derivatives_set {
+            self.input_derivatives.fill(0.0);
+            self.derivatives_set = false;
         }
     }
+    #[inline]
     pub(crate) fn clear_input_derivatives_of(&mut self, slot: usize) {
-        self.input_derivatives[slot].iter_mut().for_each(|x| *x = 0.0);
+        if self.derivatives_set {
+            let n = self.derivative_order;
+            self.input_derivatives[slot * n..(slot + 1) * n].fill(0.0);
+        }
+    }
+}
+
+/// A model addressing a variable it did not declare is a bug in the model; the layer turns the panic into
+/// fmi2Fatal at the C boundary. Out of line and cold: the accessors' fast path stays a few instructions.
+#[cold]
+#[inline(never)]
+fn undeclared(kind: Kind, vr: u32) -> ! {
+    panic!("model bug: no {} variable with value reference {vr}", kind.as_str())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn io(order: usize) -> Io {
+        let vars = vec![Var::time(0), Var::real("u", 1).input(0.0), Var::real("w", 2).input(0.0), Var::real("y", 3).output()];
+        Io::from_starts(Arc::new(VarTable::new(vars)), order)
+    }
+
+    #[test]
+    fn input_derivatives_live_for_one_step_and_clear_per_input() {
+        let mut io = io(2);
+        let (su, sw) = (io.slot(Kind::Real, 1), io.slot(Kind::Real, 2));
+        assert_eq!(io.input_derivative(1, 1), 0.0);
+        io.set_input_derivative(su, 1, 3.0);
+        io.set_input_derivative(su, 2, -4.0);
+        io.set_input_derivative(sw, 2, 5.0);
+        assert_eq!((io.input_derivative(1, 1), io.input_derivative(1, 2), io.input_derivative(2, 2)), (3.0, -4.0, 5.0));
+        // orders outside 1..=N read as "not set"
+        assert_eq!((io.input_derivative(1, 0), io.input_derivative(1, 3)), (0.0, 0.0));
+        // fmi2SetReal of `u` drops u's derivatives only
+        io.clear_input_derivatives_of(su);
+        assert_eq!((io.input_derivative(1, 1), io.input_derivative(1, 2), io.input_derivative(2, 2)), (0.0, 0.0, 5.0));
+        // a step consumes the rest
+        io.clear_input_derivatives();
+        assert!(!io.derivatives_set);
+        assert_eq!(io.input_derivative(2, 2), 0.0);
+        assert!(io.input_derivatives.iter().all(|&x| x == 0.0));
+        // and a later derivative is seen again
+        io.set_input_derivative(sw, 1, 7.0);
+        assert_eq!(io.input_derivative(2, 1), 7.0);
+    }
+
+    #[test]
+    fn a_model_without_input_derivatives_reads_zero() {
+        let mut io = io(0);
+        assert!(io.input_derivatives.is_empty());
+        io.clear_input_derivatives();
+        io.clear_input_derivatives_of(1);
+        assert_eq!(io.input_derivative(1, 1), 0.0);
     }
 }
