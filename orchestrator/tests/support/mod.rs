@@ -59,3 +59,15 @@ pub fn two_mass(f: &TestFmus, kc: f64, zeta_c: f64, x0: f64) -> (SystemStructure
     s.connect("mass.v", "spring.v1");
     (s, (kc * (1.0 / m1 + 1.0 / m2)).sqrt())
 }
+
+/// Builds (release) and packages rr_switch (String ports) into `<target>/master-test-fmus`, once.
+pub fn switch_fmu() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let root = workspace_root();
+        let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
+        let dir = target.join("master-test-fmus");
+        railrig::package::package_selected(&root, &dir, Some(&["rr_switch"])).unwrap_or_else(|e| panic!("packaging rr_switch failed: {e:#}"));
+        dir.join("rr_switch.fmu")
+    })
+}

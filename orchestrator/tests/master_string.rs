@@ -1,0 +1,175 @@
+//! String connections end to end with the `rr_switch` test FMU (`y = s·k·u`, the sign `s` from the String
+//! input `mode`, the String output `sign` of y): `a.y → b.u` and `a.sign → b.mode` make `b.y = k_b·|a.y|`
+//! when both come from the same communication point (Jacobi), and show the discrete link's one-step delay
+//! where the Real value is fresh (Gauss-Seidel). Through the library, through `railrig simulate` on a written
+//! `.ssp` (String connectors and a String binding), through fmpy's own binding (validate clean), and the
+//! refusal of String ↔ Real connections by name.
+mod support;
+use railrig::coupling::{Drive, InputApprox};
+use railrig::execution::{AlgorithmChoice, Execution, Options};
+use railrig::system::{ConnectorKind, SystemConnector, SystemStructure, Value};
+use railrig::time::{Duration, Time};
+use support::{require_python, switch_fmu};
+
+const H_NS: i64 = 1_000_000;
+const STEPS: usize = 500;
+
+/// d(t) = sin(2π·5·t), sampled at the step: 2.5 periods over the run, 4 sign changes inside it.
+fn drive_samples() -> Vec<f64> {
+    (0..=STEPS).map(|i| (2.0 * std::f64::consts::PI * 5.0 * i as f64 * H_NS as f64 * 1e-9).sin()).collect()
+}
+
+fn system() -> SystemStructure {
+    let f = switch_fmu();
+    let mut s = SystemStructure { name: "switches".into(), ..Default::default() };
+    s.add_component("a", f).real("k", 1.0);
+    s.add_component("b", f).real("k", 2.0);
+    s.connectors.push(SystemConnector { name: "drive".into(), kind: ConnectorKind::Input });
+    s.connect("drive", "a.u");
+    s.connect("a.y", "b.u");
+    s.connect("a.sign", "b.mode");
+    s
+}
+
+/// a.y and b.y after initialization and after each step.
+fn run(sys: &SystemStructure, algorithm: AlgorithmChoice) -> (Vec<f64>, Vec<f64>) {
+    let mut opts = Options::new(Time(0), Time(H_NS * STEPS as i64), Duration(H_NS), algorithm);
+    opts.drive = Some(Drive { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["drive".into()], data: vec![drive_samples()] });
+    let mut ex = Execution::new(sys, opts).unwrap();
+    ex.initialize().unwrap();
+    let (pa, pb) = (ex.probe("a.y").unwrap().clone(), ex.probe("b.y").unwrap().clone());
+    let (mut a, mut b) = (vec![ex.value(&pa)], vec![ex.value(&pb)]);
+    for _ in 0..STEPS {
+        ex.step().unwrap();
+        a.push(ex.value(&pa));
+        b.push(ex.value(&pb));
+    }
+    (a, b)
+}
+
+fn sign_changes(a: &[f64]) -> usize {
+    a.windows(2).filter(|w| (w[0] >= 0.0) != (w[1] >= 0.0)).count()
+}
+
+#[test]
+fn jacobi_string_link_arrives_with_the_real_value_of_the_same_point() {
+    let (a, b) = run(&system(), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    assert_eq!(sign_changes(&a), 4, "the drive crosses zero 4 times");
+    for n in 0..STEPS {
+        // b steps from a's published y and sign at t_n: b.y(t_{n+1}) = 2·|a.y(t_n)|, exactly
+        assert_eq!(b[n + 1], 2.0 * a[n].abs(), "step {}", n + 1);
+    }
+    let peak = b.iter().fold(0.0f64, |m, &x| m.max(x));
+    assert!(peak > 1.99, "peak {peak}");
+}
+
+#[test]
+fn gauss_seidel_string_link_lags_the_fresh_real_value_by_one_step() {
+    let (a, b) = run(&system(), AlgorithmChoice::GaussSeidel(InputApprox::Hold));
+    // b gets a's fresh y(t_{n+1}) but the sign published at t_n (discrete links are copied at communication
+    // points, before any member steps): b is negative exactly on the steps where a changed sign
+    for n in 0..STEPS {
+        let s = if a[n] >= 0.0 { 1.0 } else { -1.0 };
+        assert_eq!(b[n + 1], s * 2.0 * a[n + 1], "step {}", n + 1);
+    }
+    let negative = b.iter().filter(|&&x| x < 0.0).count();
+    assert_eq!(negative, sign_changes(&a));
+    assert_eq!(negative, 4);
+}
+
+#[test]
+fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_binding() {
+    let dir = std::env::temp_dir().join(format!("railrig-string-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sys = system();
+    // a inverts: a.y = −d; its sign output still steers b, so b.y = 2·|a.y| stays
+    sys.component_mut("a").unwrap().set("mode", Value::String("-".into()));
+    sys.start_time = Some(0.0);
+    sys.stop_time = Some(H_NS as f64 * 1e-9 * STEPS as f64);
+    sys.step_size = Some(H_NS as f64 * 1e-9);
+    let ssp = dir.join("switches.ssp");
+    railrig::ssp::write_ssp(&sys, &ssp).unwrap();
+    let back = railrig::ssp::read(&ssp).unwrap();
+    let s = &back.structure;
+    assert!(s.declared.iter().any(|d| d.component == "b" && d.name == "mode" && d.kind == "input" && d.type_name.as_deref() == Some("String")));
+    assert!(s.declared.iter().any(|d| d.component == "a" && d.name == "sign" && d.kind == "output" && d.type_name.as_deref() == Some("String")));
+    assert!(s.components[0].parameters.contains(&("mode".to_string(), Value::String("-".into()))));
+
+    let d = drive_samples();
+    let mut csv = String::from("time,drive\n");
+    for (i, x) in d.iter().enumerate() {
+        csv.push_str(&format!("{},{x:?}\n", i as f64 * H_NS as f64 * 1e-9));
+    }
+    std::fs::write(dir.join("drive.csv"), csv).unwrap();
+    let out = dir.join("r.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"))
+        .args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--drive", dir.join("drive.csv").to_str().unwrap()])
+        .args(["--var", "a.y", "--var", "b.y", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "railrig simulate failed: {}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("time,a.y,b.y"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), STEPS + 1);
+    for n in 0..STEPS {
+        // a.u held at d(t_n) over the step (Jacobi, hold), inverted by a's bound mode; the drive file is
+        // interpolated at t_n = n·h, which can land an ulp beside sample n
+        assert!((rows[n + 1][1] + d[n]).abs() <= 1e-12, "a.y step {}: {} vs {}", n + 1, rows[n + 1][1], -d[n]);
+        assert_eq!(rows[n + 1][2], 2.0 * rows[n][1].abs(), "b.y step {}", n + 1);
+    }
+    // rows 0 and 1 hold −d(0) = −0.0 ("+"); from row 2 on a.y = −d follows the drive's 4 crossings
+    assert_eq!(sign_changes(&rows[2..].iter().map(|r| r[1]).collect::<Vec<_>>()), 4);
+}
+
+#[test]
+fn string_to_real_and_real_to_string_connections_are_refused_by_name() {
+    let f = switch_fmu();
+    let mut s = SystemStructure { name: "bad".into(), ..Default::default() };
+    s.add_component("a", f);
+    s.add_component("b", f);
+    s.connect("a.sign", "b.u");
+    let opts = || Options::new(Time(0), Time(H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    let msg = Execution::new(&s, opts()).err().expect("String → Real must be refused").to_string();
+    assert!(msg.contains("connection a.sign → b.u: incompatible types: a.sign is String, b.u is Real"), "{msg}");
+    s.connections.clear();
+    s.connect("a.y", "b.mode");
+    let msg = Execution::new(&s, opts()).err().expect("Real → String must be refused").to_string();
+    assert!(msg.contains("connection a.y → b.mode: incompatible types: a.y is Real, b.mode is String"), "{msg}");
+    // a LinearTransformation on a String link
+    s.connections.clear();
+    s.connect("a.sign", "b.mode");
+    s.connections[0].transform = Some(railrig::system::Linear { factor: 2.0, offset: 0.0 });
+    let msg = Execution::new(&s, opts()).err().expect("a transformed String link must be refused").to_string();
+    assert!(msg.contains("a LinearTransformation needs Real connectors, these are String"), "{msg}");
+}
+
+#[test]
+fn an_unknown_mode_bound_as_a_string_stops_initialization_with_the_fmus_message() {
+    let mut s = SystemStructure { name: "m".into(), ..Default::default() };
+    s.add_component("a", switch_fmu()).set("mode", Value::String("minus".into()));
+    let mut ex = Execution::new(&s, Options::new(Time(0), Time(H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold))).unwrap();
+    let msg = ex.initialize().err().expect("mode \"minus\" must fail").to_string();
+    assert!(msg.contains("rr_switch: mode \"minus\" is neither \"+\" nor \"-\""), "{msg}");
+}
+
+#[test]
+fn fmpy_validates_rr_switch_and_drives_its_string_ports() {
+    let script = support::workspace_root().join("tests/python/master_string_fmpy.py");
+    let cases = ["0.5:+", "0.5:-", "-0.25:-", "-0.25:+", "0:-"];
+    let o = std::process::Command::new(require_python()).arg(&script).arg(switch_fmu()).arg("3").args(cases).output().unwrap();
+    assert!(o.status.success(), "python failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line");
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["problems"], serde_json::json!([]), "fmpy validate_fmu");
+    let want = [(1.5, "+"), (-1.5, "-"), (0.75, "+"), (-0.75, "-"), (-0.0, "+")];
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), want.len());
+    for (r, (y, sign)) in rows.iter().zip(want) {
+        assert_eq!(r[2].as_f64(), Some(y), "{r}");
+        assert_eq!(r[3].as_str(), Some(sign), "{r}");
+    }
+    assert!(v["bad_mode"].as_str().is_some_and(|m| !m.is_empty()), "doStep with mode \"x\" must fail in fmpy: {}", v["bad_mode"]);
+}
