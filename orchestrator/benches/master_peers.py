@@ -51,7 +51,8 @@ elif tool == "ecos":
         from ecospy import EcosSimulation
 
         sim = EcosSimulation(ssp_path=ssp, step_size=h)
-        sim.init()
+        # ecos applies the SSD's bindings only as a named set (docs/master.md, "Agreement"): the same k = 0.5
+        sim.init(parameter_set="railrig")
     except Exception as e:  # not installed (needs Debian's libtbb12) or failed: reported, not hidden
         print("PEER UNAVAILABLE " + str(e).replace("\n", " ")[:300], flush=True)
         sys.exit(0)

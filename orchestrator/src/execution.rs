@@ -280,7 +280,7 @@ impl Execution {
         // observed variables: every Real output by default, plus the requested ones
         let mut requested: Vec<(usize, String)> = Vec::new();
         for spec in &opts.observe {
-            let ep = crate::system::parse_endpoint(spec);
+            let ep = sys.resolve_endpoint(spec);
             let Some(c) = ep.component else {
                 return structure(format!("observed variable '{spec}': write it as component.variable"));
             };
@@ -692,7 +692,7 @@ fn map_drive(
             }
             continue;
         }
-        let ep = crate::system::parse_endpoint(name);
+        let ep = sys.resolve_endpoint(name);
         let found = open.iter().enumerate().position(|(k, (j, _, v))| {
             !used_open[k]
                 && match &ep.component {

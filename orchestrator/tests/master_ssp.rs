@@ -1,7 +1,8 @@
-//! SSP round trip and cross-master agreement: the same `.ssp` in libcosimpy (fixed-step Jacobi) and in
-//! `railrig` Jacobi agree to 1e-9 relative (1e-12 absolute near zero); fmpy's `simulate_ssp`, with its documented
-//! differences matched (connections start at 0.0 without an initial exchange, SSD bindings ignored — passed as
-//! its parameter_set instead —, LinearTransformation ignored, rows stamped with the step start), agrees to 1e-9.
+//! SSP round trip and cross-master agreement: the same `.ssp` in libcosimpy (fixed-step Jacobi), in ecospy
+//! (asked for the writer's parameter set) and in `railrig` Jacobi agree to 1e-9 relative (1e-12 absolute near
+//! zero); fmpy's `simulate_ssp`, with its documented differences matched (connections start at 0.0 without an
+//! initial exchange, SSD bindings ignored — passed as its parameter_set instead —, LinearTransformation
+//! ignored, rows stamped with the step start), agrees to 1e-9.
 mod support;
 use railrig::coupling::InputApprox;
 use railrig::execution::{AlgorithmChoice, Execution, Options};
@@ -192,9 +193,9 @@ fn ssd_with_ssv_bindings_system_connectors_and_errors() {
     assert_eq!(ex.value(&ex.probe("g.y").unwrap().clone()), 12.0);
     assert_eq!(ex.value(&ex.probe("h.y").unwrap().clone()), 12.5);
     // errors name file and line
-    std::fs::write(dir.join("bad.ssd"), ssd.replace("<ssd:Component name=\"h\" source=\"resources/gain.fmu\"/>", "<ssd:System name=\"inner\"/>")).unwrap();
+    std::fs::write(dir.join("bad.ssd"), ssd.replace("<ssd:Component name=\"h\" source=\"resources/gain.fmu\"/>", "<ssd:SignalDictionaryReference name=\"d\" dictionary=\"x\"/>")).unwrap();
     let msg = railrig::ssp::read(&dir.join("bad.ssd")).unwrap_err().to_string();
-    assert!(msg.contains("bad.ssd line 11") && msg.contains("nested <ssd:System name=\"inner\">"), "{msg}");
+    assert!(msg.contains("bad.ssd line 11") && msg.contains("signal dictionaries are not supported"), "{msg}");
     std::fs::write(dir.join("trunc.ssd"), &ssd[..300]).unwrap();
     let msg = railrig::ssp::read(&dir.join("trunc.ssd")).unwrap_err().to_string();
     assert!(msg.contains("trunc.ssd line") && msg.contains("malformed XML"), "{msg}");
@@ -222,8 +223,12 @@ fn cli_jacobi(ssp: &std::path::Path, out: &std::path::Path, vars: &[&str]) -> Ve
         .collect()
 }
 
+/// ecos applies an SSD's parameter bindings only as a named set the caller asks for (`init(parameter_set=)`;
+/// ecos's `ssp_loader` + `simulation::init`), so: with the writer's one set name every binding applies and
+/// ecos agrees with railrig like libcosim; with a plain `init()` (what the ecos CLI does) none applies — the
+/// cause of the earlier `mass.x = 0` — and the run is the unbound system's rest at 0.
 #[test]
-fn ecos_runs_the_ssp_and_railrig_simulate_matches_the_library() {
+fn ecos_agrees_with_railrig_simulate_when_asked_for_the_parameter_set() {
     let sys = system();
     let dir = std::env::temp_dir().join(format!("railrig-ssp-ecos-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -235,7 +240,7 @@ fn ecos_runs_the_ssp_and_railrig_simulate_matches_the_library() {
     assert_eq!(cli, ours(&sys, false, &VARS), "railrig simulate vs Execution");
 
     let script = support::workspace_root().join("tests/python/master_ecos.py");
-    let mut args = vec![path.display().to_string(), STEP_NS.to_string(), STEPS.to_string()];
+    let mut args = vec![path.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), railrig::ssp::PARAMETER_SET.to_string()];
     args.extend(VARS.iter().map(|s| s.to_string()));
     let out = std::process::Command::new(require_python()).arg(&script).args(&args).output().unwrap();
     assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
@@ -243,11 +248,18 @@ fn ecos_runs_the_ssp_and_railrig_simulate_matches_the_library() {
     let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
     assert!(v["ecos_error"].is_null(), "ecospy could not run the .ssp: {}", v["ecos_error"]);
-    // ecos opens and runs the .ssp railrig wrote, to the same end time
     let t = v["ecos_time"].as_f64().unwrap();
     assert!((t - STEPS as f64 * STEP_NS as f64 * 1e-9).abs() < 1e-9, "ecos ended at {t}");
-    // Its values are NOT compared yet: they differ from step 1 (mass.x = 0 where railrig and libcosim start
-    // from the bound x0 = 0.01), see docs/master.md "Agreement with other masters".
-    let e: Vec<f64> = v["ecos"]["mass.x"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    assert_eq!(e.len(), STEPS);
+    let col = |run: &str, name: &str| -> Vec<f64> { v[run][name].as_array().unwrap_or_else(|| panic!("{run} lacks {name}")).iter().map(|x| x.as_f64().unwrap()).collect() };
+    for (k, name) in VARS.iter().enumerate() {
+        agree(&format!("ecos {name}"), &cli[k], &col("ecos", name));
+    }
+    // plain init(): x0 = 0.01 is not applied, nothing moves; probe.y = 2·(1000·0 + 1) shows the
+    // LinearTransformation is applied but the binding k = 2 is not (rr_gain's default k = 1 → y = 1)
+    for x in col("ecos_plain", "mass.x") {
+        assert_eq!(x, 0.0);
+    }
+    for y in col("ecos_plain", "probe.y") {
+        assert_eq!(y, 1.0);
+    }
 }

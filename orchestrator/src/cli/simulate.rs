@@ -154,9 +154,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     for s in &a.sets {
         let (name, v) = s.split_once('=').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
-        let (c, var) = name.split_once('.').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
+        let ep = sys.resolve_endpoint(name);
+        let c = ep.component.with_context(|| format!("--set '{s}': expected component.variable=value"))?;
         let x: f64 = v.parse().with_context(|| format!("--set '{s}': '{v}' is not a number"))?;
-        sys.component_mut(c).with_context(|| format!("--set '{s}': no component named '{c}'"))?.real(var, x);
+        sys.component_mut(&c).with_context(|| format!("--set '{s}': no component named '{c}'"))?.real(&ep.variable, x);
     }
     let approx = match (a.inputs, a.algorithm) {
         (Some(Approx::Hold), _) => InputApprox::Hold,

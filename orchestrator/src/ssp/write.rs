@@ -1,12 +1,18 @@
 //! SSP writer: `SystemStructure.ssd` + the FMUs under `resources/`. Connectors are declared for every connected
 //! or bound variable with kind and type from the FMU's modelDescription; bindings are inline
-//! `ssv:ParameterSet`s; the base step goes into the OSP annotation libcosim reads.
+//! `ssv:ParameterSet`s, all named [`PARAMETER_SET`]; the base step goes into the OSP annotation libcosim reads.
 use super::{SspError, NS_OSP, NS_RAILRIG, NS_SSC, NS_SSD, NS_SSV};
 use crate::system::{ConnectorKind, SystemStructure, Value};
 use modeldesc::ModelDescription;
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::path::Path;
+
+/// The name of every `ssv:ParameterSet` the writer emits. SSP 1.0 gives the name no meaning (every binding
+/// applies), but ecos collects the component bindings into sets by this name and applies a set only when the
+/// caller asks for it (`EcosSimulation.init(parameter_set=NAME)`; its CLI never does): one name for every
+/// component lets one request apply all bindings (docs/master.md, "Agreement with other masters").
+pub const PARAMETER_SET: &str = "railrig";
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
@@ -105,7 +111,7 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
         }
         if !c.parameters.is_empty() {
             x.push_str("        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n");
-            x.push_str(&format!("              <ssv:ParameterSet version=\"1.0\" name=\"{}\">\n                <ssv:Parameters>\n", esc(&c.name)));
+            x.push_str(&format!("              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">\n                <ssv:Parameters>\n"));
             for (p, v) in &c.parameters {
                 x.push_str(&format!("                  <ssv:Parameter name=\"{}\">{}</ssv:Parameter>\n", esc(p), value_xml(v)));
             }

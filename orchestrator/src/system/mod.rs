@@ -133,11 +133,27 @@ impl SystemStructure {
     }
 
     pub fn connect(&mut self, from: &str, to: &str) {
-        self.connections.push(Connection { start: parse_endpoint(from), end: parse_endpoint(to), transform: None });
+        let (start, end) = (self.resolve_endpoint(from), self.resolve_endpoint(to));
+        self.connections.push(Connection { start, end, transform: None });
     }
 
     pub fn component_mut(&mut self, name: &str) -> Option<&mut Component> {
         self.components.iter_mut().find(|c| c.name == name)
+    }
+
+    /// `"comp.var"` against this system's component names: the longest component name followed by a dot
+    /// wins, so the components of a flattened nested system (`"sub.gain"`, see `ssp`) resolve as well as
+    /// FMI structured variable names (`"gain.der(x)"`, `"a.b[1]"`); no match → [`parse_endpoint`].
+    pub fn resolve_endpoint(&self, s: &str) -> Endpoint {
+        let owner = self
+            .components
+            .iter()
+            .filter(|c| s.len() > c.name.len() + 1 && s.starts_with(c.name.as_str()) && s.as_bytes()[c.name.len()] == b'.')
+            .max_by_key(|c| c.name.len());
+        match owner {
+            Some(c) => Endpoint::new(&c.name, &s[c.name.len() + 1..]),
+            None => parse_endpoint(s),
+        }
     }
 }
 
