@@ -16,7 +16,7 @@
 //! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (DESIGN.md §4: H·ω ≈ 0.25).
 use fmi_export::{Instance, Resources, Status};
 use rr_actuator::{Actuator, Class, Drive, RrActuator};
-use rr_bolster::Bolster;
+use bolster::Bolster;
 use std::collections::HashMap;
 
 const H: f64 = 2.5e-4;

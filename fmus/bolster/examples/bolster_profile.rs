@@ -2,10 +2,10 @@
 //! machine): N communication steps of 0.25 ms of the bolster's model core, contacts closed (body at rest on
 //! the plate, two vertical oil columns of 7e8 N/m) or chattering (`chatter`: rattling across the bowl clearance).
 //!
-//!     cargo build --release -p rr_bolster --example bolster_profile
+//!     cargo build --release -p bolster --example bolster_profile
 //!     valgrind --tool=callgrind target/release/examples/bolster_profile 20000 [closed|chatter]
-use rr_bolster::dynamics::{self, Drive};
-use rr_bolster::params::Params;
+use bolster::dynamics::{self, Drive};
+use bolster::params::Params;
 use std::hint::black_box;
 
 fn main() {

@@ -1,4 +1,4 @@
-//! `rr_bolster`: one dummy bolster of the virtual rig with its center plate and side bearings (issue 7).
+//! `bolster`: the model of one dummy bolster of the virtual rig with its center plate and side bearings (issue 7).
 //!
 //! A rigid bolster (x, y, z, roll, yaw; `dynamics`) floats on two preloaded air springs that carry the static
 //! load and is driven by five actuators through stiffness-augmented coupling. The car body rests on it through
@@ -425,4 +425,3 @@ impl Model for Bolster {
     }
 }
 
-fmi_export::export_fmu!(Bolster);
