@@ -1,12 +1,18 @@
 //! End-to-end synchronous compression of 44 h × 16 channels at 500 Hz (1.27·10⁹ samples),
 //! generated on the fly (each streaming pass re-generates it), with peak memory.
 //!
-//!     cargo bench -p signals --bench compress_44h [-- HOURS] [sweep]
+//!     cargo bench -p signals --bench compress_44h [-- HOURS] [sweep] [pre]
+//!
+//! `pre`: then the same compression with streaming preprocessing on all 16 channels (invalid
+//! stretches with the Hampel spike rule, de-zeroing by the mean — one extra pass — and the
+//! 0.5–40 Hz zero-phase FIR band-pass with 1 Hz edges, 2719 taps), timed in the same run and given
+//! as a ratio to the plain compression.
 //!
 //! Channels: 8 stress channels (EN 1993-1-9 categories 56/71/90, gated at their cut-offs) and
 //! 8 acceleration/force channels (absolute range gates); quiet AR(2) noise below the gates with a
 //! 3 s multichannel burst every 300 s (≈ 1 % of the record is damaging).
 use signals::compress::{self, ChannelGate, NullSink, Options, Threshold};
+use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
 use signals::sn::SnCurve;
 use signals::{ChannelInfo, FileError, Source};
 use std::time::Instant;
@@ -126,6 +132,7 @@ fn main() {
     // `-- sweep`: also the Table-2 sweep of the stress-channel threshold (one more counting pass
     // and one planning pass per threshold).
     let with_sweep = std::env::args().any(|a| a == "sweep");
+    let with_pre = std::env::args().any(|a| a == "pre");
     let n = (hours * 3600.0 * FS) as u64;
     let cats = [56.0, 71.0, 90.0, 56.0, 71.0, 90.0, 56.0, 71.0];
     let gates: Vec<ChannelGate> = (0..NCH)
@@ -154,6 +161,35 @@ fn main() {
         rep.duration_after_h,
         100.0 * rep.ratio
     );
+    if with_pre {
+        let steps = Steps {
+            invalid: Some(InvalidRule::default()),
+            dezero: Some(Dezero::Mean),
+            band: Some((0.5, 40.0, 1.0)),
+            resample_dt: None,
+        };
+        let chans = Synth::new(0).chans;
+        let p = Pipeline::new(&steps, &chans, 1.0 / FS, "synthetic").unwrap();
+        let (t0, c0) = (Instant::now(), cpu_s());
+        let mut raw = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
+        let mut open = || p.open(&mut raw);
+        let rep_p = compress::compress_stream(&mut open, &gates, &Options::default(), &mut NullSink).unwrap();
+        let (tp, tp_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
+        let pr = p.report().unwrap();
+        let min_ret = rep_p.channels.iter().filter_map(|c| c.retention).fold(f64::INFINITY, f64::min);
+        println!(
+            "with preprocessing (spikes/NaN/dropouts, mean de-zero, 0.5-40 Hz FIR of {} taps, all {NCH} channels): \
+             {tp:.1} s wall, {tp_cpu:.1} s CPU = {:.2} × the plain compression in this run; peak RSS {:.0} MB; \
+             {} stretches ({} samples) removed; {:.4} h -> {:.4} h, min retention {min_ret:.4}",
+            pr.band_taps.unwrap_or(0),
+            tp / total,
+            peak_rss_mb(),
+            pr.removed.len(),
+            pr.removed_samples,
+            rep_p.duration_before_h,
+            rep_p.duration_after_h
+        );
+    }
     if with_sweep {
         let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
         let rows = compress::sweep(&mut open, &gates, &Options::default(), &[23.0, 29.0, 36.0, 50.0, 70.0, 100.0]).unwrap();

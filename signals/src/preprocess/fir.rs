@@ -151,54 +151,62 @@ impl FirStage {
         let lanes = (0..nch.div_ceil(2))
             .map(|_| Lane { buf: vec![Complex64::default(); n], scratch: vec![Complex64::default(); scratch] })
             .collect();
-        FirStage { m: (l - 1) / 2, l, n, spec: Arc::new(spec), fwd, inv, lanes, ext: vec![Vec::with_capacity(n); nch], seen: 0 }
+        FirStage { m: (l - 1) / 2, l, n, spec: Arc::new(spec), fwd, inv, lanes, ext: vec![Vec::with_capacity(2 * n); nch], seen: 0 }
     }
 
-    /// Filters every full FFT block in `ext`, appending the outputs.
+    /// Filters every full FFT block in `ext` (at the end also the last partial one), appending
+    /// the outputs. One parallel call per push: each lane (channel pair) runs all its blocks.
     fn run_blocks(&mut self, out: &mut [Vec<f64>], last: bool) {
         let (n, l) = (self.n, self.l);
         let b = n - l + 1;
-        loop {
-            let have = self.ext[0].len();
-            if have < n && !(last && have >= l) {
-                return;
-            }
-            // Outputs of this block: b, or at the end what the extension still holds.
-            let k = if have >= n { b } else { have - l + 1 };
-            let (fwd, inv, spec) = (&self.fwd, &self.inv, &self.spec);
-            let ext = &self.ext;
-            let mut work: Vec<(usize, &mut Lane, Vec<f64>, Vec<f64>)> =
-                self.lanes.iter_mut().enumerate().map(|(p, lane)| (p, lane, Vec::new(), Vec::new())).collect();
-            crate::compress::par_each(&mut work, |(p, lane, y1, y2)| {
-                let (c1, c2) = (2 * *p, 2 * *p + 1);
-                let x1 = &ext[c1];
-                let x2 = ext.get(c2);
-                for (j, z) in lane.buf.iter_mut().enumerate() {
-                    let a = x1.get(j).copied().unwrap_or(0.0);
-                    let bb = x2.and_then(|x| x.get(j)).copied().unwrap_or(0.0);
-                    *z = Complex64::new(a, bb);
+        let have = self.ext[0].len();
+        // Block starts and output counts: full blocks, then at the end the partial one.
+        let mut blocks: Vec<(usize, usize)> = Vec::new();
+        let mut off = 0;
+        while have - off >= n {
+            blocks.push((off, b));
+            off += b;
+        }
+        if last && have - off >= l {
+            blocks.push((off, have - off - l + 1));
+            off = have;
+        }
+        if blocks.is_empty() {
+            return;
+        }
+        let (fwd, inv, spec) = (&self.fwd, &self.inv, &self.spec);
+        let ext = &self.ext;
+        let nch = ext.len();
+        let mut work: Vec<(usize, &mut Lane, &mut [Vec<f64>])> =
+            self.lanes.iter_mut().zip(out.chunks_mut(2)).enumerate().map(|(p, (lane, o))| (p, lane, o)).collect();
+        let blocks = &blocks;
+        crate::compress::par_each(&mut work, |(p, lane, o)| {
+            for &(start, k) in blocks {
+                let x1 = &ext[2 * *p][start..];
+                let x2 = if 2 * *p + 1 < nch { Some(&ext[2 * *p + 1][start..]) } else { None };
+                let m = x1.len().min(n);
+                for (z, &a) in lane.buf[..m].iter_mut().zip(&x1[..m]) {
+                    *z = Complex64::new(a, 0.0);
                 }
+                if let Some(x2) = x2 {
+                    for (z, &a) in lane.buf[..m].iter_mut().zip(&x2[..m]) {
+                        z.im = a;
+                    }
+                }
+                lane.buf[m..].iter_mut().for_each(|z| *z = Complex64::default());
                 fwd.process_with_scratch(&mut lane.buf, &mut lane.scratch);
                 lane.buf.iter_mut().zip(spec.iter()).for_each(|(z, s)| *z *= *s);
                 inv.process_with_scratch(&mut lane.buf, &mut lane.scratch);
                 let valid = &lane.buf[l - 1..l - 1 + k];
-                *y1 = valid.iter().map(|z| z.re).collect();
-                if x2.is_some() {
-                    *y2 = valid.iter().map(|z| z.im).collect();
-                }
-            });
-            for (p, _, y1, y2) in work {
-                out[2 * p].extend_from_slice(&y1);
-                if 2 * p + 1 < out.len() {
-                    out[2 * p + 1].extend_from_slice(&y2);
+                o[0].extend(valid.iter().map(|z| z.re));
+                if let Some(o1) = o.get_mut(1) {
+                    o1.extend(valid.iter().map(|z| z.im));
                 }
             }
-            for e in self.ext.iter_mut() {
-                e.drain(..k);
-            }
-            if have < n {
-                return;
-            }
+        });
+        // Drop what no later block needs.
+        for e in self.ext.iter_mut() {
+            e.drain(..off);
         }
     }
 

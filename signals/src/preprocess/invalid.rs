@@ -42,7 +42,7 @@ pub struct InvalidRule {
 
 impl Default for InvalidRule {
     fn default() -> Self {
-        InvalidRule { dropout_samples: 250, spike_k: 8.0, spike_half: 5, spike_floor: 0.0, margin: 5 }
+        InvalidRule { dropout_samples: 250, spike_k: 10.0, spike_half: 5, spike_floor: 0.0, margin: 5 }
     }
 }
 
@@ -102,18 +102,38 @@ struct Hampel {
     /// Absolute index of the next centre to test.
     next: u64,
     v: Vec<Vec<f64>>,
+    mad: Vec<f64>,
     ext: Vec<f64>,
 }
 
 impl Hampel {
     fn new(h: usize, k: f64, floor: f64) -> Self {
         let w = 2 * h + 1;
-        Hampel { h, k, floor, pairs: sort_network(w), hist: Vec::new(), next: h as u64, v: vec![vec![0.0; BATCH]; w], ext: Vec::new() }
+        Hampel { h, k, floor, pairs: sort_network(w), hist: Vec::new(), next: h as u64, v: vec![vec![0.0; BATCH]; w], mad: vec![0.0; BATCH], ext: Vec::new() }
     }
 
     /// Tests the centres that `x` (samples from absolute index `pos`) completes; calls `flag` with
     /// the absolute index of each spike.
-    fn push(&mut self, x: &[f64], pos: u64, mut flag: impl FnMut(u64)) {
+    fn push(&mut self, x: &[f64], pos: u64, flag: impl FnMut(u64)) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above); the code is the portable one.
+            unsafe { self.push_avx2(x, pos, flag) };
+            return;
+        }
+        self.push_any(x, pos, flag)
+    }
+
+    /// The same code compiled for 4-wide min/max (the results are identical: min, max and the
+    /// arithmetic are exact per lane).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn push_avx2(&mut self, x: &[f64], pos: u64, flag: impl FnMut(u64)) {
+        self.push_any(x, pos, flag)
+    }
+
+    #[inline(always)]
+    fn push_any(&mut self, x: &[f64], pos: u64, mut flag: impl FnMut(u64)) {
         let (h, w) = (self.h, 2 * self.h + 1);
         let ext_start = pos - self.hist.len() as u64;
         self.ext.clear();
@@ -136,23 +156,31 @@ impl Hampel {
                 let (va, vb) = (&mut lo[a][..nb], &mut hi[0][..nb]);
                 for (p, q) in va.iter_mut().zip(vb.iter_mut()) {
                     let (x, y) = (*p, *q);
-                    // min/max as a select: one vector instruction each.
-                    *p = if x < y { x } else { y };
-                    *q = if x < y { y } else { x };
+                    // Both stores unconditional (a select here compiles to conditional
+                    // scalar stores); f64::min/max vectorise.
+                    *p = x.min(y);
+                    *q = x.max(y);
                 }
             }
-            let med = &self.v[h];
-            for j in 0..nb {
-                let m = med[j];
-                // MAD = the h-th smallest of {m − s_(h−i)} ∪ {s_(h+i) − m}, i = 1..h (two sorted
-                // lists): min over splits of the larger of the two i-th / (h−i)-th elements.
-                let mut mad = (self.v[2 * h][j] - m).min(m - self.v[0][j]);
-                for i in 1..h {
-                    mad = mad.min((m - self.v[h - i][j]).max(self.v[h + h - i][j] - m));
+            // MAD = the h-th smallest of {m − s_(h−i)} ∪ {s_(h+i) − m}, i = 1..h (two sorted
+            // lists): the least over splits i of the larger of their i-th and (h−i)-th elements.
+            let (v, mad) = (&self.v, &mut self.mad);
+            let med = &v[h][..nb];
+            for ((d, &m), (&top, &bot)) in mad[..nb].iter_mut().zip(med).zip(v[2 * h][..nb].iter().zip(&v[0][..nb])) {
+                let (r, l) = (top - m, m - bot);
+                *d = if r < l { r } else { l };
+            }
+            for i in 1..h {
+                for ((d, &m), (&lo, &hi)) in mad[..nb].iter_mut().zip(med).zip(v[h - i][..nb].iter().zip(&v[2 * h - i][..nb])) {
+                    let (l, r) = (m - lo, hi - m);
+                    let big = if l > r { l } else { r };
+                    *d = if big < *d { big } else { *d };
                 }
-                let scale = (1.4826 * mad).max(self.floor);
+            }
+            for (j, (&m, &d)) in med.iter().zip(&mad[..nb]).enumerate() {
+                let scale = (1.4826 * d).max(self.floor);
                 let xc = ext[e0 + j + h];
-                if scale > 0.0 && (xc - m).abs() > self.k * scale {
+                if (xc - m).abs() > self.k * scale && scale > 0.0 {
                     let ok = all_finite || ext[e0 + j..e0 + j + w].iter().all(|v| v.is_finite());
                     if ok {
                         flag(c0 + j as u64);
@@ -185,7 +213,7 @@ pub(crate) struct InvalidStage {
     names: Vec<String>,
     known: Option<Vec<Stretch>>,
     known_i: usize,
-    hampel: Vec<Hampel>,
+    hampel: Vec<Option<Hampel>>,
     /// Per channel: start and value of the current run of identical samples.
     run: Vec<(u64, f64)>,
     /// Per channel: start of the current run of non-finite samples.
@@ -204,7 +232,7 @@ impl InvalidStage {
         let nch = names.len();
         let spikes = rule.spike_k > 0.0;
         InvalidStage {
-            hampel: if spikes && known.is_none() { (0..nch).map(|_| Hampel::new(rule.spike_half, rule.spike_k, rule.spike_floor)).collect() } else { Vec::new() },
+            hampel: (0..nch).map(|_| (spikes && known.is_none()).then(|| Hampel::new(rule.spike_half, rule.spike_k, rule.spike_floor))).collect(),
             rule: rule.clone(),
             names,
             known,
@@ -240,47 +268,68 @@ impl InvalidStage {
         self.active.insert(i, cut);
     }
 
+    /// Finds the marks that this block completes: the channels in parallel, then merged.
     fn detect(&mut self, x: &[Vec<f64>]) {
         let pos = self.pos;
         let n = x.first().map_or(0, Vec::len) as u64;
         let drop_len = self.rule.dropout_samples as u64;
-        for (c, v) in x.iter().enumerate() {
-            let mut flags = Vec::new();
-            if let Some(hp) = self.hampel.get_mut(c) {
-                hp.push(v, pos, |i| flags.push(i));
+        let dropouts = self.dropouts_on();
+        type Work<'a> = (usize, &'a mut Option<Hampel>, &'a mut (u64, f64), &'a mut Option<u64>, &'a [f64], Vec<(u64, u64, u8)>);
+        let mut work: Vec<Work> = self
+            .hampel
+            .iter_mut()
+            .zip(self.run.iter_mut())
+            .zip(self.nan_run.iter_mut())
+            .zip(x)
+            .enumerate()
+            .map(|(c, (((hp, run), nan), v))| (c, hp, run, nan, v.as_slice(), Vec::new()))
+            .collect();
+        let per_channel = |(_, hp, run, nan_run, v, marks): &mut Work| {
+            if let Some(hp) = hp.as_mut() {
+                hp.push(v, pos, |i| marks.push((i, i + 1, 2)));
             }
-            for i in flags {
-                self.mark(i, i + 1, 2, c);
-            }
-            for (j, &s) in v.iter().enumerate() {
-                let i = pos + j as u64;
-                match (s.is_finite(), self.nan_run[c]) {
-                    (false, None) => self.nan_run[c] = Some(i),
-                    (true, Some(st)) => {
-                        self.nan_run[c] = None;
-                        self.mark(st, i, 1, c);
+            if nan_run.is_some() || !v.iter().all(|s| s.is_finite()) {
+                for (j, &s) in v.iter().enumerate() {
+                    let i = pos + j as u64;
+                    match (s.is_finite(), **nan_run) {
+                        (false, None) => **nan_run = Some(i),
+                        (true, Some(st)) => {
+                            **nan_run = None;
+                            marks.push((st, i, 1));
+                        }
+                        _ => {}
                     }
-                    _ => {}
                 }
             }
-            if self.dropouts_on() {
-                let (mut rs, mut rv) = self.run[c];
+            if dropouts {
+                let (mut rs, mut rv) = **run;
                 let mut j = 0usize;
                 while j < v.len() {
                     // The rest of the current run in this block.
-                    let same = v[j..].iter().position(|&s| s != rv).unwrap_or(v.len() - j);
-                    j += same;
+                    j += v[j..].iter().position(|&s| s != rv).unwrap_or(v.len() - j);
                     if j < v.len() {
                         let i = pos + j as u64;
                         if i - rs >= drop_len && rv.is_finite() {
-                            self.mark(rs, i, 0, c);
+                            marks.push((rs, i, 0));
                         }
                         rs = i;
                         rv = v[j];
                         j += 1;
                     }
                 }
-                self.run[c] = (rs, rv);
+                **run = (rs, rv);
+            }
+        };
+        // Threads only pay for themselves on long blocks.
+        if n >= 4096 {
+            crate::compress::par_each(&mut work, per_channel);
+        } else {
+            work.iter_mut().for_each(per_channel);
+        }
+        let marks: Vec<(usize, Vec<(u64, u64, u8)>)> = work.into_iter().map(|w| (w.0, w.5)).collect();
+        for (c, ms) in marks {
+            for (s, e, why) in ms {
+                self.mark(s, e, why, c);
             }
         }
         self.pos += n;
