@@ -30,6 +30,13 @@ pub struct BuildOptions {
     pub damping_in_band: f64,
     /// Modal damping ratio above the test band (paper §4.2: 1 %), also used for attachment modes.
     pub damping_above_band: f64,
+    /// Cargo interface DOFs (0–2: force along x, y, z at the cargo's centre of gravity; 3–5: moment about
+    /// x, y, z) whose static correction joins the attachment modes, at every cargo element. A lateral load on
+    /// the cargo reaches the floor 1 m below as a force and a roll couple; the crossbeams' and centre sill's
+    /// response to it lives largely in modes of 200–500 Hz, far above the kept band (docs/carbody.md,
+    /// "Reduction check"). Default: y and z (50 vectors for 25 elements); x, the moments — and with them more
+    /// modes, so a slower step — on request. Empty car: no cargo, nothing added.
+    pub cargo_residual_dofs: Vec<usize>,
 }
 
 impl BuildOptions {
@@ -44,6 +51,7 @@ impl BuildOptions {
             test_band_hz: 30.0,
             damping_in_band: 0.02,
             damping_above_band: 0.01,
+            cargo_residual_dofs: vec![1, 2],
         }
     }
 }
@@ -101,6 +109,25 @@ fn support_dofs(f: &Frame) -> [usize; 6] {
     [6 * a, 6 * a + 1, 6 * a + 2, 6 * b + 1, 6 * b + 2, 6 * c + 2]
 }
 
+/// Unit loads on every cargo element's interface DOFs `dofs`, mapped to the floor through its link (Tᵀ e_d):
+/// one column per element and DOF. A load on the cargo reaches the structure only this way.
+fn cargo_interface_loads(f: &Frame, dofs: &[usize]) -> Result<Mat<f64>, BuildError> {
+    if let Some(d) = dofs.iter().find(|&&d| d >= 6) {
+        return Err(BuildError::Other(format!("cargo residual DOF {d} is not 0..5 (x, y, z, rx, ry, rz)")));
+    }
+    let cargo: Vec<_> = f.model.linked.iter().filter(|l| l.kind == crate::model::MassKind::Cargo).collect();
+    let mut loads = Mat::<f64>::zeros(f.model.ndof(), cargo.len() * dofs.len());
+    for (e, l) in cargo.iter().enumerate() {
+        for (j, &d) in dofs.iter().enumerate() {
+            let row = if d < 3 { &l.translation[d] } else { &l.rotation[d - 3] };
+            for &(dof, c) in row {
+                loads[(dof, e * dofs.len() + j)] += c;
+            }
+        }
+    }
+    Ok(loads)
+}
+
 pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Result<ModalBuild, BuildError> {
     let mut timings = Vec::new();
     let mut t = Instant::now();
@@ -129,7 +156,7 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     }
     let phi_e = Mat::from_fn(k.nrows(), kept.len(), |i, j| full.phi[(i, kept[j])]);
 
-    progress("attachment modes at the contact points");
+    progress("attachment modes at the contact points and the cargo interfaces");
     let contact_dofs: Vec<usize> = fr
         .points
         .iter()
@@ -139,7 +166,9 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let mut uniq = contact_dofs.clone();
     uniq.sort();
     uniq.dedup();
-    let loads = Mat::from_fn(k.nrows(), uniq.len(), |i, j| if i == uniq[j] { 1.0 } else { 0.0 });
+    let cargo_loads = cargo_interface_loads(&fr, &opts.cargo_residual_dofs)?;
+    let nc = uniq.len();
+    let loads = Mat::from_fn(k.nrows(), nc + cargo_loads.ncols(), |i, j| if j >= nc { cargo_loads[(i, j - nc)] } else if i == uniq[j] { 1.0 } else { 0.0 });
     let att = attachment_modes(k.as_ref(), m.as_ref(), loads.as_ref(), rigid.as_ref(), phi_e.as_ref(), &support_dofs(&fr))?;
     lap("attachment modes", &mut t, &mut timings);
 

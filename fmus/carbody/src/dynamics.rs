@@ -15,6 +15,7 @@
 //! carry it back: forces are total forces.
 use crate::modal_file::{ModalFile, ModeKind};
 use crate::ports::{acc_ports, check_points, force_ports, motion_ports, LOAD_BAR_POINT};
+use crate::kernel::{self, flat, flat_mut, lanes, to_lanes, Lane, Portable, Rows, Simd};
 use crate::zoh::Zoh;
 use faer::{Mat, Side};
 
@@ -75,20 +76,18 @@ pub struct System {
     pub zeta_file: Vec<f64>,
     /// q_file = V p (row-major n × n).
     pub v: Vec<f64>,
-    /// Input shapes: row k (n entries) maps input k [N] to system modal forces.
-    g_in: Vec<f64>,
-    f_grav: Vec<f64>,
-    /// Output rows (row-major, n entries each): on p — motion displacements, stresses [MPa], bar extension;
-    /// on ṗ — motion velocities, bar velocity; on p̈ — accelerations.
-    cq: Vec<f64>,
-    cv: Vec<f64>,
-    ca: Vec<f64>,
-    /// Per motion port: (velocity?, row in cq / cv).
+    /// Lanes per modal vector (n padded with zeros to whole lanes, see `kernel`).
+    pub chunks: usize,
+    /// Shapes at the ports (force port k and motion ports at the same point and axis share row k), then the
+    /// load bar's x shape as the last row: modal force per newton, displacement per modal coordinate and
+    /// velocity per modal velocity.
+    ports: Rows,
+    /// Gauge stresses [MPa] per modal coordinate; accelerations at the measuring points per modal acceleration.
+    gauges: Rows,
+    accs: Rows,
+    f_grav: Vec<Lane>,
+    /// Per motion port: (velocity?, row in `ports`).
     motion_rows: Vec<(bool, usize)>,
-    n_motion_q: usize,
-    n_motion_v: usize,
-    n_gauges: usize,
-    n_acc: usize,
     pub settings: Settings,
 }
 
@@ -175,39 +174,21 @@ impl System {
             })
             .collect();
 
+        let chunks = lanes(n);
         let ports = force_ports();
-        let mut g_in = Vec::with_capacity(ports.len() * n);
-        for p in &ports {
-            g_in.extend(proj(&point(file, &p.point).shape[p.dir]));
-        }
+        let mut port_rows: Vec<Vec<f64>> = ports.iter().map(|p| proj(&point(file, &p.point).shape[p.dir])).collect();
+        port_rows.push(psi_lb);
         let f_grav: Vec<f64> = proj(&c_grav).into_iter().map(|x| -s.g * x).collect();
-
-        let motion = motion_ports();
-        let (mut cq, mut cv, mut motion_rows) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut nq, mut nv) = (0, 0);
-        for m in &motion {
-            let row = proj(&point(file, &m.point).shape[m.dir]);
-            if m.velocity {
-                cv.extend(row);
-                motion_rows.push((true, nv));
-                nv += 1;
-            } else {
-                cq.extend(row);
-                motion_rows.push((false, nq));
-                nq += 1;
-            }
-        }
-        for g in &file.gauges {
-            let mpa: Vec<f64> = g.stress_coefficients.iter().map(|x| x * g.calibration_factor * 1e-6).collect();
-            cq.extend(proj(&mpa));
-        }
-        cq.extend(psi_lb.iter());
-        cv.extend(psi_lb.iter());
-        let acc = acc_ports(file);
-        let mut ca = Vec::new();
-        for a in &acc {
-            ca.extend(proj(&point(file, &a.point).shape[a.dir]));
-        }
+        let motion_rows = motion_ports()
+            .iter()
+            .map(|m| match ports.iter().position(|p| p.point == m.point && p.dir == m.dir) {
+                Some(k) => Ok((m.velocity, k)),
+                None => Err(format!("motion port '{}' has no force port at its point and axis", m.name)),
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let gauge_rows: Vec<Vec<f64>> = file.gauges.iter().map(|g| proj(&g.stress_coefficients.iter().map(|x| x * g.calibration_factor * 1e-6).collect::<Vec<_>>())).collect();
+        let acc_rows: Vec<Vec<f64>> = acc_ports(file).iter().map(|a| proj(&point(file, &a.point).shape[a.dir])).collect();
+        let rows = |r: &[Vec<f64>]| Rows::new(chunks, r.iter().map(|x| x.as_slice()));
         Ok(System {
             n,
             n_inputs: ports.len(),
@@ -216,16 +197,12 @@ impl System {
             rigid,
             zeta_file,
             v,
-            g_in,
-            f_grav,
-            cq,
-            cv,
-            ca,
+            chunks,
+            ports: rows(&port_rows),
+            gauges: rows(&gauge_rows),
+            accs: rows(&acc_rows),
+            f_grav: to_lanes(&f_grav, chunks),
             motion_rows,
-            n_motion_q: nq,
-            n_motion_v: nv,
-            n_gauges: file.gauges.len(),
-            n_acc: acc.len(),
             settings: s.clone(),
         })
     }
@@ -234,14 +211,14 @@ impl System {
         self.motion_rows.len()
     }
     pub fn n_gauges(&self) -> usize {
-        self.n_gauges
+        self.gauges.rows()
     }
     pub fn n_acc(&self) -> usize {
-        self.n_acc
+        self.accs.rows()
     }
     /// Input k's row of modal forces per newton.
     pub fn input_row(&self, k: usize) -> &[f64] {
-        &self.g_in[k * self.n..(k + 1) * self.n]
+        &flat(self.ports.row(k))[..self.n]
     }
 }
 
@@ -271,22 +248,29 @@ pub struct Rest {
     pub spread: f64,
 }
 
-/// One body's state and the per-step work arrays (allocated once; a step allocates nothing).
+/// One body's state and the per-step work arrays (allocated once; a step allocates nothing). Modal vectors
+/// are padded to whole lanes (`kernel`); the padding modes have all coefficients zero and stay at zero.
 pub struct Body {
     pub sys: std::sync::Arc<System>,
-    p: Vec<f64>,
-    pv: Vec<f64>,
-    f: Vec<f64>,
-    pa: Vec<f64>,
-    /// ZOH coefficients per mode for step size `h` (NaN: none yet).
+    p: Vec<Lane>,
+    pv: Vec<Lane>,
+    f: Vec<Lane>,
+    pa: Vec<Lane>,
+    /// ZOH coefficients per mode for step size `h` (NaN: none yet): Φ₁₁, Φ₁₂, Φ₂₁, Φ₂₂, Γ₁, Γ₂, then the
+    /// acceleration's 2ζω and ω².
     h: f64,
-    zoh: [Vec<f64>; 6],
+    zoh: [Vec<Lane>; 8],
+    /// Outputs, evaluated once per step: port displacements (last: bar extension) and velocities, stresses
+    /// [MPa], accelerations.
     yq: Vec<f64>,
     yv: Vec<f64>,
+    ys: Vec<f64>,
     ya: Vec<f64>,
+    /// Run the AVX build of the step (detected once; same results as the portable build).
+    avx: bool,
 }
 
-/// Σ a_i b_i with four partial sums (lets the compiler vectorise without reassociating one sum).
+/// Σ a_i b_i with four partial sums (initialisation only; the step uses `kernel`).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
@@ -305,55 +289,67 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     t
 }
 
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 impl Body {
     pub fn new(sys: std::sync::Arc<System>) -> Body {
-        let n = sys.n;
-        let z = || vec![0.0; n];
+        let c = sys.chunks;
+        let z = || vec![Lane::default(); c];
+        let mut zoh: [Vec<Lane>; 8] = std::array::from_fn(|_| z());
+        zoh[6] = to_lanes(&sys.c, c);
+        zoh[7] = to_lanes(&sys.omega2, c);
         Body {
             p: z(),
             pv: z(),
             f: z(),
             pa: z(),
             h: f64::NAN,
-            zoh: [z(), z(), z(), z(), z(), z()],
-            yq: vec![0.0; sys.cq.len() / n.max(1)],
-            yv: vec![0.0; sys.cv.len() / n.max(1)],
-            ya: vec![0.0; sys.ca.len() / n.max(1)],
+            zoh,
+            yq: vec![0.0; sys.ports.rows()],
+            yv: vec![0.0; sys.ports.rows()],
+            ys: vec![0.0; sys.gauges.rows()],
+            ya: vec![0.0; sys.accs.rows()],
+            avx: has_avx(),
             sys,
         }
     }
 
     fn modal_force(&mut self, u: &[f64]) {
-        let n = self.sys.n;
-        self.f.copy_from_slice(&self.sys.f_grav);
-        for (k, &uk) in u.iter().enumerate() {
-            if uk != 0.0 {
-                let row = &self.sys.g_in[k * n..(k + 1) * n];
-                for (f, g) in self.f.iter_mut().zip(row) {
-                    *f += uk * g;
-                }
+        // SAFETY: Portable needs no CPU feature.
+        unsafe { kernel::project::<Portable>(&self.sys.ports, &u[..self.sys.n_inputs.min(u.len())], &self.sys.f_grav, &mut self.f) };
+    }
+
+    fn accelerations(&mut self) {
+        let [.., c, w2] = &self.zoh;
+        for ((((a, f), v), p), (c, w2)) in self.pa.iter_mut().zip(&self.f).zip(&self.pv).zip(&self.p).zip(c.iter().zip(w2)) {
+            for l in 0..kernel::W {
+                a.0[l] = f.0[l] - c.0[l] * v.0[l] - w2.0[l] * p.0[l];
             }
         }
     }
 
-    fn accelerations(&mut self) {
-        let s = &self.sys;
-        for j in 0..s.n {
-            self.pa[j] = self.f[j] - s.c[j] * self.pv[j] - s.omega2[j] * self.p[j];
-        }
+    fn eval_outputs(&mut self) {
+        // SAFETY: Portable needs no CPU feature (initialisation and restores only; the step has its own).
+        unsafe { self.outputs::<Portable>() }
     }
 
-    fn eval_outputs(&mut self) {
-        let n = self.sys.n;
-        for (r, y) in self.yq.iter_mut().enumerate() {
-            *y = dot(&self.sys.cq[r * n..(r + 1) * n], &self.p);
-        }
-        for (r, y) in self.yv.iter_mut().enumerate() {
-            *y = dot(&self.sys.cv[r * n..(r + 1) * n], &self.pv);
-        }
-        for (r, y) in self.ya.iter_mut().enumerate() {
-            *y = dot(&self.sys.ca[r * n..(r + 1) * n], &self.pa);
-        }
+    /// # Safety
+    /// `S`'s CPU features must be present.
+    #[inline(always)]
+    unsafe fn outputs<S: Simd>(&mut self) {
+        let s = &*self.sys;
+        kernel::matvec2::<S>(&s.ports, &self.p, &self.pv, &mut self.yq, &mut self.yv);
+        kernel::matvec::<S>(&s.gauges, &self.p, &mut self.ys);
+        kernel::matvec::<S>(&s.accs, &self.pa, &mut self.ya);
     }
 
     /// Static equilibrium under the inputs `u` (force ports) and the weight: elastic system modes at f/ω²,
@@ -366,11 +362,12 @@ impl Body {
         let sys = self.sys.clone();
         let n = sys.n;
         self.modal_force(u);
+        let (p, f) = (flat_mut(&mut self.p), flat(&self.f));
         let rig: Vec<usize> = (0..n).filter(|&j| sys.rigid[j]).collect();
         for j in 0..n {
-            self.p[j] = if sys.rigid[j] { 0.0 } else { self.f[j] / sys.omega2[j] };
-            self.pv[j] = 0.0;
+            p[j] = if sys.rigid[j] { 0.0 } else { f[j] / sys.omega2[j] };
         }
+        self.pv.fill(Lane::default());
         let ports = force_ports();
         let targets: Vec<(usize, f64)> = ports
             .iter()
@@ -385,25 +382,26 @@ impl Body {
             .collect();
         if !rig.is_empty() {
             let a = Mat::from_fn(targets.len(), rig.len(), |r, j| row_w[r].sqrt() * sys.input_row(targets[r].0)[rig[j]]);
-            let b = Mat::from_fn(targets.len(), 1, |r, _| row_w[r].sqrt() * (targets[r].1 - dot(sys.input_row(targets[r].0), &self.p)));
+            let b = Mat::from_fn(targets.len(), 1, |r, _| row_w[r].sqrt() * (targets[r].1 - dot(sys.input_row(targets[r].0), p)));
             let llt = (a.transpose() * &a)
                 .llt(Side::Lower)
                 .map_err(|_| "the contact points do not fix the rigid-body position (modal file shapes degenerate)".to_string())?;
             let x = faer::linalg::solvers::Solve::solve(&llt, &(a.transpose() * &b));
             for (j, &m) in rig.iter().enumerate() {
-                self.p[m] = x[(j, 0)];
+                p[m] = x[(j, 0)];
             }
         }
         self.accelerations();
         self.eval_outputs();
-        let weight = sys.f_grav.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let fr = rig.iter().map(|&j| self.f[j] * self.f[j]).sum::<f64>().sqrt();
+        let (p, f) = (flat(&self.p), flat(&self.f));
+        let weight = flat(&sys.f_grav).iter().map(|x| x * x).sum::<f64>().sqrt();
+        let fr = rig.iter().map(|&j| f[j] * f[j]).sum::<f64>().sqrt();
         let imbalance = if weight > 0.0 { fr / weight } else { fr };
         let spread = targets
             .iter()
             .zip(&row_w)
             .filter(|((k, _), w)| ports[*k].dir == 2 && **w >= 0.1)
-            .map(|(&(k, z), _)| (dot(sys.input_row(k), &self.p) - z).abs())
+            .map(|(&(k, z), _)| (dot(sys.input_row(k), p) - z).abs())
             .fold(0.0, f64::max);
         Ok(Rest { imbalance, spread })
     }
@@ -414,22 +412,50 @@ impl Body {
             let s = &self.sys;
             for j in 0..s.n {
                 let z = Zoh::new(s.omega2[j], s.c[j], h);
-                let c = [z.phi[0][0], z.phi[0][1], z.phi[1][0], z.phi[1][1], z.gamma[0], z.gamma[1]];
-                for (k, x) in c.into_iter().enumerate() {
-                    self.zoh[k][j] = x;
+                for (k, x) in [z.phi[0][0], z.phi[0][1], z.phi[1][0], z.phi[1][1], z.gamma[0], z.gamma[1]].into_iter().enumerate() {
+                    flat_mut(&mut self.zoh[k])[j] = x;
                 }
             }
             self.h = h;
         }
-        self.modal_force(u);
-        let [a11, a12, a21, a22, b1, b2] = &self.zoh;
-        for j in 0..self.sys.n {
-            let (p, v, f) = (self.p[j], self.pv[j], self.f[j]);
-            self.p[j] = a11[j] * p + a12[j] * v + b1[j] * f;
-            self.pv[j] = a21[j] * p + a22[j] * v + b2[j] * f;
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: the CPU supports AVX (detected at run time in `Body::new`).
+            unsafe { self.advance_avx(u) };
+            return;
         }
-        self.accelerations();
-        self.eval_outputs();
+        // SAFETY: Portable needs no CPU feature.
+        unsafe { self.advance::<Portable>(u) };
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn advance_avx(&mut self, u: &[f64]) {
+        self.advance::<kernel::Avx>(u);
+    }
+
+    /// Projection, exact update of every mode, accelerations, outputs, all inlined here so that
+    /// `advance_avx` compiles them with AVX.
+    ///
+    /// # Safety
+    /// `S`'s CPU features must be present.
+    #[inline(always)]
+    unsafe fn advance<S: Simd>(&mut self, u: &[f64]) {
+        let s = &*self.sys;
+        kernel::project::<S>(&s.ports, &u[..s.n_inputs.min(u.len())], &s.f_grav, &mut self.f);
+        let n = s.chunks;
+        let (p, v, f, pa) = (&mut self.p[..n], &mut self.pv[..n], &self.f[..n], &mut self.pa[..n]);
+        let [a11, a12, a21, a22, b1, b2, c, w2] = &self.zoh;
+        let (a11, a12, a21, a22, b1, b2, c, w2) = (&a11[..n], &a12[..n], &a21[..n], &a22[..n], &b1[..n], &b2[..n], &c[..n], &w2[..n]);
+        for i in 0..n {
+            let (pp, vv, ff) = (S::load(&p[i]), S::load(&v[i]), S::load(&f[i]));
+            let pn = S::load(&a11[i]).mul(pp).add(S::load(&a12[i]).mul(vv)).add(S::load(&b1[i]).mul(ff));
+            let vn = S::load(&a21[i]).mul(pp).add(S::load(&a22[i]).mul(vv)).add(S::load(&b2[i]).mul(ff));
+            pn.store(&mut p[i]);
+            vn.store(&mut v[i]);
+            ff.sub(S::load(&c[i]).mul(vn)).sub(S::load(&w2[i]).mul(pn)).store(&mut pa[i]);
+        }
+        self.outputs::<S>();
     }
 
     /// Motion port i (in `ports::motion_ports` order).
@@ -441,7 +467,7 @@ impl Body {
     }
     /// Gauge stress in MPa (calibration factor applied).
     pub fn stress(&self, g: usize) -> f64 {
-        self.yq[self.sys.n_motion_q + g]
+        self.ys[g]
     }
     pub fn acc(&self, a: usize) -> f64 {
         self.ya[a]
@@ -449,16 +475,18 @@ impl Body {
     /// Force of the load bar on the body along x, N.
     pub fn load_bar_force(&self) -> f64 {
         let s = &self.sys.settings;
-        -s.load_bar_k * self.yq[self.sys.n_motion_q + self.sys.n_gauges] - s.load_bar_c * self.yv[self.sys.n_motion_v]
+        let bar = self.sys.ports.rows() - 1;
+        -s.load_bar_k * self.yq[bar] - s.load_bar_c * self.yv[bar]
     }
     /// System modal coordinates and velocities.
     pub fn state(&self) -> (&[f64], &[f64]) {
-        (&self.p, &self.pv)
+        let n = self.sys.n;
+        (&flat(&self.p)[..n], &flat(&self.pv)[..n])
     }
     /// File-basis modal coordinates q = V p.
     pub fn file_coordinates(&self) -> Vec<f64> {
         let n = self.sys.n;
-        (0..n).map(|i| dot(&self.sys.v[i * n..(i + 1) * n], &self.p)).collect()
+        (0..n).map(|i| dot(&self.sys.v[i * n..(i + 1) * n], self.state().0)).collect()
     }
     /// Restores p, ṗ and the last modal force (for the acceleration outputs), then re-evaluates the outputs.
     pub fn set_state(&mut self, p: &[f64], pv: &[f64], f: &[f64]) -> Result<(), String> {
@@ -466,14 +494,18 @@ impl Body {
         if p.len() != n || pv.len() != n || f.len() != n {
             return Err(format!("state has {} / {} / {} modal values, the body has {n} modes", p.len(), pv.len(), f.len()));
         }
-        self.p.copy_from_slice(p);
-        self.pv.copy_from_slice(pv);
-        self.f.copy_from_slice(f);
+        flat_mut(&mut self.p)[..n].copy_from_slice(p);
+        flat_mut(&mut self.pv)[..n].copy_from_slice(pv);
+        flat_mut(&mut self.f)[..n].copy_from_slice(f);
         self.accelerations();
         self.eval_outputs();
         Ok(())
     }
     pub fn modal_forces(&self) -> &[f64] {
-        &self.f
+        &flat(&self.f)[..self.sys.n]
+    }
+    /// Whether every modal coordinate and velocity is finite (branch-free over the padded lanes).
+    pub fn is_finite(&self) -> bool {
+        self.p.iter().chain(&self.pv).fold(true, |ok, l| l.0.iter().fold(ok, |ok, x| ok & x.is_finite()))
     }
 }

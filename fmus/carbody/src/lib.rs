@@ -5,6 +5,7 @@ pub mod assemble;
 pub mod beam;
 pub mod eigen;
 pub mod frame;
+pub mod kernel;
 pub mod model;
 pub mod build;
 pub mod classify;

@@ -2,7 +2,7 @@
 //!
 //! Why: the export layer calls `Model::new` at fmi2Instantiate, fmi2Reset and every fmi2SetFMUstate, and
 //! `Model::variables` at every fmi2Instantiate. Parsing and validating the default modal file (a few MB of JSON,
-//! 198 × 198 orthonormality checks) and solving the load-bar eigenproblem take tens of milliseconds, which
+//! N × N orthonormality checks, N = 248 modes for the default) and solving the load-bar eigenproblem take tens of milliseconds, which
 //! would make a rollback per step unusable. The cached values are immutable (`Arc`), keyed by the file's path,
 //! length and modification time (and the parameters, for systems), so an edited file is read again; instances
 //! stay independent.

@@ -250,7 +250,7 @@ impl Model for CarBody {
     fn step(&mut self, io: &mut Io, h: f64, _log: &mut dyn Log) -> Result<StepOutcome, ModelError> {
         self.read_inputs(io)?;
         self.body.step(&self.u, h);
-        if !self.body.state().0.iter().all(|x| x.is_finite()) {
+        if !self.body.is_finite() {
             return Err(ModelError(format!("car body state became non-finite at t = {}", io.time() + h)));
         }
         self.write_outputs(io);

@@ -33,7 +33,7 @@ fn starts_at_rest_under_the_bolster_forces_and_stays_there() {
     let rest_z = fmu.get("rest.z");
     println!("mass {:.1} kg, weight A/B {:.1} / {:.1} N, imbalance {imbalance:.2e}, spread {spread:.3e} m", f.rigid_body.mass, w[0], w[1]);
     // CG on the centre line: the per-end weight on symmetric supports balances to round-off
-    assert!(imbalance < 1e-9, "imbalance {imbalance}");
+    assert!(imbalance < 1e-12, "imbalance {imbalance}");
     let motion: Vec<String> = fmu.names("a.").into_iter().chain(fmu.names("b.")).chain(["coupler.x".into(), "coupler.v".into()]).filter(|n| !n.ends_with(".Fz") && !n.ends_with(".Fx") && !n.ends_with(".Fy")).collect();
     assert_eq!(motion.len(), 42);
     let start: Vec<f64> = motion.iter().map(|n| fmu.get(n)).collect();
@@ -58,9 +58,15 @@ fn starts_at_rest_under_the_bolster_forces_and_stays_there() {
     for _ in 0..4000 {
         fmu.step();
     }
+    // What may move is what the round-off imbalance explains: the unbalanced rigid-body force, relative to the
+    // weight, accelerates the body by imbalance · g (measured 3.2e-13 with the 248-mode file: a.cp.vy
+    // 2.7e-12 m/s after 1 s, 0.9 of imbalance · g · T). Bound: twice that in velocity, a T² in displacement.
+    let (t, g) = (4000.0 * H, 9.80665);
     for (n, z0) in motion.iter().zip(&start) {
         let z = fmu.get(n);
-        assert!((z - z0).abs() <= 1e-12, "{n} moved from {z0} to {z} at rest");
+        let velocity = n.contains(".v") || n == "coupler.v";
+        let bound = if velocity { 2.0 * imbalance * g * t + 1e-15 } else { imbalance * g * t * t + 1e-12 };
+        assert!((z - z0).abs() <= bound, "{n} moved from {z0} to {z} at rest (bound {bound:.2e})");
     }
     for n in &acc {
         assert!(fmu.get(n).abs() < 1e-9, "{n} = {}", fmu.get(n));
