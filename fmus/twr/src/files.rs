@@ -2,7 +2,8 @@
 //!
 //! FRF (`.frf`): line 1 `railrig-frf 1`, line 2 one JSON object (dimensions, estimator, names),
 //! then little-endian binary: Ĥ as (re, im) f64 pairs `[line][output][input]`, coherence f64
-//! `[line][output]`, cond f64 `[line]`, excited u8 `[line]`. History: one JSON document.
+//! `[line][output]`, cond f64 `[line]`, excited u8 `[line]`, then (header `"std_err": true`) the predicted
+//! 1σ error of |Ĥ| f64 `[line][output][input]`. History: one JSON document.
 use crate::error::TwrError;
 use crate::frf::{Estimator, Frf};
 use crate::iterate::{IterSettings, Iteration, PassRecord, Stop};
@@ -23,6 +24,9 @@ struct FrfHeader {
     skipped: usize,
     in_names: Vec<String>,
     out_names: Vec<String>,
+    /// Whether the body ends with the predicted errors (files before it was added do not; read as 0).
+    #[serde(default)]
+    std_err: bool,
 }
 
 fn io_err(path: &Path, e: std::io::Error) -> TwrError {
@@ -49,6 +53,7 @@ pub fn frf_to_bytes(frf: &Frf) -> Vec<u8> {
         skipped: frf.skipped,
         in_names: frf.in_names.clone(),
         out_names: frf.out_names.clone(),
+        std_err: true,
     };
     // Numbers, strings and an enum: serialising cannot fail (a non-finite dt is refused by the reader).
     let json = serde_json::to_string(&hdr).expect("FRF header JSON");
@@ -61,6 +66,9 @@ pub fn frf_to_bytes(frf: &Frf) -> Vec<u8> {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
     bytes.extend(frf.excited.iter().map(|&e| e as u8));
+    for v in &frf.std_err {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
     w.extend_from_slice(format!("{MAGIC}\n{json}\n").as_bytes());
     w.extend_from_slice(&bytes);
     w
@@ -93,7 +101,7 @@ fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
     }
     let nl = h.nfft / 2 + 1;
     let nh = nl.checked_mul(h.n_in * h.n_out).ok_or_else(|| fmt_err(path, "dimensions overflow"))?;
-    let want = nh * 16 + nl * h.n_out * 8 + nl * 8 + nl;
+    let want = nh * 16 + nl * h.n_out * 8 + nl * 8 + nl + if h.std_err { nh * 8 } else { 0 };
     let mut body = Vec::new();
     r.read_to_end(&mut body).map_err(|e| io_err(path, e))?;
     if body.len() != want {
@@ -107,9 +115,13 @@ fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
     let o3 = o2 + nl * 8;
     let coherence = f64s(&body[o1..o2]);
     let cond = f64s(&body[o2..o3]);
-    let excited: Vec<bool> = body[o3..].iter().map(|&b| b != 0).collect();
+    let excited: Vec<bool> = body[o3..o3 + nl].iter().map(|&b| b != 0).collect();
+    let std_err = if h.std_err { f64s(&body[o3 + nl..]) } else { vec![0.0; nh] };
     if hc.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) || coherence.iter().any(|c| !c.is_finite()) {
         return Err(fmt_err(path, "FRF or coherence holds NaN or infinite values"));
+    }
+    if std_err.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        return Err(fmt_err(path, "predicted errors must be finite and ≥ 0"));
     }
     Ok(Frf {
         dt: h.dt,
@@ -121,6 +133,7 @@ fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
         skipped: h.skipped,
         h: hc,
         coherence,
+        std_err,
         cond,
         excited,
         in_names: h.in_names,

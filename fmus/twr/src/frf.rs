@@ -5,7 +5,9 @@
 //! `Gyy` are PSDs in unit²/Hz. Per line k: `H1 = Gyu·Guu⁻¹` (default; unbiased for output noise),
 //! `H2 = Gyy·(Gyuᴴ)⁺` (input noise), `Hv` = total least squares per output (eigenvector of the
 //! smallest eigenvalue of `[[Guu, Gyuᵢᴴ], [Gyuᵢ, Gyyᵢᵢ]]`); multiple coherence
-//! `γ²ᵢ = (Gyu·Guu⁻¹·Gyuᴴ)ᵢᵢ / Gyyᵢᵢ`; `cond = s_max/s_min` of Ĥ. Frames holding NaN or ±inf are
+//! `γ²ᵢ = (Gyu·Guu⁻¹·Gyuᴴ)ᵢᵢ / Gyyᵢᵢ`; `cond = s_max/s_min` of Ĥ; the predicted random error of every
+//! element ([`std_err_h1`]; H2 and Hv carry H1's, which is theirs to first order when the drives are
+//! noise-free). Frames holding NaN or ±inf are
 //! skipped and counted; lines without drive power are marked unexcited (Ĥ = 0).
 use crate::error::{input, TwrError};
 use crate::la;
@@ -75,6 +77,11 @@ pub struct Frf {
     pub h: Vec<C64>,
     /// Multiple coherence `coherence[k·n_out + o]` (1 for an analytic FRF, 0 on unexcited lines).
     pub coherence: Vec<f64>,
+    /// Predicted random error (1σ) of `|Ĥ|` per element, same layout as `h` (0 for an analytic FRF and
+    /// on unexcited lines): the scatter the record's uncorrelated output (noise and leakage) leaves in
+    /// the estimate ([`std_err_h1`] for Welch, the regression covariance for the LPM). Dividing by `|Ĥ|`
+    /// gives the normalised random error of Bendat & Piersol (2010) Eq. 9.90, per element.
+    pub std_err: Vec<f64>,
     /// Condition number of Ĥ per line (∞ where unexcited or rank-deficient).
     pub cond: Vec<f64>,
     pub excited: Vec<bool>,
@@ -123,6 +130,7 @@ impl Frf {
             skipped: 0,
             h,
             coherence: vec![1.0; nl * n_out],
+            std_err: vec![0.0; nl * n_in * n_out],
             cond,
             excited: vec![true; nl],
             in_names: Vec::new(),
@@ -193,7 +201,7 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
         return input("FRF: need at least one drive and one response channel");
     }
     if s.estimator == Estimator::Lpm {
-        return crate::lpm::estimate_lpm(u, y, dt, &crate::lpm::LpmSettings::for_inputs(s.nfft, m));
+        return crate::lpm::estimate_lpm(u, y, dt, &crate::lpm::LpmSettings::for_record(s.nfft, m, u[0].len()));
     }
     let len = u[0].len();
     if let Some(c) = u.iter().chain(y).position(|c| c.len() != len) {
@@ -299,6 +307,8 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
     let df = 1.0 / (nfft as f64 * dt);
     let mut h = vec![C64::default(); nl * n * m];
     let mut coherence = vec![0.0; nl * n];
+    let mut std_err = vec![0.0; nl * n * m];
+    let k_eff = effective_averages(&w, step, used);
     let mut cond = vec![f64::INFINITY; nl];
     let mut excited = vec![false; nl];
     for k in 0..nl {
@@ -339,7 +349,12 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
         for o in 0..n {
             let num: f64 = (0..m).map(|p| (h1[o * m + p] * gyu[o * m + p].conj()).re).sum();
             let den = if full_gyy { gyy[o * n + o].re } else { gyy[o].re };
-            coherence[k * n + o] = if den > 0.0 { (num / den).clamp(0.0, 1.0) } else { 0.0 };
+            let g2 = if den > 0.0 { (num / den).clamp(0.0, 1.0) } else { 0.0 };
+            coherence[k * n + o] = g2;
+            let gnn = (1.0 - g2) * den.max(0.0);
+            for i in 0..m {
+                std_err[(k * n + o) * m + i] = std_err_h1(gnn, ginv[i * m + i].re, k_eff, m);
+            }
         }
         let hk = match s.estimator {
             Estimator::H1 => h1,
@@ -392,9 +407,84 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
         skipped,
         h,
         coherence,
+        std_err,
         cond,
         excited,
         in_names: Vec::new(),
         out_names: Vec::new(),
     })
+}
+
+/// Independent averages equivalent to `k` frames of window `w` taken every `step` samples: Welch (1967),
+/// `K / (1 + 2·Σ_l (1 − l/K)·ρ_l²)` with `ρ_l = Σ w(t)·w(t + l·step) / Σ w²` the correlation of the
+/// spectra of frames l apart for a white input (periodic Hann at 50 % overlap: the frames share half their samples, ρ₁ = Σ_{t<N/2} sin²·cos² / Σ sin⁴ = 1/6, K_eff ≈ K/1.056).
+pub fn effective_averages(w: &[f64], step: usize, k: usize) -> f64 {
+    let s2: f64 = w.iter().map(|v| v * v).sum();
+    let mut sum = 0.0;
+    let mut l = 1;
+    while l < k && l * step < w.len() {
+        let rho: f64 = w[l * step..].iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / s2;
+        sum += (1.0 - l as f64 / k as f64) * rho * rho;
+        l += 1;
+    }
+    k as f64 / (1.0 + 2.0 * sum)
+}
+
+/// Predicted 1σ error of `|Ĥ_oi|` of a Welch H1 estimate: conditional on the drives, the row error
+/// `Ĥ_o − H_o` is complex Gaussian with covariance `G_nn,o·Ĝuu⁻¹/K` (Bendat & Piersol 2010, §9.3.4), and
+/// `|Ĥ|` moves by its real part along `H`, half the variance. `G_nn,o = (1 − γ̂²_o)·Ĝyy,oo` (`gnn`) is the
+/// output's uncorrelated part, whose estimate is low by `(K − m)/K`, hence `K − m` (`k_eff` from
+/// [`effective_averages`]); `ginv_ii = [Ĝuu⁻¹]_ii = 1/G_ii·rest`, the drive's spectrum conditioned on the
+/// others, so an element whose drive is nearly explained by the others (low partial coherence) or whose
+/// own `|H|` is small against the output's noise (an element at its own anti-resonance) gets a large
+/// *relative* error even where the row's multiple coherence is high.
+pub fn std_err_h1(gnn: f64, ginv_ii: f64, k_eff: f64, m: usize) -> f64 {
+    let dof = (k_eff - m as f64).max(1.0);
+    (gnn * ginv_ii.max(0.0) / (2.0 * dof)).sqrt()
+}
+
+/// The normal quantile `k` at which `n` independent Gaussian errors stay within ±k·σ together with
+/// probability `1 − alpha` (Šidák/Bonferroni: `n·P(|Z| > k) = alpha`). Used to say which elements a
+/// fixed accuracy can be asked of: an element whose `k·std_err/|Ĥ|` exceeds the accuracy cannot be
+/// expected to meet it from this record, whatever the estimator.
+pub fn family_quantile(n: usize, alpha: f64) -> f64 {
+    let target = alpha / n.max(1) as f64;
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if erfc(mid / std::f64::consts::SQRT_2) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Complementary error function (Numerical Recipes' Chebyshev fit, relative error < 1.2e-7 everywhere).
+pub fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t * (-z * z - 1.26551223
+        + t * (1.00002368 + t * (0.37409196 + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+        .exp();
+    if x >= 0.0 { r } else { 2.0 - r }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_and_effective_averages() {
+        // erfc(1/√2) = 0.3173105 (the 1σ two-sided tail); k for one element at 5 % is 1.95996
+        assert!((erfc(std::f64::consts::FRAC_1_SQRT_2) - 0.317_310_5).abs() < 1e-6);
+        assert!((family_quantile(1, 0.05) - 1.959_964).abs() < 1e-4);
+        assert!((family_quantile(100, 0.05) - 3.4808).abs() < 1e-3);
+        // periodic Hann at 50 % overlap: ρ₁ = 1/6, K_eff = K / (1 + 2·(1 − 1/K)/36)
+        let w = hann_periodic(1024);
+        let k = effective_averages(&w, 512, 100);
+        assert!((k - 100.0 / (1.0 + 2.0 * 0.99 / 36.0)).abs() < 1e-6, "{k}");
+        assert_eq!(effective_averages(&vec![1.0; 64], 64, 10), 10.0);
+    }
 }

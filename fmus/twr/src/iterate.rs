@@ -31,6 +31,41 @@ pub struct DriveLimits {
     pub force: Vec<(usize, f64)>,
 }
 
+/// Which limit a drive (or a measured response) ran into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum LimitKind {
+    /// Drive peak displacement, checked before the drive is played.
+    Displacement,
+    /// Drive peak velocity, checked before the drive is played.
+    Velocity,
+    /// Force predicted from the FRF's force rows, before the drive is played ([`Iteration::set_force_model`]).
+    ForcePredicted,
+    /// Force measured on a response after a pass (the pass is rejected).
+    ForceMeasured,
+}
+
+/// One limit hit: a drive that was not played as built (backed off) or a pass rejected for its force.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LimitEvent {
+    pub kind: LimitKind,
+    /// Drive index (displacement, velocity) or response index (forces), 0-based.
+    pub channel: usize,
+    pub value: f64,
+    pub limit: f64,
+}
+
+impl std::fmt::Display for LimitEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (c, v, l) = (self.channel, self.value, self.limit);
+        match self.kind {
+            LimitKind::Displacement => write!(f, "drive {} peak {v:.4e} m > {l:.4e} m", c + 1),
+            LimitKind::Velocity => write!(f, "drive {} velocity {v:.4e} m/s > {l:.4e} m/s", c + 1),
+            LimitKind::ForcePredicted => write!(f, "predicted force on response {c} peaks at {v:.4e} > {l:.4e}"),
+            LimitKind::ForceMeasured => write!(f, "force on response {c} peaked at {v:.4e} > {l:.4e}"),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IterSettings {
     /// Gain of the first drive (Eq. 3), 0 < α ≤ 1.
@@ -90,6 +125,9 @@ pub struct PassRecord {
     pub next_beta: f64,
     pub drive_peak: Vec<f64>,
     pub notes: Vec<String>,
+    /// Limits hit while scoring this pass and building the next drive (each also in `notes`).
+    #[serde(default)]
+    pub limits: Vec<LimitEvent>,
 }
 
 /// The best pass so far: its score, its drive and the update `H⁺·E` its error gives.
@@ -140,6 +178,46 @@ impl Iteration {
     /// Prepares the iteration and the first drive. The target is resampled to the inverse's rate
     /// if it differs; a different channel count is an error.
     pub fn new(inv: &Inverse, target: &TimeHistory, s: IterSettings) -> Result<Self, TwrError> {
+        let mut it = Self::build(inv, target, s)?;
+        // U₁ = α·H⁺·Y_t (Eq. 3)
+        it.applier.apply(&it.target, &mut it.delta)?;
+        for (d, x) in it.drive.iter_mut().zip(&it.delta) {
+            for ((v, dx), r) in d.iter_mut().zip(x).zip(&it.ramp) {
+                *v = it.s.alpha * r * dx;
+            }
+        }
+        if let Some(ev) = it.limit_violation(&it.drive) {
+            return Err(TwrError::Limit(format!("first drive (α = {}): {ev}; lower α or the target", it.s.alpha)));
+        }
+        Ok(it)
+    }
+
+    /// An iteration whose current drive is `drive`, already played (e.g. on a physical rig): the next
+    /// [`Iteration::record`] of its measured response scores it and builds `drive + β·ramp·H⁺·(Y_t − Y)`,
+    /// checked against the limits with back-off, exactly as after the first pass of [`Iteration::new`]
+    /// (β = `s.beta`). This is one offline TWR step. The drive must have the inverse's drive count and the
+    /// (resampled) target's length; it is not checked against the limits (it has been played).
+    pub fn from_drive(inv: &Inverse, target: &TimeHistory, s: IterSettings, drive: Vec<Vec<f64>>) -> Result<Self, TwrError> {
+        let mut it = Self::build(inv, target, s)?;
+        let len = it.target[0].len();
+        if drive.len() != inv.n_in || drive.iter().any(|d| d.len() != len) {
+            return input(format!(
+                "drive has {} channels of {} samples; the FRF has {} drives and the target {len} samples (at the FRF's rate)",
+                drive.len(),
+                drive.first().map_or(0, Vec::len),
+                inv.n_in
+            ));
+        }
+        if let Some(j) = drive.iter().position(|d| d.iter().any(|v| !v.is_finite())) {
+            return Err(TwrError::NonFinite(format!("drive channel {} holds NaN or infinite samples", j + 1)));
+        }
+        it.drive = drive;
+        it.gain = it.s.beta;
+        Ok(it)
+    }
+
+    /// Everything but the first drive (zero).
+    fn build(inv: &Inverse, target: &TimeHistory, s: IterSettings) -> Result<Self, TwrError> {
         let n = inv.n_out;
         if target.data.len() != n {
             return input(format!("target has {} channels, the FRF has {n} responses", target.data.len()));
@@ -179,7 +257,7 @@ impl Iteration {
         };
         let len = data[0].len();
         let ramp = ramp(len, (s.ramp_s / inv.dt).round() as usize);
-        let mut it = Iteration {
+        let it = Iteration {
             applier: Applier::new(inv),
             dt: inv.dt,
             target: data,
@@ -197,16 +275,6 @@ impl Iteration {
             forces: None,
             s,
         };
-        // U₁ = α·H⁺·Y_t (Eq. 3)
-        it.applier.apply(&it.target, &mut it.delta)?;
-        for (d, x) in it.drive.iter_mut().zip(&it.delta) {
-            for ((v, dx), r) in d.iter_mut().zip(x).zip(&it.ramp) {
-                *v = it.s.alpha * r * dx;
-            }
-        }
-        if let Some(msg) = it.limit_violation(&it.drive) {
-            return Err(TwrError::Limit(format!("first drive (α = {}): {msg}; lower α or the target", it.s.alpha)));
-        }
         Ok(it)
     }
 
@@ -296,33 +364,33 @@ impl Iteration {
         let v = self.force_violation(&d);
         self.drive = d;
         match v? {
-            Some(msg) => Err(TwrError::Limit(format!("first drive (α = {}): {msg}; lower α or the target", self.s.alpha))),
+            Some(ev) => Err(TwrError::Limit(format!("first drive (α = {}): {ev}; lower α or the target", self.s.alpha))),
             None => Ok(()),
         }
     }
 
     /// Predicted force peak over a limit, if a force model is set.
-    fn force_violation(&mut self, d: &[Vec<f64>]) -> Result<Option<String>, TwrError> {
+    fn force_violation(&mut self, d: &[Vec<f64>]) -> Result<Option<LimitEvent>, TwrError> {
         let (Some((ap, out)), Some(l)) = (self.forces.as_mut(), self.s.limits.as_ref()) else { return Ok(None) };
         ap.apply(d, out)?;
         for (a, &(c, fmax)) in l.force.iter().enumerate() {
             let p = peak(&out[a]);
             if p > fmax {
-                return Ok(Some(format!("predicted force on response {c} peaks at {p:.4e} > {fmax:.4e}")));
+                return Ok(Some(LimitEvent { kind: LimitKind::ForcePredicted, channel: c, value: p, limit: fmax }));
             }
         }
         Ok(None)
     }
 
-    fn limit_violation(&self, d: &[Vec<f64>]) -> Option<String> {
+    fn limit_violation(&self, d: &[Vec<f64>]) -> Option<LimitEvent> {
         let l = self.s.limits.as_ref()?;
         for (j, x) in d.iter().enumerate() {
             let (p, v) = (peak(x), peak_rate(x, self.dt));
             if p > l.disp[j] {
-                return Some(format!("drive {} peak {:.4e} m > {:.4e} m", j + 1, p, l.disp[j]));
+                return Some(LimitEvent { kind: LimitKind::Displacement, channel: j, value: p, limit: l.disp[j] });
             }
             if v > l.vel[j] {
-                return Some(format!("drive {} velocity {:.4e} m/s > {:.4e} m/s", j + 1, v, l.vel[j]));
+                return Some(LimitEvent { kind: LimitKind::Velocity, channel: j, value: v, limit: l.vel[j] });
             }
         }
         None
@@ -350,6 +418,7 @@ impl Iteration {
         }
         let pass = self.history.len() + 1;
         let mut notes = Vec::new();
+        let mut limits = Vec::new();
         let finite = y.iter().all(|c| c.iter().all(|v| v.is_finite()));
         let mut failed = !finite;
         if !finite {
@@ -364,7 +433,9 @@ impl Iteration {
                     let p = peak(&y[c]);
                     if p > fmax {
                         failed = true;
-                        notes.push(format!("pass {pass}: force on response {c} peaked at {p:.4e} > {fmax:.4e}; pass rejected"));
+                        let ev = LimitEvent { kind: LimitKind::ForceMeasured, channel: c, value: p, limit: fmax };
+                        notes.push(format!("pass {pass}: {ev}; pass rejected"));
+                        limits.push(ev);
                     }
                 }
             }
@@ -389,7 +460,7 @@ impl Iteration {
             self.best = Some(b);
             action = Action::Improved;
         } else if self.best.is_none() {
-            self.history.push(PassRecord { pass, gain: self.gain, metrics: met, worst_rms_error: score, action: Action::Reverted, next_beta: self.beta, drive_peak: self.drive.iter().map(|d| peak(d)).collect(), notes: notes.clone() });
+            self.history.push(PassRecord { pass, gain: self.gain, metrics: met, worst_rms_error: score, action: Action::Reverted, next_beta: self.beta, drive_peak: self.drive.iter().map(|d| peak(d)).collect(), notes: notes.clone(), limits });
             self.notes.extend(notes);
             return Err(TwrError::NonFinite(format!("pass {pass}: the response to the first drive is unusable (NaN or a force limit); no drive to return to")));
         } else if self.s.backoff || failed {
@@ -439,9 +510,10 @@ impl Iteration {
                 };
                 match over {
                     None => break,
-                    Some(msg) => {
+                    Some(ev) => {
                         self.beta *= self.s.backoff_factor;
-                        notes.push(format!("pass {pass}: next drive over a limit ({msg}); β → {:.4}", self.beta));
+                        notes.push(format!("pass {pass}: next drive over a limit ({ev}); β → {:.4}", self.beta));
+                        limits.push(ev);
                         if self.beta < self.s.min_beta {
                             stop = Some(Stop::Stalled);
                             break;
@@ -458,7 +530,7 @@ impl Iteration {
             }
             self.gain = self.beta;
         }
-        self.history.push(PassRecord { pass, gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) }, metrics: met, worst_rms_error: score, action, next_beta: self.beta, drive_peak, notes: notes.clone() });
+        self.history.push(PassRecord { pass, gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) }, metrics: met, worst_rms_error: score, action, next_beta: self.beta, drive_peak, notes: notes.clone(), limits });
         self.notes.extend(notes);
         self.done = stop;
         Ok(stop)

@@ -8,12 +8,15 @@
 //! | [`lpm`] | leakage-free FRF by the local polynomial method on the whole record |
 //! | [`inverse`] | per-line weighted, regularised pseudo-inverse; FIR by overlap-save FFT |
 //! | [`iterate`] | drive iteration (paper Eq. 3–6) with metrics, β back-off, limits |
+//! | [`accuracy`] | an identified FRF against a known one, judged by its own predicted random error |
+//! | [`optimum`] | per-line least-squares optimum of an unreachable target (the reference for tests) |
 //! | [`files`] | FRF and iteration-history files (docs/twr.md) |
 //! | [`plant`] | reference plants with known answers: exact ZOH modal MIMO plant, clearance variant |
 //!
 //! Conventions: signals are `[channel][sample]` at a sample interval `dt` [s]; drives are actuator
 //! displacements [m] in the DESIGN §2 order; an FRF is `H[line][output][input]` on the lines
 //! `f_k = k / (nfft·dt)`, `k = 0..=nfft/2`.
+pub mod accuracy;
 pub mod error;
 pub mod excitation;
 pub mod files;
@@ -23,6 +26,7 @@ pub mod iterate;
 mod la;
 pub mod lpm;
 pub mod metrics;
+pub mod optimum;
 pub mod plant;
 mod spectral;
 

@@ -8,7 +8,8 @@
 //!
 //! Output on the lines of an `nfft` grid (like a Welch estimate, for the inverse): G is evaluated from
 //! the local polynomials at the grid frequency. Coherence per output: `1 − σ̂²/mean|Y|²` over the
-//! window, σ̂² the residual variance (dof-corrected).
+//! window, σ̂² the residual variance (dof-corrected); predicted error per element from the regression's
+//! covariance `σ̂²·(KᴴK)⁻¹`.
 use crate::error::{input, TwrError};
 use crate::frf::{Estimator, Frf, UNEXCITED};
 use crate::la;
@@ -25,11 +26,25 @@ pub struct LpmSettings {
     pub half_width: usize,
 }
 
+/// Output-grid lines one LPM window spans in [`LpmSettings::for_record`].
+pub const LPM_SPAN: f64 = 1.5;
+
 impl LpmSettings {
     /// Degree 2 and the narrowest window with 10 residual degrees of freedom for `n_in` drives.
     pub fn for_inputs(nfft: usize, n_in: usize) -> Self {
         let p = (n_in + 1) * 3;
         LpmSettings { nfft, order: 2, half_width: (p + 10).div_ceil(2) }
+    }
+
+    /// The window scaled to a record of `len` samples: `2·half_width + 1 ≈ LPM_SPAN·len/nfft` record lines,
+    /// i.e. `LPM_SPAN` output-grid lines, so the noise is averaged over the same bandwidth as a Welch estimate
+    /// on that grid (Hann's noise bandwidth is 1.5 lines) instead of a fixed 31 lines whose residual has only
+    /// 10 degrees of freedom; never narrower than [`LpmSettings::for_inputs`].
+    pub fn for_record(nfft: usize, n_in: usize, len: usize) -> Self {
+        let mut s = Self::for_inputs(nfft, n_in);
+        let span = (LPM_SPAN * len as f64 / nfft as f64 / 2.0).round() as usize;
+        s.half_width = s.half_width.max(span);
+        s
     }
 }
 
@@ -90,6 +105,7 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
     let nl = s.nfft / 2 + 1;
     let mut h = vec![C64::default(); nl * n * m];
     let mut coherence = vec![0.0; nl * n];
+    let mut std_err = vec![0.0; nl * n * m];
     let mut cond = vec![f64::INFINITY; nl];
     let mut excited = vec![false; nl];
     let mut kmat = vec![C64::default(); w * p];
@@ -121,6 +137,11 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
         }
         excited[kg] = true;
         let pw0: Vec<f64> = (0..=d).map(|q| rho0.powi(q as i32)).collect();
+        // Var Ĝ_i(ρ₀) = σ̂²·Σ_j |Σ_q ρ₀^q·K⁺[(i, q), j]|² (the LS covariance σ̂²·K⁺K⁺ᴴ along the evaluation
+        // vector); |Ĝ| takes half of it.
+        let gain: Vec<f64> = (0..m)
+            .map(|i| (0..w).map(|j| (0..=d).map(|q| pinv[(i * (d + 1) + q) * w + j] * pw0[q]).sum::<C64>().norm_sqr()).sum())
+            .collect();
         for o in 0..n {
             let yo: Vec<C64> = lines.clone().map(|k| sy[o][k]).collect();
             let theta: Vec<C64> = (0..p).map(|a| (0..w).map(|j| pinv[a * w + j] * yo[j]).sum()).collect();
@@ -129,6 +150,9 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
             }
             let res: f64 = (0..w).map(|j| (yo[j] - (0..p).map(|a| kmat[j * p + a] * theta[a]).sum::<C64>()).norm_sqr()).sum();
             let sig2 = res / (w - p) as f64;
+            for (i, g) in gain.iter().enumerate() {
+                std_err[(kg * n + o) * m + i] = (sig2 * g / 2.0).sqrt();
+            }
             let py = yo.iter().map(|z| z.norm_sqr()).sum::<f64>() / w as f64;
             coherence[kg * n + o] = if py > 0.0 { (1.0 - sig2 / py).clamp(0.0, 1.0) } else { 0.0 };
         }
@@ -138,5 +162,5 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
             _ => f64::INFINITY,
         };
     }
-    Ok(Frf { dt, nfft: s.nfft, n_in: m, n_out: n, estimator: Estimator::Lpm, averages: 1, skipped: 0, h, coherence, cond, excited, in_names: Vec::new(), out_names: Vec::new() })
+    Ok(Frf { dt, nfft: s.nfft, n_in: m, n_out: n, estimator: Estimator::Lpm, averages: 1, skipped: 0, h, coherence, std_err, cond, excited, in_names: Vec::new(), out_names: Vec::new() })
 }

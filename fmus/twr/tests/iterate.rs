@@ -1,12 +1,11 @@
 //! Drive iteration on the exact 6 × 12 modal plant: reachable targets (< 1 % in ≤ 4 passes) and
-//! unreachable ones (the least-squares optimum, computed here independently per DFT line).
+//! unreachable ones (the per-line least-squares optimum with the analytic FRF, `twr::optimum`).
 mod common;
 use common::*;
 use twr::inverse::{invert, InverseSettings, Regularisation};
 use twr::iterate::{IterSettings, Iteration, Plant, Stop};
 use twr::plant::ModalPlant;
-use twr::{TwrError, C64};
-use rustfft::FftPlanner;
+use twr::TwrError;
 
 struct Exact<'a>(&'a ModalPlant);
 impl Plant for Exact<'_> {
@@ -44,69 +43,6 @@ fn reachable_target_below_one_percent_in_four_passes() {
     }
 }
 
-/// Least-squares solve of the n×m complex system `h·x = y` (normal equations, Gauss–Jordan).
-fn lstsq(h: &[C64], n: usize, m: usize, y: &[C64]) -> Vec<C64> {
-    let mut a = vec![C64::default(); m * (m + 1)];
-    for i in 0..m {
-        for j in 0..m {
-            a[i * (m + 1) + j] = (0..n).map(|o| h[o * m + i].conj() * h[o * m + j]).sum();
-        }
-        a[i * (m + 1) + m] = (0..n).map(|o| h[o * m + i].conj() * y[o]).sum();
-    }
-    for c in 0..m {
-        let piv = (c..m).max_by(|&x, &z| a[x * (m + 1) + c].norm().partial_cmp(&a[z * (m + 1) + c].norm()).unwrap()).unwrap();
-        for j in 0..=m {
-            a.swap(c * (m + 1) + j, piv * (m + 1) + j);
-        }
-        let d = a[c * (m + 1) + c];
-        for j in 0..=m {
-            a[c * (m + 1) + j] /= d;
-        }
-        for r in 0..m {
-            if r != c {
-                let f = a[r * (m + 1) + c];
-                for j in 0..=m {
-                    let v = a[c * (m + 1) + j];
-                    a[r * (m + 1) + j] -= f * v;
-                }
-            }
-        }
-    }
-    (0..m).map(|i| a[i * (m + 1) + m]).collect()
-}
-
-/// Per-channel RMS of the least-squares residual `y − H·u*` over the whole record (per DFT line).
-fn ls_optimum(p: &ModalPlant, y: &[Vec<f64>]) -> Vec<f64> {
-    let (n_out, m, len) = (y.len(), p.n_in(), y[0].len());
-    let mut pl = FftPlanner::new();
-    let fwd = pl.plan_fft_forward(len);
-    let inv = pl.plan_fft_inverse(len);
-    let mut spec: Vec<Vec<C64>> = y.iter().map(|c| c.iter().map(|&v| C64::new(v, 0.0)).collect()).collect();
-    spec.iter_mut().for_each(|s| fwd.process(s));
-    let mut res = vec![vec![C64::default(); len]; n_out];
-    for k in 0..=len / 2 {
-        let f = k as f64 / (len as f64 * DT);
-        let h = p.frf(f);
-        let yk: Vec<C64> = spec.iter().map(|s| s[k]).collect();
-        let u = lstsq(&h, n_out, m, &yk);
-        for o in 0..n_out {
-            let e = yk[o] - (0..m).map(|i| h[o * m + i] * u[i]).sum::<C64>();
-            res[o][k] = e;
-            if k != 0 && k != len - k {
-                res[o][len - k] = e.conj();
-            }
-        }
-    }
-    res.iter_mut()
-        .map(|r| {
-            inv.process(r);
-            (r.iter().map(|z| (z.re / len as f64).powi(2)).sum::<f64>() / len as f64).sqrt()
-        })
-        .zip(y)
-        .map(|(e, c)| e / (c.iter().map(|v| v * v).sum::<f64>() / len as f64).sqrt())
-        .collect()
-}
-
 #[test]
 fn unreachable_target_reaches_least_squares_optimum() {
     let p = plant();
@@ -114,7 +50,7 @@ fn unreachable_target_reaches_least_squares_optimum() {
     let inv = invert(&frf, &inverse_settings()).unwrap();
     let n = (300.0 * FS) as usize;
     let yt = band_noise(12, n, 0.5, 20.0, 1.0, 2.0, 4242);
-    let opt = ls_optimum(&p, &yt);
+    let opt = twr::optimum::ls_residual(&yt, DT, p.n_in(), |f| p.frf(f)).unwrap();
     let target = history(yt);
     let s = IterSettings { alpha: 0.7, beta: 0.8, passes: 10, tol: 0.0, ramp_s: 2.0, ..IterSettings::default() };
     let mut it = Iteration::new(&inv, &target, s).unwrap();

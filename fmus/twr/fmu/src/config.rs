@@ -23,10 +23,13 @@ pub mod vr {
     /// Integer outputs
     pub const PHASE: u32 = 50;
     pub const ITERATION: u32 = 51;
+    /// Alarm bits (see [`super::alarm`])
+    pub const ALARM: u32 = 52;
     /// String parameters
     pub const TARGET: u32 = 60;
     pub const COUPLER_CHANNEL: u32 = 61;
     pub const FRF_FILE: u32 = 62;
+    pub const LIMIT_FORCE_CHANNELS: u32 = 63;
     // Real parameters
     pub const SETTLE: u32 = 100;
     pub const NOISE_DURATION: u32 = 101;
@@ -52,6 +55,8 @@ pub mod vr {
     pub const ITER_RAMP: u32 = 135;
     pub const LIMIT_DISP: u32 = 140;
     pub const LIMIT_VEL: u32 = 141;
+    pub const LIMIT_FORCE_VERTICAL: u32 = 142;
+    pub const LIMIT_FORCE_LATERAL: u32 = 143;
     // Integer parameters
     pub const NOISE_SEED: u32 = 150;
     pub const FRF_NFFT: u32 = 151;
@@ -60,6 +65,36 @@ pub mod vr {
     pub const ITER_PASSES: u32 = 154;
     // Boolean parameters
     pub const ITER_BACKOFF: u32 = 160;
+}
+
+/// Bits of the `alarm` output: which limits the run has hit so far (latched). Bits 1–4 mean a drive was
+/// built over the limit and backed off before it was played (the iteration goes on with a smaller β);
+/// bit 8 a pass whose measured force exceeded its limit (the pass is rejected). Each rise is a warning.
+pub mod alarm {
+    use twr::iterate::LimitKind;
+    pub const DISPLACEMENT: i32 = 1;
+    pub const VELOCITY: i32 = 2;
+    pub const FORCE_PREDICTED: i32 = 4;
+    pub const FORCE_MEASURED: i32 = 8;
+    pub fn bit(k: LimitKind) -> i32 {
+        match k {
+            LimitKind::Displacement => DISPLACEMENT,
+            LimitKind::Velocity => VELOCITY,
+            LimitKind::ForcePredicted => FORCE_PREDICTED,
+            LimitKind::ForceMeasured => FORCE_MEASURED,
+        }
+    }
+}
+
+/// Paper Table 1 (DESIGN §3): the 4 vertical actuators (drives u1–u4) ±630 kN, the 2 lateral ones
+/// (u5, u6) ±400 kN, both ±75 mm; the velocity limit is the CLI's `[limits]` default (valves sized for
+/// ≈ 0.4 m/s, physics notes).
+pub mod table1 {
+    pub const DISP_M: f64 = 0.075;
+    pub const VEL_M_S: f64 = 0.4;
+    pub const FORCE_VERTICAL_N: f64 = 630e3;
+    pub const FORCE_LATERAL_N: f64 = 400e3;
+    pub const N_VERTICAL: usize = 4;
 }
 
 /// Phase codes of the `phase` output.
@@ -87,10 +122,12 @@ pub fn variables() -> Vec<Var> {
     v.push(Var::real("beta", vr::BETA).output().describe("Update gain of the drive being played (alpha for pass 1)").no_feedthrough());
     v.push(Var::integer("phase", vr::PHASE).output().describe("1 identification, 2 iteration passes, 3 done (drives 0)").no_feedthrough());
     v.push(Var::integer("iteration", vr::ITERATION).output().describe("Pass being played (0 during identification; passes played when done)").no_feedthrough());
+    v.push(Var::integer("alarm", vr::ALARM).output().discrete().describe("Limit alarm bits, latched: 1 displacement, 2 velocity, 4 predicted force (a drive backed off before it was played), 8 measured force (pass rejected)").no_feedthrough());
 
     v.push(Var::string("target", vr::TARGET).parameter("").describe("Target file (.csv or RPC III), relative to resources/ or absolute"));
     v.push(Var::string("coupler_channel", vr::COUPLER_CHANNEL).parameter("FC").describe("Target channel played as u7 (not a response target); absent: u7 = 0"));
     v.push(Var::string("frf_file", vr::FRF_FILE).parameter("").describe("FRF file (.frf) to use instead of identifying; empty: identify first"));
+    v.push(Var::string("limit.force_channels", vr::LIMIT_FORCE_CHANNELS).parameter("").describe("Target channels measuring the actuator forces, comma-separated in drive order (u1-u4 vertical, u5-u6 lateral; an empty entry skips a drive); empty: no force limits"));
     let real = |v: &mut Vec<Var>, name: &str, r: u32, start: f64, unit: &str, d: &str| {
         let mut x = Var::real(name, r).parameter(start).describe(d);
         if !unit.is_empty() {
@@ -120,8 +157,10 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "iter.backoff_factor", vr::ITER_BACKOFF_FACTOR, it.backoff_factor, "", "Factor on beta at a back-off");
     real(&mut v, "iter.min_beta", vr::ITER_MIN_BETA, it.min_beta, "", "Stop (stalled) below this beta");
     real(&mut v, "iter.ramp", vr::ITER_RAMP, it.ramp_s, "s", "Cosine ramp in and out of every drive");
-    real(&mut v, "limit.disp", vr::LIMIT_DISP, 0.075, "m", "Peak drive displacement allowed (Table 1: 75 mm)");
-    real(&mut v, "limit.vel", vr::LIMIT_VEL, 0.5, "m/s", "Peak drive velocity allowed");
+    real(&mut v, "limit.disp", vr::LIMIT_DISP, table1::DISP_M, "m", "Peak drive displacement allowed (Table 1: 75 mm)");
+    real(&mut v, "limit.vel", vr::LIMIT_VEL, table1::VEL_M_S, "m/s", "Peak drive velocity allowed (valves sized for about 0.4 m/s)");
+    real(&mut v, "limit.force_vertical", vr::LIMIT_FORCE_VERTICAL, table1::FORCE_VERTICAL_N, "N", "Peak force of the vertical actuators u1-u4 (Table 1: 630 kN), on their limit.force_channels");
+    real(&mut v, "limit.force_lateral", vr::LIMIT_FORCE_LATERAL, table1::FORCE_LATERAL_N, "N", "Peak force of the lateral actuators u5-u6 (Table 1: 400 kN), on their limit.force_channels");
     v.push(Var::integer("noise.seed", vr::NOISE_SEED).parameter(1).min(0.0).describe("Seed of the noise (one stream per drive)"));
     v.push(Var::integer("frf.nfft", vr::FRF_NFFT).parameter(0).min(0.0).describe("Welch frame length; 0: from frf.zeta and frf.f_min"));
     v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(4.0).describe("1 H1, 2 H2, 3 Hv (Welch), 4 local polynomial method"));
@@ -137,6 +176,10 @@ pub struct Config {
     pub target: String,
     pub coupler_channel: String,
     pub frf_file: String,
+    /// `limit.force_channels` as given; resolved against the target by [`Config::resolve_forces`].
+    pub force_channels: String,
+    pub force_vertical: f64,
+    pub force_lateral: f64,
     pub settle_s: f64,
     /// `dt` is set when the step size is known.
     pub noise: NoiseSettings,
@@ -170,14 +213,18 @@ impl Config {
         if !(r(vr::SETTLE) > 0.0 && r(vr::NOISE_RAMP) > 0.0 && r(vr::ITER_RAMP) > 0.0) {
             return Err(ModelError("rr_twr: settle, noise.ramp and iter.ramp must be > 0 (every drive starts and ends at 0)".into()));
         }
-        if !(r(vr::FRF_ZETA) > 0.0 && r(vr::FRF_F_MIN) > 0.0 && r(vr::LIMIT_DISP) > 0.0 && r(vr::LIMIT_VEL) > 0.0) {
-            return Err(ModelError("rr_twr: frf.zeta, frf.f_min, limit.disp and limit.vel must be > 0".into()));
+        let pos = |x: f64| x > 0.0 && x.is_finite();
+        if !(pos(r(vr::FRF_ZETA)) && pos(r(vr::FRF_F_MIN)) && pos(r(vr::LIMIT_DISP)) && pos(r(vr::LIMIT_VEL)) && pos(r(vr::LIMIT_FORCE_VERTICAL)) && pos(r(vr::LIMIT_FORCE_LATERAL))) {
+            return Err(ModelError("rr_twr: frf.zeta, frf.f_min, limit.disp, limit.vel, limit.force_vertical and limit.force_lateral must be positive and finite".into()));
         }
         let limits = DriveLimits { disp: vec![r(vr::LIMIT_DISP); N_DRIVES], vel: vec![r(vr::LIMIT_VEL); N_DRIVES], force: Vec::new() };
         Ok(Config {
             target: io.string(vr::TARGET).to_string(),
             coupler_channel: io.string(vr::COUPLER_CHANNEL).to_string(),
             frf_file: io.string(vr::FRF_FILE).to_string(),
+            force_channels: io.string(vr::LIMIT_FORCE_CHANNELS).to_string(),
+            force_vertical: r(vr::LIMIT_FORCE_VERTICAL),
+            force_lateral: r(vr::LIMIT_FORCE_LATERAL),
             settle_s: r(vr::SETTLE),
             noise: NoiseSettings {
                 dt: 0.0,
@@ -207,6 +254,32 @@ impl Config {
                 limits: Some(limits),
             },
         })
+    }
+
+    /// Sets the force limits from `limit.force_channels`: entry j names the target response measuring
+    /// drive j's actuator force, limited to `limit.force_vertical` (j < 4) or `limit.force_lateral`.
+    /// An unknown name, more than 6 entries or a name given twice is an error (said at initialisation).
+    pub fn resolve_forces(&mut self, responses: &[signals::ChannelInfo]) -> Result<(), String> {
+        let mut force = Vec::new();
+        if !self.force_channels.trim().is_empty() {
+            let names: Vec<&str> = self.force_channels.split(',').map(str::trim).collect();
+            if names.len() > N_DRIVES {
+                return Err(format!("rr_twr: limit.force_channels names {} channels, there are {N_DRIVES} drives", names.len()));
+            }
+            for (j, n) in names.iter().enumerate().filter(|(_, n)| !n.is_empty()) {
+                let c = responses.iter().position(|ch| ch.name == *n).ok_or_else(|| {
+                    format!("rr_twr: limit.force_channels: '{n}' is not a response channel of the target ({})", responses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "))
+                })?;
+                if force.iter().any(|(x, _)| *x == c) {
+                    return Err(format!("rr_twr: limit.force_channels names '{n}' twice"));
+                }
+                force.push((c, if j < table1::N_VERTICAL { self.force_vertical } else { self.force_lateral }));
+            }
+        }
+        if let Some(l) = self.iterate.limits.as_mut() {
+            l.force = force;
+        }
+        Ok(())
     }
 
     /// Welch settings at the step `h`: the resolution rule unless `frf.nfft` is given.

@@ -38,6 +38,9 @@ impl TwrFmu {
         let path = resolve(&self.res, &cfg.target)?;
         let th = signals::TimeHistory::read(&path).map_err(|e| format!("rr_twr: target: {e}"))?;
         let target = Target::split(th, &cfg.coupler_channel)?;
+        let mut cfg = cfg;
+        cfg.resolve_forces(&target.responses.channels)?;
+        self.cfg = Ok(cfg.clone());
         let frf = if cfg.frf_file.is_empty() {
             None
         } else {
@@ -61,6 +64,7 @@ impl TwrFmu {
         io.set_real(vr::BETA, o.beta);
         io.set_integer(vr::PHASE, o.phase);
         io.set_integer(vr::ITERATION, o.iteration);
+        io.set_integer(vr::ALARM, o.alarm);
     }
 }
 
@@ -105,6 +109,7 @@ impl Model for TwrFmu {
         let with_frf = self.prepared.as_ref().is_some_and(|(_, f)| f.is_some());
         io.set_integer(vr::PHASE, if with_frf { phase::ITERATE } else { phase::IDENTIFY });
         io.set_integer(vr::ITERATION, with_frf as i32);
+        io.set_integer(vr::ALARM, 0);
         io.set_real(vr::BETA, if with_frf { self.cfg.as_ref().map_or(0.0, |c| c.iterate.alpha) } else { 0.0 });
         Ok(())
     }
@@ -125,6 +130,9 @@ impl Model for TwrFmu {
         let y: Vec<f64> = (0..run.target.n_responses()).map(|i| io.real(vr::Y1 + i as u32)).collect();
         let r = run.step(&y, &mut notes);
         log_notes(log, notes);
+        for w in run.warnings.drain(..) {
+            log.warning(&w);
+        }
         r.map_err(ModelError)?;
         self.write_outputs(io);
         Ok(StepOutcome::Done)

@@ -47,6 +47,8 @@ pub struct Outputs {
     /// Per response of the last completed pass (empty before the first).
     pub last: Vec<ChannelMetrics>,
     pub err_max: f64,
+    /// Latched limit alarm bits ([`crate::config::alarm`]).
+    pub alarm: i32,
 }
 
 pub struct Run {
@@ -69,6 +71,8 @@ pub struct Run {
     pub inverse: Option<Inverse>,
     pub iteration: Option<Iteration>,
     pub out: Outputs,
+    /// Limit warnings of the last step, for the host's log as fmi2Warning (not part of the state).
+    pub warnings: Vec<String>,
 }
 
 /// Messages for the host log (category `logTwr`).
@@ -94,7 +98,8 @@ impl Run {
             frf: None,
             inverse: None,
             iteration: None,
-            out: Outputs { u: [0.0; N_DRIVES], u7: 0.0, phase: phase::IDENTIFY, iteration: 0, beta: 0.0, last: Vec::new(), err_max: 0.0 },
+            out: Outputs { u: [0.0; N_DRIVES], u7: 0.0, phase: phase::IDENTIFY, iteration: 0, beta: 0.0, last: Vec::new(), err_max: 0.0, alarm: 0 },
+            warnings: Vec::new(),
         };
         match frf {
             Some(f) => {
@@ -154,7 +159,14 @@ impl Run {
 
     fn start_iteration(&mut self, frf: Frf, notes: &mut Notes) -> Result<(), String> {
         let inv = invert(&frf, &self.cfg.inverse).map_err(|e| format!("rr_twr: inverse: {e}"))?;
-        let it = Iteration::new(&inv, &self.target.responses, self.cfg.iterate.clone()).map_err(|e| format!("rr_twr: iteration: {e}"))?;
+        let mut it = Iteration::new(&inv, &self.target.responses, self.cfg.iterate.clone()).map_err(|e| format!("rr_twr: iteration: {e}"))?;
+        // Forces are predicted from the FRF's force rows before every drive is played, as displacement and
+        // velocity are checked on the drive itself.
+        it.set_force_model(&frf).map_err(|e| format!("rr_twr: iteration: {e}"))?;
+        if let Some(l) = self.cfg.iterate.limits.as_ref().filter(|l| !l.force.is_empty()) {
+            let names = &self.target.responses.channels;
+            notes.push(format!("force limits before every drive: {}", l.force.iter().map(|(c, f)| format!("{} ≤ {f:.4e} N", names[*c].name)).collect::<Vec<_>>().join(", ")));
+        }
         notes.extend(it.notes.iter().cloned());
         let n = it.drive()[0].len();
         let coupler = match &self.target.coupler {
@@ -223,6 +235,13 @@ impl Run {
         let stop = it.record(&self.rec).map_err(|e| format!("rr_twr: pass {}: {e}", self.pass))?;
         notes.extend(it.notes[before..].iter().cloned());
         let last = it.history.last().expect("a recorded pass");
+        for ev in &last.limits {
+            let bit = crate::config::alarm::bit(ev.kind);
+            if self.out.alarm & bit == 0 {
+                self.warnings.push(format!("rr_twr alarm at t = {:.6} s (pass {}): {ev}", self.k as f64 * self.h, last.pass));
+            }
+            self.out.alarm |= bit;
+        }
         self.out.err_max = if last.worst_rms_error.is_finite() { last.worst_rms_error } else { self.out.err_max };
         if let Some(m) = &last.metrics {
             self.out.last = m.clone();

@@ -6,7 +6,7 @@ use crate::config::Config;
 use crate::run::{Outputs, Run, Target};
 use twr::files::{frf_from_bytes, frf_to_bytes};
 use twr::inverse::invert;
-use twr::iterate::{Action, Best, Iteration, PassRecord, Snapshot, Stop};
+use twr::iterate::{Action, Best, Iteration, LimitEvent, LimitKind, PassRecord, Snapshot, Stop};
 use twr::metrics::ChannelMetrics;
 
 const MAGIC: &[u8; 8] = b"RRTWRST1";
@@ -103,6 +103,8 @@ struct Small {
     out_beta: B,
     out_last: Vec<[B; 5]>,
     out_err_max: B,
+    #[serde(default)]
+    out_alarm: i32,
     iter: Option<IterSmall>,
 }
 
@@ -126,6 +128,8 @@ struct PassBits {
     next_beta: B,
     drive_peak: Vec<B>,
     notes: Vec<String>,
+    #[serde(default)]
+    limits: Vec<(LimitKind, usize, B, B)>,
 }
 
 impl PassBits {
@@ -139,6 +143,7 @@ impl PassBits {
             next_beta: b(p.next_beta),
             drive_peak: p.drive_peak.iter().map(|x| b(*x)).collect(),
             notes: p.notes.clone(),
+            limits: p.limits.iter().map(|e| (e.kind, e.channel, b(e.value), b(e.limit))).collect(),
         }
     }
     fn record(self) -> PassRecord {
@@ -151,6 +156,7 @@ impl PassBits {
             next_beta: f(self.next_beta),
             drive_peak: self.drive_peak.into_iter().map(f).collect(),
             notes: self.notes,
+            limits: self.limits.into_iter().map(|(kind, channel, v, l)| LimitEvent { kind, channel, value: f(v), limit: f(l) }).collect(),
         }
     }
 }
@@ -171,6 +177,7 @@ pub fn save(run: &Run, out: &mut Vec<u8>) {
         out_beta: b(run.out.beta),
         out_last: run.out.last.iter().map(mb).collect(),
         out_err_max: b(run.out.err_max),
+        out_alarm: run.out.alarm,
         iter: snap.as_ref().map(|s| IterSmall {
             gain: b(s.gain),
             beta: b(s.beta),
@@ -224,7 +231,9 @@ pub fn load(bytes: &[u8], cfg: Config, target: Target) -> Result<Run, String> {
         };
         let history = is.history.into_iter().map(PassBits::record).collect();
         let snap = Snapshot { drive: it_drive, gain: f(is.gain), beta: f(is.beta), best, history, notes: is.notes, done: is.done };
-        iteration = Some(Iteration::resume(&inv, &target.responses, cfg.iterate.clone(), snap).map_err(|e| e.to_string())?);
+        let mut it = Iteration::resume(&inv, &target.responses, cfg.iterate.clone(), snap).map_err(|e| e.to_string())?;
+        it.set_force_model(fr).map_err(|e| e.to_string())?;
+        iteration = Some(it);
         inverse = Some(inv);
     }
     if !r.0.is_empty() {
@@ -257,6 +266,8 @@ pub fn load(bytes: &[u8], cfg: Config, target: Target) -> Result<Run, String> {
             beta: f(small.out_beta),
             last: small.out_last.iter().map(mf).collect(),
             err_max: f(small.out_err_max),
+            alarm: small.out_alarm,
         },
+        warnings: Vec::new(),
     })
 }
