@@ -1,4 +1,4 @@
-//! SSD / SSV reader (roxmltree; errors carry file and line).
+//! SSD / SSV / SSM reader (roxmltree; errors carry file and line); nested systems are flattened ([`Flat`]).
 use super::{SspError, NS_SSD};
 use crate::import::{ExtractDir, Limits};
 use crate::system::{Component, Connection, ConnectorKind, DeclaredConnector, Endpoint, Linear, SystemConnector, SystemStructure, Value};
