@@ -13,3 +13,5 @@ pub mod system;
 pub mod time;
 // TWR on a co-simulated system (issue 9): noise → FRF → drive iteration through the master.
 pub mod twr;
+// The one case-file schema (every command's tables).
+pub mod case;

@@ -4,9 +4,8 @@
 //! threshold sweep in the layout of the paper's Table 2 (`--sweep`). Also holds the helpers the
 //! rainflow and damage subcommands share: progress-reporting sources, channel selection and
 //! the case file.
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Deserialize;
 use signals::compress::{self, ChannelGate, Options, Threshold};
 use signals::sn::SnCurve;
 use signals::{ChannelInfo, FileError, Source};
@@ -131,54 +130,28 @@ pub fn is_stress_unit(u: &str) -> bool {
     matches!(u.trim(), "MPa" | "N/mm^2" | "N/mm2" | "N/mm²")
 }
 
-/// The `[compress]`, `[defaults]` and `[channels.NAME]` tables of a case file (docs/case.md).
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+pub use railrig::case::{ChannelCase, CompressCase};
+
+/// The tables of the case file that compress and damage read (the schema is railrig::case;
+/// docs/case.md).
+#[derive(Debug, Default)]
 pub struct Case {
-    #[serde(default)]
     pub compress: CompressCase,
-    #[serde(default)]
     pub defaults: ChannelCase,
-    #[serde(default)]
     pub channels: BTreeMap<String, ChannelCase>,
     /// Preprocessing steps (signals::preprocess::Steps).
-    #[serde(default)]
     pub preprocess: signals::preprocess::Steps,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CompressCase {
-    pub guard_s: Option<f64>,
-    pub taper_s: Option<f64>,
-    pub search_s: Option<f64>,
-    pub reach_s: Option<f64>,
-    pub repeats: Option<f64>,
-    pub speed: Option<f64>,
-    #[serde(default)]
-    pub sweep: Vec<f64>,
-}
-
-#[derive(Debug, Default, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ChannelCase {
-    /// S-N spec (stress channels).
-    pub sn: Option<String>,
-    /// Gate spec: cutoff, range:X, fraction:F, pseudo:F.
-    pub gate: Option<String>,
-    /// Gate of cycles with compressive mean.
-    pub compressive_gate: Option<String>,
-    /// Gate of non-stress channels (in [defaults]).
-    pub other_gate: Option<String>,
-    pub pseudo_m: Option<f64>,
-    /// Force stress / non-stress instead of deciding by unit.
-    pub stress: Option<bool>,
 }
 
 impl Case {
     pub fn read(path: &Path) -> Result<Case> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading case file {}", path.display()))?;
-        toml::from_str(&text).map_err(|e| anyhow!("case file {}: {e}", path.display()))
+        let c = railrig::case::CaseFile::read(path).map_err(anyhow::Error::msg)?;
+        Ok(Case {
+            compress: c.compress.unwrap_or_default(),
+            defaults: c.defaults.unwrap_or_default(),
+            channels: c.channels,
+            preprocess: c.preprocess.unwrap_or_default(),
+        })
     }
 
     /// Checks that every `[channels.NAME]` names a channel of the record.
@@ -340,15 +313,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
 
     let file = a.file.clone();
     let quiet = a.json;
-    // Preprocessing needs the whole record in memory; without it the file is streamed.
-    let pre = if steps.is_empty() {
+    // Preprocessing streams too: every pass re-reads the file through the pipeline, which
+    // learns on the first complete pass what later passes replay (signals::preprocess).
+    let pipeline = if steps.is_empty() {
         None
     } else {
-        let th = signals::TimeHistory::read(&a.file)?;
-        let (th, rep) = steps.apply(&th).map_err(|e| anyhow!("{}: preprocessing: {e}", a.file.display()))?;
-        Some((th, rep))
+        Some(signals::preprocess::Pipeline::new(&steps, &chans, dt, &a.file.display().to_string()).map_err(|e| anyhow!("{}: preprocessing: {e}", a.file.display()))?)
     };
-    let dt = pre.as_ref().map_or(dt, |(th, _)| th.dt);
+    let dt = pipeline.as_ref().map_or(dt, |p| p.dt_out());
     let mut out = match &a.out {
         None => Out::None,
         Some(p) => match signals::history::Format::of(p)? {
@@ -375,16 +347,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
         },
     };
     let mut pass = 0;
-    let mut open = || -> Result<Box<dyn Source + '_>, FileError> {
+    let mut raw = || -> Result<Box<dyn Source>, FileError> {
         pass += 1;
-        if let Some((th, _)) = &pre {
-            return Ok(Box::new(signals::history::MemorySource::new(th)));
-        }
         let label = format!("compress pass {pass}");
         open_with_progress(&file, &label, quiet).map_err(|e| match e.downcast::<FileError>() {
             Ok(f) => f,
             Err(e) => FileError::Invalid { path: file.display().to_string(), msg: e.to_string() },
         })
+    };
+    let mut open = || -> Result<Box<dyn Source>, FileError> {
+        match &pipeline {
+            Some(p) => p.open(&mut raw),
+            None => raw(),
+        }
     };
     let rep = compress::compress_stream(&mut open, &gates, &opts, &mut out)?;
     match out {
@@ -394,6 +369,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let rows = if sweep.is_empty() { Vec::new() } else { compress::sweep(&mut open, &gates, &opts, &sweep)? };
 
+    let pre = pipeline.as_ref().and_then(|p| p.report());
     if a.json {
         let channels: Vec<serde_json::Value> = rep
             .channels
@@ -421,7 +397,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "channels": channels,
             "n_segments": rep.segments.len(),
             "sweep": rows,
-            "preprocess": pre.as_ref().map(|(_, r)| r),
+            "preprocess": pre,
         });
         if a.segments {
             v["segments"] = serde_json::to_value(&rep.segments)?;
@@ -462,13 +438,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 println!("{:<14} S-N {s}; damage {:.6e} -> {:.6e}", "", r.damage_before.unwrap_or(0.0), r.damage_after.unwrap_or(0.0));
             }
         }
-        if let Some((_, r)) = &pre {
+        if let Some(r) = &pre {
             println!(
-                "\npreprocessing: {} invalid stretches ({} samples) removed, offsets {:?}, band {:?} Hz, dt {} -> {} s",
+                "\npreprocessing: {} invalid stretches ({} samples) removed{}, offsets {:?}, band {:?} Hz ({} taps), dt {} -> {} s",
                 r.removed.len(),
                 r.removed_samples,
+                if r.removed_by_channel.is_empty() {
+                    String::new()
+                } else {
+                    format!(" [by channel: {}]", r.removed_by_channel.iter().map(|(c, n)| format!("{c} {n}")).collect::<Vec<_>>().join(", "))
+                },
                 r.offsets,
                 r.band,
+                r.band_taps.unwrap_or(0),
                 r.dt_before,
                 r.dt_after
             );

@@ -1,5 +1,5 @@
-//! The `[noise]` and `[limits]` tables of a case file (docs/case.md). Other tables belong to other readers
-//! and are left alone here; unknown keys inside these two are errors.
+//! The `[noise]` and `[limits]` tables of a case file (docs/case.md), read through the one case-file
+//! schema (`crate::case`): unknown tables and unknown keys inside these two are errors.
 use super::TwrRunError;
 use serde::Deserialize;
 use std::path::Path;
@@ -147,25 +147,10 @@ impl TwrCase {
     }
 
     pub fn parse(text: &str) -> Result<TwrCase, String> {
-        let v: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
-        let table = |k: &str| -> Result<Option<toml::Value>, String> {
-            match v.get(k) {
-                None => Ok(None),
-                Some(t @ toml::Value::Table(_)) => Ok(Some(t.clone())),
-                Some(_) => Err(format!("`{k}` must be a table ([{k}])")),
-            }
-        };
-        let noise = match table("noise")? {
-            Some(t) => t.try_into().map_err(|e: toml::de::Error| format!("[noise]: {}", e.message()))?,
-            None => NoiseCase::default(),
-        };
-        let lt = table("limits")?;
-        let has_limits = lt.is_some();
-        let limits = match lt {
-            Some(t) => t.try_into().map_err(|e: toml::de::Error| format!("[limits]: {}", e.message()))?,
-            None => LimitsCase::default(),
-        };
-        Ok(TwrCase { noise, limits, has_limits })
+        // Through the one case-file schema (crate::case), which refuses unknown tables.
+        let c = crate::case::CaseFile::parse(text)?;
+        let has_limits = c.limits.is_some();
+        Ok(TwrCase { noise: c.noise.unwrap_or_default(), limits: c.limits.unwrap_or_default(), has_limits })
     }
 
     /// Number of drives: from a list in `[noise]` (rms_m or names), else `drives`, else 6.
