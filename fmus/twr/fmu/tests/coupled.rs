@@ -192,3 +192,62 @@ fn a_nan_response_is_refused_at_the_boundary() {
     let l = log.lock().unwrap();
     assert!(l.last().is_some_and(|m| m.to_lowercase().contains("nan") || m.contains("finite")), "{:?}", l.last());
 }
+
+/// Force limits (`limit.force_channels`, Table 1 split vertical/lateral) are predicted from the FRF before a
+/// drive is played: response y3 stands for drive 1's actuator force, its limit 0.8 of the target's peak.
+/// U₁ (α = 0.7) is predicted at ≈ 0.7 of it and plays; the full update of pass 2 would reach ≈ 1, so it is
+/// backed off before it is played (β 1 → 0.5 → 0.25), `alarm` rises to bit 4 with one fmi2Warning, and
+/// the measured force stays under the limit in every pass. An unknown channel name fails initialisation.
+#[test]
+fn force_limits_back_off_a_drive_before_it_is_played_and_raise_the_alarm() {
+    let dir = tempfile::tempdir().unwrap();
+    let tp = target(dir.path(), 12, "t.csv");
+    let th = TimeHistory::read(&tp).unwrap();
+    let peak = th.data[2].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let limit = 0.8 * peak;
+    let log: Log = Default::default();
+    let (mut t, mut p) = (twr_instance(&tp, &log), plant_instance());
+    assert_eq!(t.set_debug_logging(true, &["logTwr", "logStatusError", "logStatusWarning"]), Status::Ok);
+    assert_eq!(t.set_string(&[vr::LIMIT_FORCE_CHANNELS], &["y3"]), Status::Ok);
+    assert_eq!(t.set_real(&[vr::LIMIT_FORCE_VERTICAL], &[limit]), Status::Ok);
+    assert_eq!(init(&mut t, &mut p), Status::Ok);
+    let uv: Vec<u32> = (0..6).map(|j| vr::U1 + j).collect();
+    let pu: Vec<u32> = (0..6).map(|j| rr_linplant::vr::U1 + j).collect();
+    let py: Vec<u32> = (0..12).map(|i| rr_linplant::vr::Y1 + i).collect();
+    let ty: Vec<u32> = (0..12).map(|i| vr::Y1 + i).collect();
+    let (mut warnings, mut y3_passes) = (0, 0.0f64);
+    for k in 0..S1 + 3 * PASS + 10 {
+        let (mut u, mut y, mut ph) = ([0.0; 6], [0.0; 12], [0; 1]);
+        t.get_real(&uv, &mut u);
+        p.get_real(&py, &mut y);
+        t.get_integer(&[vr::PHASE], &mut ph);
+        if ph[0] == 2 {
+            y3_passes = y3_passes.max(y[2].abs());
+        }
+        p.set_real(&pu, &u);
+        t.set_real(&ty, &y);
+        assert_eq!(p.do_step(k as f64 * H, H, true), Status::Ok);
+        match t.do_step(k as f64 * H, H, true) {
+            Status::Ok => {}
+            Status::Warning => warnings += 1,
+            s => panic!("step {k}: {s:?}: {:?}", log.lock().unwrap().last()),
+        }
+    }
+    let mut alarm = [0];
+    t.get_integer(&[vr::ALARM], &mut alarm);
+    let l = log.lock().unwrap().clone();
+    let warn: Vec<&String> = l.iter().filter(|m| m.starts_with("logStatusWarning")).collect();
+    eprintln!("limit {limit:.4e} (0.8 of the target peak {peak:.4e}); measured y3 peak over the passes {y3_passes:.4e}; warnings {warn:?}");
+    assert_eq!(alarm[0], rr_twr::config::alarm::FORCE_PREDICTED, "alarm bits");
+    assert_eq!((warnings, warn.len()), (1, 1), "one warning when the alarm rose");
+    assert!(warn[0].contains("predicted force on response 2"), "{}", warn[0]);
+    assert!(l.iter().any(|m| m.contains("force limits before every drive: y3")));
+    // the prediction holds the played drives under the limit, and the limit did bind (0.7 of the peak is U₁'s)
+    assert!(y3_passes < limit && y3_passes > 0.75 * peak, "measured y3 peak {y3_passes} vs limit {limit}");
+
+    // an unknown force channel: fmi2ExitInitializationMode fails and says which
+    let (mut t, mut p) = (twr_instance(&tp, &log), plant_instance());
+    assert_eq!(t.set_string(&[vr::LIMIT_FORCE_CHANNELS], &["y1,F9"]), Status::Ok);
+    assert_eq!(init(&mut t, &mut p), Status::Error);
+    assert!(log.lock().unwrap().last().is_some_and(|m| m.contains("'F9' is not a response channel")), "{:?}", log.lock().unwrap().last());
+}
