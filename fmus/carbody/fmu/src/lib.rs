@@ -33,10 +33,12 @@ pub mod vr {
     pub const WEIGHT_B: u32 = 302;
     pub const REST_SPREAD: u32 = 303;
     pub const REST_IMBALANCE: u32 = 304;
-    /// `acc.<point>` from here, in modal-file order.
-    pub const ACC0: u32 = 1000;
-    /// `stress.<gauge>` from here, in modal-file order.
-    pub const STRESS0: u32 = 2000;
+    /// `acc.<point>` from here, in modal-file order (room for 300 measuring axes).
+    pub const ACC0: u32 = 400;
+    /// `stress.<gauge>` from here, in modal-file order. Kept compact (below 4 × the variable count + 1024) so
+    /// the export layer's value-reference lookup is a dense array index, not a binary search: with 1000/2000
+    /// the ~75 accesses per step cost more than the modal step itself.
+    pub const STRESS0: u32 = 700;
     /// String parameters.
     pub const MODAL_FILE: u32 = 1;
     pub const DAMPING_OVERRIDES: u32 = 2;
