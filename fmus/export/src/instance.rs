@@ -144,19 +144,26 @@ impl<M: Model> Instance<M> {
         self.log.force(Status::Fatal, "logStatusError", &format!("{}: panic: {msg}", call.name()));
         Status::Fatal
     }
-    /// The state-table check every entry point starts with.
+    /// The state-table check every entry point starts with: a mask test inlined into the caller, the refusal
+    /// (formatting, logging) out of line, so the legal call pays a few instructions, not a large prologue.
+    #[inline(always)]
     pub fn begin(&mut self, call: Call) -> Result<(), Status> {
         if allowed(call, self.state) {
             return Ok(());
         }
+        Err(self.refuse(call))
+    }
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, call: Call) -> Status {
         let ok: Vec<&str> = call.allowed_states().into_iter().map(State::name).collect();
         let msg = format!("illegal call sequence: not allowed in state {} (allowed in: {})", self.state.name(), ok.join(", "));
         if self.state == State::Fatal {
             // No transition out of Fatal, and nothing more to report than the refusal.
             self.log.report_error(&format!("{}: {msg}", call.name()));
-            return Err(Status::Error);
+            return Status::Error;
         }
-        Err(self.fail(call, &msg))
+        self.fail(call, &msg)
     }
     pub(crate) fn trace(&mut self, f: impl FnOnce() -> String) {
         if self.log.is_enabled("logCalls") {
@@ -314,10 +321,11 @@ impl<M: Model> Instance<M> {
 
     /// `Ok(status)`: the status the getter returns if every value reference is known (fmi2Warning when the
     /// model warned while initialising for this read).
+    #[inline(always)]
     fn before_get(&mut self, call: Call, n_vr: usize, n_out: usize) -> Result<Status, Status> {
         self.begin(call)?;
         if n_vr != n_out {
-            return Err(self.fail(call, &format!("{n_vr} value references but room for {n_out} values")));
+            return Err(self.lengths_differ(call, n_vr, "room for ", n_out));
         }
         // In initialization mode values depend on what was just set: recompute before the read.
         if self.state == State::InitializationMode && self.dirty {
@@ -391,12 +399,18 @@ impl<M: Model> Instance<M> {
         self.fail(call, &msg)
     }
 
+    #[inline(always)]
     fn before_set(&mut self, call: Call, n_vr: usize, n_val: usize) -> Result<(), Status> {
         self.begin(call)?;
         if n_vr != n_val {
-            return Err(self.fail(call, &format!("{n_vr} value references but {n_val} values")));
+            return Err(self.lengths_differ(call, n_vr, "", n_val));
         }
         Ok(())
+    }
+    #[cold]
+    #[inline(never)]
+    fn lengths_differ(&mut self, call: Call, n_vr: usize, room: &str, n_values: usize) -> Status {
+        self.fail(call, &format!("{n_vr} value references but {room}{n_values} values"))
     }
 
     /// The two passes of every setter: first every value reference is checked (known, settable in this state,
