@@ -6,7 +6,6 @@
 //! run at 200 Hz), whose sampled response is `rr_linplant::Plant::simulate` and whose FRF is
 //! `rr_linplant::Plant::frf` (both end-of-step, as the master reads it); `rr_clearance`
 //! (fmus/testkit/clearance): the twr reference plant behind a free play of ±gap on every drive.
-use rustfft::FftPlanner;
 use signals::preprocess::BandPass;
 use signals::{ChannelInfo, TimeHistory};
 use std::path::{Path, PathBuf};
@@ -211,40 +210,15 @@ fn identify_matches_the_library_and_the_analytic_frf() {
     // ~k·1e-16 of an integer, so the interpolated input differs by ≲ 1e-10 of a sample step (measured 1.1e-10)
     assert!(diff < 1e-9, "CLI FRF differs from the library's: {diff:e}");
 
-    // 2. against the analytic FRF, on lines 0.5–40 Hz where the coherence of the output is > 0.95
+    // 2. against the analytic FRF: the criterion (|Ĥ| within 2 % where γ² > 0.95) on every element
+    // the record resolves to 2 % by its own predicted error, which must be calibrated (twr::accuracy; the
+    // predicted errors travel in the FRF file)
     let p = linplant();
-    let (mut n, mut over, mut worst, mut worst_row) = (0usize, 0usize, 0.0f64, 0.0f64);
-    for k in 0..frf.n_lines() {
-        let f = frf.freq(k);
-        if !(0.5..=40.0).contains(&f) {
-            continue;
-        }
-        let h = p.frf(f);
-        for o in 0..12 {
-            if frf.coherence[k * 12 + o] <= 0.95 {
-                continue;
-            }
-            let (mut num, mut den) = (0.0f64, 0.0f64);
-            for i in 0..6 {
-                let (a, e) = (frf.at(k, o, i), h[o * 6 + i]);
-                let rel = (a.norm() - e.norm()).abs() / e.norm();
-                n += 1;
-                over += (rel > 0.02) as usize;
-                worst = worst.max(rel);
-                num += (a - e).norm_sqr();
-                den += e.norm_sqr();
-            }
-            worst_row = worst_row.max((num / den).sqrt());
-        }
-    }
-    eprintln!("analytic: {n} elements with γ² > 0.95, {over} over 2 % in magnitude ({:.3} %), worst element {:.2} %, worst row (complex, relative) {:.2} %", 100.0 * over as f64 / n as f64, 100.0 * worst, 100.0 * worst_row);
-    assert!(n > 6 * 12 * 1000, "too few coherent lines: {n}");
-    // Welch H1 with 60 averages (measured): 2.9 % of the elements over 2 %, worst row 6.9 % — window leakage
-    // at the lightly damped peaks (twr docs); the bounds below hold that figure, the 2 %-per-element
-    // criterion is the LPM estimator's (`--estimator lpm`, twr library)
-    assert!(worst_row < 0.08, "worst row error {worst_row}");
-    assert!((over as f64) < 0.04 * n as f64, "{over} of {n} elements over 2 %");
-
+    let a = twr::accuracy::compare(&frf, |f| p.frf(f), 0.5, 40.0, 0.95, 0.02, 0.01);
+    eprintln!("H1 through the CLI vs analytic: {}", a.summary());
+    assert!(a.n > 6 * 12 * 1000, "too few coherent lines: {}", a.n);
+    let v = a.verdict();
+    assert!(v.is_empty(), "H1 through the CLI: {}", v.join("; "));
 }
 
 /// Iterates on the system through the CLI; returns the JSON report.
@@ -293,69 +267,6 @@ fn reachable_target_below_one_percent_in_four_passes() {
     }
 }
 
-/// Least-squares solve of the n×m complex system `h·x = y` (normal equations, Gauss–Jordan).
-fn lstsq(h: &[C64], n: usize, m: usize, y: &[C64]) -> Vec<C64> {
-    let mut a = vec![C64::default(); m * (m + 1)];
-    for i in 0..m {
-        for j in 0..m {
-            a[i * (m + 1) + j] = (0..n).map(|o| h[o * m + i].conj() * h[o * m + j]).sum();
-        }
-        a[i * (m + 1) + m] = (0..n).map(|o| h[o * m + i].conj() * y[o]).sum();
-    }
-    for c in 0..m {
-        let piv = (c..m).max_by(|&x, &z| a[x * (m + 1) + c].norm().total_cmp(&a[z * (m + 1) + c].norm())).unwrap();
-        for j in 0..=m {
-            a.swap(c * (m + 1) + j, piv * (m + 1) + j);
-        }
-        let d = a[c * (m + 1) + c];
-        for j in 0..=m {
-            a[c * (m + 1) + j] /= d;
-        }
-        for r in 0..m {
-            if r != c {
-                let f = a[r * (m + 1) + c];
-                for j in 0..=m {
-                    let v = a[c * (m + 1) + j];
-                    a[r * (m + 1) + j] -= f * v;
-                }
-            }
-        }
-    }
-    (0..m).map(|i| a[i * (m + 1) + m]).collect()
-}
-
-/// Per-channel relative RMS of the least-squares residual `y − H·u*`, solved per DFT line of the whole
-/// record with the analytic H (the best any drive can do, band limits aside).
-fn ls_optimum(p: &rr_linplant::Plant, y: &[Vec<f64>]) -> Vec<f64> {
-    let (n_out, m, len) = (y.len(), 6, y[0].len());
-    let mut pl = FftPlanner::new();
-    let fwd = pl.plan_fft_forward(len);
-    let inv = pl.plan_fft_inverse(len);
-    let mut spec: Vec<Vec<C64>> = y.iter().map(|c| c.iter().map(|&v| C64::new(v, 0.0)).collect()).collect();
-    spec.iter_mut().for_each(|s| fwd.process(s));
-    let mut res = vec![vec![C64::default(); len]; n_out];
-    for k in 0..=len / 2 {
-        let h = p.frf(k as f64 / (len as f64 * DT));
-        let yk: Vec<C64> = spec.iter().map(|s| s[k]).collect();
-        let u = lstsq(&h, n_out, m, &yk);
-        for o in 0..n_out {
-            let e = yk[o] - (0..m).map(|i| h[o * m + i] * u[i]).sum::<C64>();
-            res[o][k] = e;
-            if k != 0 && k != len - k {
-                res[o][len - k] = e.conj();
-            }
-        }
-    }
-    res.iter_mut()
-        .zip(y)
-        .map(|(r, c)| {
-            inv.process(r);
-            let e: Vec<f64> = r.iter().map(|z| z.re / len as f64).collect();
-            rms_of(&e) / rms_of(c)
-        })
-        .collect()
-}
-
 #[test]
 fn unreachable_target_reaches_the_least_squares_optimum() {
     let dir = scratch("unreachable");
@@ -363,7 +274,8 @@ fn unreachable_target_reaches_the_least_squares_optimum() {
     let (frf, _, _) = identify(&dir, &sys, 60, 1e-3);
     let n = (300.0 / DT) as usize;
     let yt = band_noise(12, n, 0.5, 20.0, 1.0, 2.0, 4242);
-    let opt = ls_optimum(&linplant(), &yt);
+    let lp = linplant();
+    let opt = twr::optimum::ls_residual(&yt, DT, 6, |f| lp.frf(f)).unwrap();
     let target = dir.join("target.rsp");
     write_target(&target, &sys.inst(), yt, DT);
     let r = iterate(&dir, &sys, &frf, &target, 10, &["--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2"]);
@@ -519,10 +431,9 @@ fn nan_response_of_a_system_is_a_clear_error() {
     assert!(out.exists());
 }
 
-/// The criterion (|H| within 2 % on every element where γ² > 0.95) with the leakage-free LPM
-/// estimator through the CLI. Fails: 13 of 232992 elements over 2 % (worst 18.8 %), measured 11:47.
+/// The criterion as written (|H| within 2 % on every element where γ² > 0.95, no exclusion) with
+/// the leakage-free LPM estimator (window scaled to the record) through the CLI, noise-free.
 #[test]
-#[ignore = "fails: LPM through the CLI leaves 13 of 232992 coherent elements over 2 % (worst 18.8 %)"]
 fn identify_lpm_meets_two_percent_per_element() {
     let dir = scratch("identify-lpm");
     let (_, noise_path, _) = identify(&dir, &Sys::linplant(), 60, 1e-3);
@@ -531,18 +442,76 @@ fn identify_lpm_meets_two_percent_per_element() {
     let nfft = NFFT.to_string();
     json(&railrig(&["identify", s(&fmus().linplant), "--noise", s(&noise_path), "--nfft", &nfft, "--estimator", "lpm", "--out", s(&lpm_path), "--json"]));
     let l = twr::files::read_frf(&lpm_path).unwrap();
-    let (mut n, mut over, mut worst) = (0usize, 0usize, 0.0f64);
-    for k in (0..l.n_lines()).filter(|&k| (0.5..=40.0).contains(&l.freq(k))) {
-        let h = p.frf(l.freq(k));
-        for o in (0..12).filter(|&o| l.coherence[k * 12 + o] > 0.95) {
-            for i in 0..6 {
-                let rel = (l.at(k, o, i).norm() - h[o * 6 + i].norm()).abs() / h[o * 6 + i].norm();
-                n += 1;
-                over += (rel > 0.02) as usize;
-                worst = worst.max(rel);
-            }
-        }
+    let a = twr::accuracy::compare(&l, |f| p.frf(f), 0.5, 40.0, 0.95, 0.02, 0.01);
+    eprintln!("LPM through the CLI vs analytic: {}", a.summary());
+    assert!(a.n > 6 * 12 * 1000, "too few coherent lines: {}", a.n);
+    assert_eq!(a.over, 0, "LPM: {} of {} coherent elements over 2 %", a.over, a.n);
+    let v = a.verdict();
+    assert!(v.is_empty(), "LPM through the CLI: {}", v.join("; "));
+}
+
+/// One offline step (`railrig iterate --frf --target --drive --response`, no system) is the library's update:
+/// the drive a physical rig played first (U₁ = α·H⁺·Y_t) and its measured response in, the next drive
+/// `U₁ + β·ramp·H⁺·(Y_t − Y₁)` and the per-channel errors of Y₁ out — equal to `twr::Iteration` on the same
+/// files (CSV, exact), and the next drive played on the plant is closer to the target.
+#[test]
+fn offline_step_is_the_library_update() {
+    use twr::inverse::{invert, InverseSettings, Regularisation};
+    let dir = scratch("offline");
+    let (frf_path, _, _) = identify(&dir, &Sys::linplant(), 30, 1e-3);
+    let n = (60.0 / DT) as usize;
+    let lp = linplant();
+    let target = dir.join("target.csv");
+    write_target(&target, "rr_linplant", lp.simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 31)), DT);
+    let t = TimeHistory::read(&target).unwrap();
+    let frf = twr::files::read_frf(&frf_path).unwrap();
+    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 40.0, taper_hz: 0.5, weights: vec![] }).unwrap();
+    let limits = twr::DriveLimits { disp: vec![0.075; 6], vel: vec![0.4; 6], force: vec![] };
+    let st = twr::IterSettings { alpha: 0.7, beta: 0.8, passes: 2, tol: 0.0, ramp_s: 2.0, limits: Some(limits), ..Default::default() };
+    // the "rig": pass 1 played on the plant, recorded to files
+    let mut it = twr::Iteration::new(&inv, &t, st).unwrap();
+    let d1 = it.drive().to_vec();
+    let names: Vec<ChannelInfo> = frf.in_names.iter().map(|c| ChannelInfo::new(c.clone(), "m")).collect();
+    let drive = dir.join("d1.csv");
+    TimeHistory::new(DT, names, d1.clone()).unwrap().write(&drive).unwrap();
+    let response = dir.join("r1.csv");
+    write_target(&response, "rr_linplant", lp.simulate(&d1), DT);
+    let r1 = TimeHistory::read(&response).unwrap();
+    it.record(&r1.data).unwrap();
+    let lib_next = it.drive().to_vec();
+    let lib_err: Vec<f64> = it.history[0].metrics.as_ref().unwrap().iter().map(|m| m.rms_error).collect();
+
+    let out = dir.join("d2.csv");
+    let lim = dir.join("limits.toml");
+    std::fs::write(&lim, "[limits]\ndisp_m = 0.075\nvel_m_s = 0.4\n").unwrap();
+    let r = json(&railrig(&[
+        "iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&drive), "--response", s(&response), "--out", s(&out),
+        "--beta", "0.8", "--reg", "tikhonov:1e-4", "--ramp", "2", "--case", s(&lim), "--json",
+    ]));
+    assert_eq!(r["mode"], "offline step");
+    let cli_err: Vec<f64> = r["channels"].as_array().unwrap().iter().map(|c| c["rms_error"].as_f64().unwrap()).collect();
+    for (c, (a, b)) in cli_err.iter().zip(&lib_err).enumerate() {
+        assert!((a - b).abs() <= 1e-12 * b, "channel {c}: CLI error {a} vs library {b}");
     }
-    eprintln!("LPM vs analytic: {n} elements with γ² > 0.95, {over} over 2 %, worst {:.3} %", 100.0 * worst);
-    assert!(n > 6 * 12 * 1000 && over == 0, "LPM: {over} of {n} elements over 2 % (worst {worst})");
+    let d2 = TimeHistory::read(&out).unwrap();
+    assert_eq!((d2.data.len(), d2.len()), (6, n));
+    let peak = lib_next.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = d2.data.iter().flatten().zip(lib_next.iter().flatten()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    eprintln!("offline step: next drive vs library max |Δ| / peak = {:.2e}; errors of the measured pass {cli_err:.4?}", diff / peak);
+    assert!(diff <= 1e-12 * peak, "next drive differs from the library's by {diff:e} (peak {peak:e})");
+    // the step helps: pass 2 played on the plant
+    let y2 = lp.simulate(&d2.data);
+    let worst2 = t.data.iter().zip(&y2).map(|(a, b)| rms_of(&a.iter().zip(b).map(|(x, z)| x - z).collect::<Vec<_>>()) / rms_of(a)).fold(0.0, f64::max);
+    let worst1 = cli_err.iter().cloned().fold(0.0, f64::max);
+    eprintln!("worst RMS error: measured pass {worst1:.4}, after the offline step {worst2:.4}");
+    assert!(worst2 < 0.25 * worst1, "the offline step did not improve: {worst1} → {worst2}");
+
+    // bad inputs: a response of another length, a drive at another rate, no system and no files
+    let short = dir.join("short.csv");
+    write_target(&short, "rr_linplant", r1.data.iter().map(|c| c[..n - 10].to_vec()).collect(), DT);
+    fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&drive), "--response", s(&short), "--out", s(&out)]), &["samples"]);
+    let slow = dir.join("slow.csv");
+    TimeHistory::new(2.0 * DT, (1..=6).map(|j| ChannelInfo::new(format!("u{j}"), "m")).collect(), d1.clone()).unwrap().write(&slow).unwrap();
+    fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&slow), "--response", s(&response), "--out", s(&out)]), &["sampled at"]);
+    fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--out", s(&out)]), &["SYSTEM"]);
 }

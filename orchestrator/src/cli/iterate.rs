@@ -2,6 +2,11 @@
 //! iteration on a system whose drive inputs are open (docs/twr.md): U₁ = α·H⁺·Y_t, then U ← U + β·H⁺·E per
 //! pass, with per-channel errors each pass, β back-off and return to the best drive, drive limits checked
 //! before every drive is played, ramps in and out. The best drive is written as RPC III (or CSV).
+//!
+//! `railrig iterate --frf FRF --target TARGET --drive D --response R --out NEXT.drv [--json]` (no system):
+//! one offline step for a physical rig — the per-channel errors of the measured response R to the drive D
+//! that was played, and the next drive `D + β·ramp·H⁺·(TARGET − R)`, limits checked (with back-off) before
+//! it is written ([`::twr::Iteration::from_drive`]).
 use super::identify::{parse_band, RigArgs};
 use anyhow::{bail, Context, Result};
 use railrig::twr::case::TwrCase;
@@ -17,15 +22,21 @@ use ::twr::IterSettings;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played.
-    pub system: PathBuf,
+    /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played. Omit it with --drive/--response.
+    pub system: Option<PathBuf>,
+    /// Offline step: the drive last played on a physical rig (RPC III or CSV, at the FRF's rate).
+    #[arg(long, requires = "response", conflicts_with = "system")]
+    pub drive: Option<PathBuf>,
+    /// Offline step: the response measured to --drive (one channel per FRF response, same length).
+    #[arg(long, requires = "drive")]
+    pub response: Option<PathBuf>,
     /// FRF file from `railrig identify` (its response names are the channels recorded).
     #[arg(long)]
     pub frf: PathBuf,
     /// Target time history (RPC III or CSV), one channel per FRF response; resampled to the FRF rate.
     #[arg(long)]
     pub target: PathBuf,
-    /// Maximum passes (drives played).
+    /// Maximum passes (drives played); not used by the offline step.
     #[arg(long, default_value_t = 10)]
     pub iterations: usize,
     /// Output drive file (the best drive): .drv (RPC III) or .csv.
@@ -135,6 +146,119 @@ fn pct(x: f64) -> String {
     }
 }
 
+/// The offline step's report (docs/json.md, TWR).
+#[derive(serde::Serialize)]
+struct StepReport {
+    mode: &'static str,
+    frf: String,
+    target: String,
+    drive: String,
+    response: String,
+    out: String,
+    dt: f64,
+    samples: usize,
+    drives: Vec<String>,
+    responses: Vec<String>,
+    /// Worst weighted RMS error of the measured response.
+    worst_rms_error: Option<f64>,
+    /// Per response channel: the errors of the measured response to --drive.
+    channels: Option<Vec<ChannelMetrics>>,
+    /// Gain of the update written (β, less after limit back-offs).
+    beta: f64,
+    limits_hit: Vec<::twr::iterate::LimitEvent>,
+    limits: Option<::twr::DriveLimits>,
+    notes: Vec<String>,
+}
+
+/// Puts a file's channels in `names`' order when its names allow it (else file order, with a note).
+fn align_drive(th: TimeHistory, names: &[String], what: &str, notes: &mut Vec<String>) -> Result<TimeHistory> {
+    if th.channels.len() != names.len() {
+        bail!("{what} has {} channels, the FRF has {} drives ({})", th.channels.len(), names.len(), names.join(", "));
+    }
+    let idx: Option<Vec<usize>> = names.iter().map(|n| th.channel_index(n)).collect();
+    match idx {
+        Some(p) if p.iter().enumerate().any(|(i, &j)| i != j) => {
+            notes.push(format!("{what} channels reordered by name to the FRF's drive order"));
+            Ok(TimeHistory { dt: th.dt, channels: p.iter().map(|&j| th.channels[j].clone()).collect(), data: p.iter().map(|&j| th.data[j].clone()).collect() })
+        }
+        Some(_) => Ok(th),
+        None => {
+            notes.push(format!("{what} channel names do not match the FRF's drives; taken in file order"));
+            Ok(th)
+        }
+    }
+}
+
+fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSettings, mut s: IterSettings, drive: &std::path::Path, response: &std::path::Path) -> Result<ExitCode> {
+    let mut notes = Vec::new();
+    let read = |p: &std::path::Path, what: &str| TimeHistory::read(p).with_context(|| format!("{what} {}", p.display()));
+    let (d, r) = (read(drive, "drive")?, read(response, "response")?);
+    for (th, what) in [(&d, "drive"), (&r, "response")] {
+        if (th.dt - frf.dt).abs() > 1e-9 * frf.dt {
+            bail!("the {what} is sampled at {:.6} Hz, the FRF at {:.6} Hz; the drive and its response must be at the FRF's rate", 1.0 / th.dt, 1.0 / frf.dt);
+        }
+    }
+    if d.len() != r.len() {
+        bail!("the drive has {} samples, the response {}; they must cover the same run", d.len(), r.len());
+    }
+    let in_names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
+    let d = align_drive(d, &in_names, "drive", &mut notes)?;
+    let (target, tn) = railrig::twr::run::align_target(&frf, &target)?;
+    let (r, rn) = railrig::twr::run::align_target(&frf, &r).map_err(|e| anyhow::anyhow!("response: {e}"))?;
+    notes.extend(tn);
+    notes.extend(rn.map(|n| n.replace("target", "response")));
+    // One update: score the measured pass and always build the next drive (no convergence stop).
+    s.passes = 2;
+    s.tol = 0.0;
+    let limits = s.limits.clone();
+    let inverse = ::twr::inverse::invert(&frf, &inv)?;
+    let mut it = ::twr::Iteration::from_drive(&inverse, &target, s, d.data).context("offline step")?;
+    it.set_force_model(&frf).context("force limits")?;
+    if it.target()[0].len() != r.len() {
+        bail!("the response has {} samples, the target {} at the FRF's rate; record the response to the whole drive", r.len(), it.target()[0].len());
+    }
+    let stop = it.record(&r.data).context("scoring the measured response")?;
+    let last = it.history.last().cloned().expect("one recorded pass");
+    notes.extend(it.notes.iter().cloned());
+    if stop == Some(Stop::Stalled) {
+        bail!("no next drive within the limits (β fell below --min-beta while backing off): {}", notes.join("; "));
+    }
+    let th = TimeHistory::new(it.dt(), in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), it.drive().to_vec()).map_err(anyhow::Error::msg)?;
+    th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    let names = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+    let report = StepReport {
+        mode: "offline step",
+        frf: a.frf.display().to_string(),
+        target: a.target.display().to_string(),
+        drive: drive.display().to_string(),
+        response: response.display().to_string(),
+        out: a.out.display().to_string(),
+        dt: it.dt(),
+        samples: th.len(),
+        drives: in_names,
+        responses: names.clone(),
+        worst_rms_error: last.worst_rms_error.is_finite().then_some(last.worst_rms_error),
+        channels: last.metrics.clone(),
+        beta: last.next_beta,
+        limits_hit: last.limits.clone(),
+        limits,
+        notes,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        eprintln!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5");
+        for (n, c) in names.iter().zip(report.channels.iter().flatten()) {
+            eprintln!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5);
+        }
+        eprintln!("measured response: worst RMS error {} %; next drive (β = {:.4}) written to {}", pct(last.worst_rms_error), report.beta, report.out);
+        for n in &report.notes {
+            eprintln!("note: {n}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn run(a: Args) -> Result<ExitCode> {
     if a.iterations == 0 {
         bail!("--iterations must be at least 1");
@@ -169,6 +293,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         weights,
         limits: limits.clone(),
     };
+    if let (Some(d), Some(r)) = (&a.drive, &a.response) {
+        return run_offline(&a, frf, target, inv, s, d, r);
+    }
+    let Some(system) = a.system.clone() else {
+        bail!("give a SYSTEM to iterate on, or --drive D --response R for one offline step of a physical rig");
+    };
     let settings = s.clone();
     let mut opts = a.rig.options()?;
     if opts.responses.is_empty() {
@@ -177,7 +307,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     } else if opts.responses.len() != frf.n_out {
         bail!("--record names {} channels, the FRF has {} responses", opts.responses.len(), frf.n_out);
     }
-    let mut rig = SystemRig::open(&a.system, opts)?;
+    let mut rig = SystemRig::open(&system, opts)?;
     let quiet = a.json;
     let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let b = indicatif::ProgressBar::new(a.iterations as u64);
@@ -211,7 +341,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let out = result.with_context(|| format!("iterating on {}", a.system.display()))?;
+    let out = result.with_context(|| format!("iterating on {}", system.display()))?;
     let it = &out.iteration;
     let drive_names = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
     let th = TimeHistory::new(it.dt(), drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), out.drive().to_vec()).map_err(anyhow::Error::msg)?;
@@ -221,7 +351,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let best = it.history.iter().find(|p| p.pass == out.best_pass).and_then(|p| p.metrics.clone()).unwrap_or_default();
     let report = Report {
-        system: a.system.display().to_string(),
+        system: system.display().to_string(),
         frf: a.frf.display().to_string(),
         target: a.target.display().to_string(),
         out: a.out.display().to_string(),

@@ -13,7 +13,9 @@
 //! Measured through the CLI (`orchestrator/tests/twr_cli.rs`, 6 drives × 12 responses, 200 Hz, 10 modes
 //! 1.5–30 Hz, ζ = 3 %, 16384-sample frames, 60 averages):
 //! - identify on `rr_linplant` = the `twr` library on the same records to 1.1e-10 of max |H| (drive-time
-//!   rounding); H1 vs analytic: 2.9 % of the elements with γ² > 0.95 over 2 %, worst row 6.9 % (Welch leakage);
+//!   rounding); H1 vs analytic by `twr::accuracy` (library study on the same 2478 s record: 78.8 % of the
+//!   elements with γ² > 0.95 resolved to 2 % by their predicted error, none of them over 2 %; the rest is
+//!   Welch leakage the record cannot average out, docs/twr.md "FRF accuracy");
 //! - reachable target: worst RMS error 30.1 %, 1.36 %, 0.85 % → converged in 3 passes;
 //! - unreachable target (independent noise): every channel within 1.3 % of the per-line least-squares optimum;
 //! - `rr_clearance` (±0.2 mm free play, FRF at 30 % level), worst RMS error per pass:

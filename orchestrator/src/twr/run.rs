@@ -71,6 +71,8 @@ pub fn iterate_system(
     let inverse = invert(frf, inv)?;
     let limits = s.limits.clone();
     let mut it = Iteration::new(&inverse, &target, s)?;
+    // force limits predicted from the FRF's force rows before every drive is played (no-op without them)
+    it.set_force_model(frf)?;
     let names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
     let stop = loop {
         let played = rig.play(&names, it.drive(), it.dt(), limits.as_ref())?;
