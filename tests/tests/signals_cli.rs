@@ -158,3 +158,101 @@ fn bad_input_gives_clear_errors() {
     let e = run_err(&["damage", broken.to_str().unwrap(), "--sn", "en1993:71"]);
     assert!(e.contains("broken.rsp") && e.contains("truncated"), "{e}");
 }
+
+/// One case file holds every command's tables: compress and noise both read it; a typo'd table
+/// name is refused by both, by name.
+#[test]
+fn one_case_file_serves_compress_and_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = burst_csv(dir.path());
+    let case = dir.path().join("case.toml");
+    let text = r#"
+[compress]
+repeats = 10
+
+[defaults]
+sn = "en1993:71"
+
+[preprocess]
+band = [0.5, 40.0, 2.0]
+dezero = "mean"
+
+[preprocess.invalid]
+spike_k = 12.0
+
+[noise]
+dt = 0.002
+duration_s = 20.0
+rms_m = [0.001, 0.002]
+
+[limits]
+disp_m = 0.075
+"#;
+    std::fs::write(&case, text).unwrap();
+    let j = run_json(&["compress", csv.to_str().unwrap(), "--case", case.to_str().unwrap(), "--json"]);
+    assert_eq!(j["repeats"].as_f64(), Some(10.0));
+    assert_eq!(j["preprocess"]["band"][1].as_f64(), Some(40.0));
+    assert!(j["preprocess"]["band_taps"].as_u64().unwrap() > 1000);
+    assert_eq!(j["preprocess"]["samples_before"].as_u64(), Some(100_000));
+    let drv = dir.path().join("noise.drv");
+    let o = Command::new(railrig()).args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap(), "--json"]).output().unwrap();
+    assert!(o.status.success(), "noise: {}", String::from_utf8_lossy(&o.stderr));
+    let (noise, _) = signals::rpc3::read(&drv).unwrap();
+    assert_eq!((noise.channels.len(), noise.len()), (2, 10_000));
+    // A typo'd table: both commands name it and the known tables.
+    std::fs::write(&case, text.replace("[compress]", "[compres]")).unwrap();
+    let e = run_err(&["compress", csv.to_str().unwrap(), "--case", case.to_str().unwrap()]);
+    assert!(e.contains("case.toml") && e.contains("[compres] (did you mean [compress]?)") && e.contains("[limits]"), "{e}");
+    let o = Command::new(railrig()).args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap()]).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("[compres] (did you mean [compress]?)"), "{e}");
+}
+
+/// `railrig compress` with preprocessing streams the file through the same pipeline as the
+/// library's in-memory steps: the same samples are cut, the same compressed record comes out.
+#[test]
+fn compress_streams_preprocessing_like_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = burst_csv(dir.path());
+    let mut th = signals::TimeHistory::read(&csv).unwrap();
+    th.data[1][30_000] = f64::NAN;
+    th.data[0][50_000] += 300.0; // a spike
+    let csv2 = dir.path().join("defects.csv");
+    th.write(&csv2).unwrap();
+    let th = signals::TimeHistory::read(&csv2).unwrap(); // as the CLI sees it (CSV digits)
+    let out = dir.path().join("out.csv");
+    let j = run_json(&[
+        "compress", csv2.to_str().unwrap(), "--sn", "en1993:71", "--remove-invalid", "--dezero", "static:1", "--band", "0.5,40,2", "--out",
+        out.to_str().unwrap(), "--json",
+    ]);
+    let steps = signals::preprocess::Steps {
+        invalid: Some(Default::default()),
+        dezero: Some(signals::preprocess::Dezero::Static { static_s: 1.0 }),
+        band: Some((0.5, 40.0, 2.0)),
+        resample_dt: None,
+    };
+    let (pre, rep) = steps.apply(&th).unwrap();
+    let removed: Vec<(u64, u64, String)> = j["preprocess"]["removed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| (s["start"].as_u64().unwrap(), s["end"].as_u64().unwrap(), s["reason"].as_str().unwrap().to_string()))
+        .collect();
+    let want: Vec<(u64, u64, String)> = rep.removed.iter().map(|s| (s.start as u64, s.end as u64, s.reason.clone())).collect();
+    assert_eq!(removed, want);
+    assert!(want.iter().any(|w| w.2 == "nan") && want.iter().any(|w| w.2 == "spike"), "{want:?}");
+    let curve = SnCurve::parse("en1993:71").unwrap();
+    let gates = vec![
+        signals::compress::ChannelGate::stress(curve.clone()),
+        signals::compress::ChannelGate::stress(curve),
+        signals::compress::ChannelGate::other(signals::compress::Threshold::Fraction(0.2), 5.0),
+    ];
+    let (lib, lrep) = signals::compress::compress(&pre, &gates, &Default::default()).unwrap();
+    assert_eq!(j["samples_after"].as_u64(), Some(lrep.samples_after));
+    let back = signals::TimeHistory::read(&out).unwrap();
+    assert_eq!(back.len(), lib.len());
+    for (a, b) in back.data.iter().flatten().zip(lib.data.iter().flatten()) {
+        // CSV holds the written values to its printed digits (docs/formats.md).
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+    }
+}
