@@ -36,6 +36,9 @@ pub struct Excitation {
     pub scale: Vec<f64>,
 }
 
+/// Relative margin below a displacement or velocity limit that a scaled-down noise drive keeps (see [`noise`]).
+pub const LIMIT_MARGIN: f64 = 1e-6;
+
 /// Generates the noise drives; `limits` (per drive) scale a channel down instead of exceeding them.
 pub fn noise(s: &NoiseSettings, limits: Option<&DriveLimits>) -> Result<Excitation, TwrError> {
     if !(s.dt > 0.0 && s.duration_s > 0.0) || s.rms.is_empty() {
@@ -98,12 +101,15 @@ pub fn noise(s: &NoiseSettings, limits: Option<&DriveLimits>) -> Result<Excitati
         }
         let mut k = 1.0f64;
         if let Some(l) = limits {
+            // Scaled to just inside the limit, not onto it: exactly at the limit, the rounding of the scaling and
+            // of a file round trip (CSV digits, int16 RPC III) put the peak a few ulps over it, and the limit
+            // check before a drive is played (rightly strict) refuses it.
             let (p, pv) = (peak(&x), peak_rate(&x, s.dt));
             if p > 0.0 {
-                k = k.min(l.disp[j] / p);
+                k = k.min(l.disp[j] / p * (1.0 - LIMIT_MARGIN));
             }
             if pv > 0.0 {
-                k = k.min(l.vel[j] / pv);
+                k = k.min(l.vel[j] / pv * (1.0 - LIMIT_MARGIN));
             }
             k = k.min(1.0);
             x.iter_mut().for_each(|v| *v *= k);

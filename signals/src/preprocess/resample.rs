@@ -2,7 +2,9 @@
 //! (window ("kaiser", 5.0), zero padding): low-pass h = up·firwin(2·10·max(up, down)+1,
 //! 1/max(up, down)) and
 //!
-//!     y[m] = Σ_i h[L + m·down − i·up] · x[i],   L = 10·max(up, down),   m < ⌈n·up/down⌉,
+//! ```text
+//! y[m] = Σ_i h[L + m·down − i·up] · x[i],   L = 10·max(up, down),   m < ⌈n·up/down⌉,
+//! ```
 //!
 //! a zero-phase filter centred on the output instant m·down/up (in input samples). Each output
 //! depends on a fixed window of inputs, so the stream holds only that window and the result does
