@@ -7,32 +7,13 @@ instantiate DIR GUID
     fmi2Instantiate on an extracted FMU directory (whose resources may be corrupt) with a logger that records
     every message; prints JSON {"instantiated": bool, "messages": [[status, category, text], ...]}.
 """
-import contextlib, ctypes, json, sys
-import numpy as np
+import ctypes, json, sys
 
 mode = sys.argv[1]
 if mode == "simulate":
-    from fmpy import simulate_fmu
-    from fmpy.validation import validate_fmu
+    from fmpy_table import main
 
-    fmu, table, params, step, stop, outputs = sys.argv[2], sys.argv[3], sys.argv[4], float(sys.argv[5]), float(sys.argv[6]), sys.argv[7].split(',')
-    problems = [str(e) for e in validate_fmu(fmu)]
-    with open(table) as f:
-        names = f.readline().strip().split(',')
-    data = np.loadtxt(table, delimiter=',', skiprows=1, ndmin=2)
-    signals = np.zeros(data.shape[0], dtype=[(n, np.float64) for n in names])
-    for i, n in enumerate(names):
-        signals[n] = data[:, i]
-    with open(params) as f:
-        start_values = json.load(f)
-    # fmpy prints "missing input" warnings for the unconnected inputs (held at their starts) on stdout
-    with contextlib.redirect_stdout(sys.stderr):
-        res = simulate_fmu(fmu, start_values=start_values, input=signals, output=outputs, step_size=step,
-                           output_interval=step, stop_time=stop, fmi_type='CoSimulation')
-    out = {"problems": problems, "time": res['time'].tolist()}
-    for n in outputs:
-        out[n] = res[n].tolist()
-    print(json.dumps(out))
+    main(sys.argv[2:])
 elif mode == "instantiate":
     from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
     from fmpy import calloc, free
