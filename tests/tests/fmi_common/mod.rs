@@ -33,113 +33,8 @@ pub fn extract(fmu: &Path, subdir: &str) -> (tempfile::TempDir, PathBuf) {
     (tmp, dir)
 }
 
-type FnC = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-type FnGetR = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status;
-type FnSetR = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status;
-type FnGetI = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut i32) -> fmi2Status;
-type FnSetI = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const i32) -> fmi2Status;
-type FnGetS = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut fmi2String) -> fmi2Status;
-type FnSetS = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const fmi2String) -> fmi2Status;
-type FnDer = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const i32, *const f64) -> fmi2Status;
-type FnDerOut = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const i32, *mut f64) -> fmi2Status;
-
-/// The 34 functions of one loaded FMU binary.
-pub struct Api {
-    _lib: libloading::Library,
-    pub GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
-    pub GetVersion: unsafe extern "C" fn() -> *const c_char,
-    pub SetDebugLogging: unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
-    pub Instantiate: unsafe extern "C" fn(
-        fmi2String,
-        fmi2Type,
-        fmi2String,
-        fmi2String,
-        *const fmi2CallbackFunctions,
-        fmi2Boolean,
-        fmi2Boolean,
-    ) -> fmi2Component,
-    pub FreeInstance: unsafe extern "C" fn(fmi2Component),
-    pub SetupExperiment: unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status,
-    pub EnterInitializationMode: FnC,
-    pub ExitInitializationMode: FnC,
-    pub Terminate: FnC,
-    pub Reset: FnC,
-    pub GetReal: FnGetR,
-    pub GetInteger: FnGetI,
-    pub GetBoolean: FnGetI,
-    pub GetString: FnGetS,
-    pub SetReal: FnSetR,
-    pub SetInteger: FnSetI,
-    pub SetBoolean: FnSetI,
-    pub SetString: FnSetS,
-    pub GetFMUstate: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub SetFMUstate: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
-    pub FreeFMUstate: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    pub SerializedFMUstateSize: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
-    pub SerializeFMUstate: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub DeSerializeFMUstate: unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
-    pub GetDirectionalDerivative:
-        unsafe extern "C" fn(fmi2Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> fmi2Status,
-    pub SetRealInputDerivatives: FnDer,
-    pub GetRealOutputDerivatives: FnDerOut,
-    pub DoStep: unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status,
-    pub CancelStep: FnC,
-    pub GetStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status,
-    pub GetRealStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut f64) -> fmi2Status,
-    pub GetIntegerStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut i32) -> fmi2Status,
-    pub GetBooleanStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status,
-    pub GetStringStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
-}
-
-impl Api {
-    pub fn load(so: &Path) -> Api {
-        unsafe {
-            let lib = libloading::Library::new(so).expect("dlopen");
-            macro_rules! sym {
-                ($n:literal) => {
-                    *lib.get(concat!($n, "\0").as_bytes()).expect($n)
-                };
-            }
-            Api {
-                GetTypesPlatform: sym!("fmi2GetTypesPlatform"),
-                GetVersion: sym!("fmi2GetVersion"),
-                SetDebugLogging: sym!("fmi2SetDebugLogging"),
-                Instantiate: sym!("fmi2Instantiate"),
-                FreeInstance: sym!("fmi2FreeInstance"),
-                SetupExperiment: sym!("fmi2SetupExperiment"),
-                EnterInitializationMode: sym!("fmi2EnterInitializationMode"),
-                ExitInitializationMode: sym!("fmi2ExitInitializationMode"),
-                Terminate: sym!("fmi2Terminate"),
-                Reset: sym!("fmi2Reset"),
-                GetReal: sym!("fmi2GetReal"),
-                GetInteger: sym!("fmi2GetInteger"),
-                GetBoolean: sym!("fmi2GetBoolean"),
-                GetString: sym!("fmi2GetString"),
-                SetReal: sym!("fmi2SetReal"),
-                SetInteger: sym!("fmi2SetInteger"),
-                SetBoolean: sym!("fmi2SetBoolean"),
-                SetString: sym!("fmi2SetString"),
-                GetFMUstate: sym!("fmi2GetFMUstate"),
-                SetFMUstate: sym!("fmi2SetFMUstate"),
-                FreeFMUstate: sym!("fmi2FreeFMUstate"),
-                SerializedFMUstateSize: sym!("fmi2SerializedFMUstateSize"),
-                SerializeFMUstate: sym!("fmi2SerializeFMUstate"),
-                DeSerializeFMUstate: sym!("fmi2DeSerializeFMUstate"),
-                GetDirectionalDerivative: sym!("fmi2GetDirectionalDerivative"),
-                SetRealInputDerivatives: sym!("fmi2SetRealInputDerivatives"),
-                GetRealOutputDerivatives: sym!("fmi2GetRealOutputDerivatives"),
-                DoStep: sym!("fmi2DoStep"),
-                CancelStep: sym!("fmi2CancelStep"),
-                GetStatus: sym!("fmi2GetStatus"),
-                GetRealStatus: sym!("fmi2GetRealStatus"),
-                GetIntegerStatus: sym!("fmi2GetIntegerStatus"),
-                GetBooleanStatus: sym!("fmi2GetBooleanStatus"),
-                GetStringStatus: sym!("fmi2GetStringStatus"),
-                _lib: lib,
-            }
-        }
-    }
-}
+/// The 34 functions of one loaded FMU binary, resolved by dlopen + dlsym: the export layer's test harness.
+pub use fmi_export::testing::Api;
 
 /// One message the FMU logged: (instance name, status, category, format, message).
 #[derive(Debug, Clone)]
@@ -248,7 +143,8 @@ impl Fmu {
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
         let md = modeldesc::ModelDescription::parse(&xml).unwrap();
         let id = md.co_simulation.as_ref().unwrap().model_identifier.clone();
-        let api = Api::load(&dir.join(format!("binaries/linux64/{id}.so")));
+        // SAFETY: a binary built by export_fmu! (our packaging), so the symbols have the FMI 2.0 signatures.
+        let api = unsafe { Api::load(&dir.join(format!("binaries/linux64/{id}.so"))) }.expect("loading the FMU binary");
         let uri = format!("file://{}", percent_encode(&dir.join("resources")));
         Fmu { _tmp: tmp, api, guid: CString::new(md.guid).unwrap(), resource_uri: CString::new(uri).unwrap(), dir }
     }
