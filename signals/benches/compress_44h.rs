@@ -55,8 +55,7 @@ impl Source for Synth {
     fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
         let k = (max as u64).min(self.n - self.pos) as usize;
         // AR(2) resonator at ~3 Hz driven by uniform noise, gain set so the quiet ranges stay far
-        // below the gates. The sample loop runs over all 16 channels at once: 16 independent
-        // recurrences instead of one long dependency chain, so the core overlaps them.
+        // below the gates.
         let (a1, a2) = (2.0 * 0.995 * (std::f64::consts::TAU * 3.0 / FS).cos(), -0.995f64 * 0.995);
         let mut g = [0.0; NCH];
         for (c, g) in g.iter_mut().enumerate() {
@@ -64,24 +63,18 @@ impl Source for Synth {
         }
         for o in out.iter_mut() {
             o.clear();
-            o.resize(k, 0.0);
+            o.reserve(k);
         }
         let (mut y1, mut y2, mut r) = (self.y1, self.y2, self.rng);
-        for j in 0..k {
-            for c in 0..NCH {
-                let mut x = r[c];
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                r[c] = x;
-                // Uniform in [-0.5, 0.5) from the top 52 bits, without an int → float conversion.
-                let u = f64::from_bits(0x3FF0_0000_0000_0000 | (x >> 12)) - 1.5;
-                let y = a1 * y1[c] + a2 * y2[c] + g[c] * u;
-                y2[c] = y1[c];
-                y1[c] = y;
-                out[c][j] = y;
-            }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above); the code is the portable one.
+            unsafe { ar2_avx2(out, k, a1, a2, &g, &mut y1, &mut y2, &mut r) };
+        } else {
+            ar2(out, k, a1, a2, &g, &mut y1, &mut y2, &mut r);
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        ar2(out, k, a1, a2, &g, &mut y1, &mut y2, &mut r);
         (self.y1, self.y2, self.rng) = (y1, y2, r);
         // A burst in the first 3 s of every 300 s (only those samples pay for the sines).
         let period = (300.0 * FS) as u64;
@@ -109,6 +102,49 @@ impl Source for Synth {
         self.pos = end;
         Ok(k)
     }
+}
+
+type Lanes = [f64; NCH];
+
+/// The AR(2) recurrences of all channels, `k` samples into `out`. Rows of 64 samples × 16
+/// channels are computed in a tile (the channel loop vectorises: 16 independent recurrences, no
+/// dependency chain between lanes), then copied out channel by channel. The arithmetic is the
+/// plain per-sample one (no FMA), so the signal does not depend on the CPU.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn ar2(out: &mut [Vec<f64>], k: usize, a1: f64, a2: f64, g: &Lanes, y1: &mut Lanes, y2: &mut Lanes, r: &mut [u64; NCH]) {
+    const T: usize = 64;
+    let mut tile = [[0.0f64; NCH]; T];
+    let mut j0 = 0;
+    while j0 < k {
+        let m = T.min(k - j0);
+        for row in tile[..m].iter_mut() {
+            for c in 0..NCH {
+                let mut x = r[c];
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                r[c] = x;
+                // Uniform in [-0.5, 0.5) from the top 52 bits, without an int → float conversion.
+                let u = f64::from_bits(0x3FF0_0000_0000_0000 | (x >> 12)) - 1.5;
+                let y = a1 * y1[c] + a2 * y2[c] + g[c] * u;
+                y2[c] = y1[c];
+                y1[c] = y;
+                row[c] = y;
+            }
+        }
+        for (c, o) in out.iter_mut().enumerate() {
+            o.extend(tile[..m].iter().map(|row| row[c]));
+        }
+        j0 += m;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn ar2_avx2(out: &mut [Vec<f64>], k: usize, a1: f64, a2: f64, g: &Lanes, y1: &mut Lanes, y2: &mut Lanes, r: &mut [u64; NCH]) {
+    ar2(out, k, a1, a2, g, y1, y2, r)
 }
 
 fn peak_rss_mb() -> f64 {

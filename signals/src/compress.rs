@@ -511,6 +511,17 @@ fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64,
     let nch = scale.len();
     let w = (t + s) as usize;
     let ext = w as u64 + reach;
+    // Only the ends of the gaps are looked at.
+    let mut wanted: Vec<(u64, u64)> = Vec::with_capacity(2 * gaps.len());
+    for &(a, b) in gaps {
+        for r in [(a, (a + ext).min(b)), (b.saturating_sub(ext).max(a), b)] {
+            match wanted.last_mut() {
+                Some(l) if r.0 <= l.1 => l.1 = l.1.max(r.1),
+                _ => wanted.push(r),
+            }
+        }
+    }
+    src.want_only(&wanted);
     let mut block = vec![Vec::new(); nch];
     let mut pos = 0u64;
     let mut cuts = Vec::with_capacity(gaps.len());
@@ -622,6 +633,17 @@ fn write_pass(
     out: &mut dyn BlockSink,
 ) -> Result<(Vec<DamageSinks>, Vec<Stats>, Vec<Segment>, u64), FileError> {
     let mut src = open()?;
+    // Only the samples outside the cuts are written.
+    let mut wanted: Vec<(u64, u64)> = Vec::with_capacity(cuts.len() + 1);
+    let mut from = 0u64;
+    for c in cuts {
+        if c.p > from {
+            wanted.push((from, c.p));
+        }
+        from = c.q;
+    }
+    wanted.push((from, u64::MAX));
+    src.want_only(&wanted);
     let nch = gates.len();
     let mut block = vec![Vec::new(); nch];
     // Per channel: counter, damage sinks, stats, output block.

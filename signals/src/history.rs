@@ -87,6 +87,11 @@ pub trait Source {
     /// Replaces `out[c]` with the next up to `max` samples of each channel and returns how many
     /// were read (0 at the end). `out.len()` must equal the channel count.
     fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError>;
+    /// A hint, given before the first read: only the samples in `ranges` (sorted, disjoint
+    /// [start, end) sample indices) will be used. A source may then hand out anything of the
+    /// right length elsewhere — the preprocessing skips its band-pass there — but the samples
+    /// inside the ranges must be exactly what it would give without the hint.
+    fn want_only(&mut self, _ranges: &[(u64, u64)]) {}
 }
 
 /// Reads the rest of a source into memory.

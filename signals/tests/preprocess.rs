@@ -166,20 +166,23 @@ fn hampel_finds_injected_spikes_and_leaves_clean_signals_alone() {
     assert!(rep.removed.iter().all(|s| s.reason == "spike"));
     assert_eq!(found, want, "{} injected, {} found", want.len(), found.len());
     // The vectorised identifier equals the rule computed window by window with a sort, on
-    // every sample of a noisier record (many marginal decisions at k = 3).
+    // every sample of a noisier record (many marginal decisions at k = 3): the batch network
+    // (half window 4) and the unrolled one of the default half window 5.
     let rough: Vec<f64> = smooth_noise(200_000, 5, 3.0).iter().zip(&spiked).map(|(a, b)| ((a + 0.3 * b) * 100.0).round() / 100.0).collect();
-    let rule3 = InvalidRule { dropout_samples: 0, spike_k: 3.0, spike_half: 4, spike_floor: 0.01, margin: 0 };
-    let th = TimeHistory::new(dt, vec![ChannelInfo::new("s", "MPa")], vec![rough.clone()]).unwrap();
-    let (_, rep) = Steps { invalid: Some(rule3), ..Default::default() }.apply(&th).unwrap();
-    let found: Vec<usize> = rep.removed.iter().flat_map(|s| s.start..s.end).collect();
-    let want: Vec<usize> = (4..rough.len() - 4)
-        .filter(|&i| {
-            let (med, sigma) = naive_hampel(&rough[i - 4..=i + 4], 0.01);
-            (rough[i] - med).abs() > 3.0 * sigma
-        })
-        .collect();
-    assert!(want.len() > 100, "{} marginal decisions", want.len());
-    assert_eq!(found, want);
+    for h in [4usize, 5] {
+        let rule3 = InvalidRule { dropout_samples: 0, spike_k: 3.0, spike_half: h, spike_floor: 0.01, margin: 0 };
+        let th = TimeHistory::new(dt, vec![ChannelInfo::new("s", "MPa")], vec![rough.clone()]).unwrap();
+        let (_, rep) = Steps { invalid: Some(rule3), ..Default::default() }.apply(&th).unwrap();
+        let found: Vec<usize> = rep.removed.iter().flat_map(|s| s.start..s.end).collect();
+        let want: Vec<usize> = (h..rough.len() - h)
+            .filter(|&i| {
+                let (med, sigma) = naive_hampel(&rough[i - h..=i + h], 0.01);
+                (rough[i] - med).abs() > 3.0 * sigma
+            })
+            .collect();
+        assert!(want.len() > 100, "half window {h}: {} marginal decisions", want.len());
+        assert_eq!(found, want, "half window {h}");
+    }
 }
 
 /// Median and max(1.4826·MAD, floor) of a window, by sorting.

@@ -135,6 +135,11 @@ pub(crate) struct FirStage {
     ext: Vec<Vec<f64>>,
     /// Input samples seen.
     seen: u64,
+    /// Output samples handed out.
+    emitted: u64,
+    /// Output ranges wanted (Source::want_only); blocks outside them are zeros, not filtered.
+    want: Option<Vec<(u64, u64)>>,
+    wi: usize,
 }
 
 impl FirStage {
@@ -151,7 +156,24 @@ impl FirStage {
         let lanes = (0..nch.div_ceil(2))
             .map(|_| Lane { buf: vec![Complex64::default(); n], scratch: vec![Complex64::default(); scratch] })
             .collect();
-        FirStage { m: (l - 1) / 2, l, n, spec: Arc::new(spec), fwd, inv, lanes, ext: vec![Vec::with_capacity(2 * n); nch], seen: 0 }
+        FirStage { m: (l - 1) / 2, l, n, spec: Arc::new(spec), fwd, inv, lanes, ext: vec![Vec::with_capacity(2 * n); nch], seen: 0, emitted: 0, want: None, wi: 0 }
+    }
+
+    /// Only the outputs in `ranges` (sorted, disjoint) will be used: FFT blocks with none of
+    /// them give zeros. The others are computed as without the hint, so those samples keep
+    /// their bits.
+    pub(crate) fn want_only(&mut self, ranges: Vec<(u64, u64)>) {
+        self.want = Some(ranges);
+        self.wi = 0;
+    }
+
+    /// Does the output [lo, hi) hold a wanted sample? (Called with increasing lo.)
+    fn wanted(&mut self, lo: u64, hi: u64) -> bool {
+        let Some(w) = &self.want else { return true };
+        while self.wi < w.len() && w[self.wi].1 <= lo {
+            self.wi += 1;
+        }
+        self.wi < w.len() && w[self.wi].0 < hi
     }
 
     /// Filters every full FFT block in `ext` (at the end also the last partial one), appending
@@ -160,15 +182,21 @@ impl FirStage {
         let (n, l) = (self.n, self.l);
         let b = n - l + 1;
         let have = self.ext[0].len();
-        // Block starts and output counts: full blocks, then at the end the partial one.
-        let mut blocks: Vec<(usize, usize)> = Vec::new();
+        // Block starts, output counts and whether they are wanted: full blocks, then at the
+        // end the partial one.
+        let mut blocks: Vec<(usize, usize, bool)> = Vec::new();
         let mut off = 0;
         while have - off >= n {
-            blocks.push((off, b));
+            let w = self.wanted(self.emitted, self.emitted + b as u64);
+            blocks.push((off, b, w));
+            self.emitted += b as u64;
             off += b;
         }
         if last && have - off >= l {
-            blocks.push((off, have - off - l + 1));
+            let k = have - off - l + 1;
+            let w = self.wanted(self.emitted, self.emitted + k as u64);
+            blocks.push((off, k, w));
+            self.emitted += k as u64;
             off = have;
         }
         if blocks.is_empty() {
@@ -181,7 +209,11 @@ impl FirStage {
             self.lanes.iter_mut().zip(out.chunks_mut(2)).enumerate().map(|(p, (lane, o))| (p, lane, o)).collect();
         let blocks = &blocks;
         crate::compress::par_each(&mut work, |(p, lane, o)| {
-            for &(start, k) in blocks {
+            for &(start, k, wanted) in blocks {
+                if !wanted {
+                    o.iter_mut().for_each(|v| v.resize(v.len() + k, 0.0));
+                    continue;
+                }
                 let x1 = &ext[2 * *p][start..];
                 let x2 = if 2 * *p + 1 < nch { Some(&ext[2 * *p + 1][start..]) } else { None };
                 let m = x1.len().min(n);

@@ -139,7 +139,7 @@ impl Hampel {
         self.ext.clear();
         self.ext.extend_from_slice(&self.hist);
         self.ext.extend_from_slice(x);
-        let ext = &self.ext;
+        let ext = std::mem::take(&mut self.ext);
         let first = self.next.max(ext_start + h as u64);
         let end = (ext_start + ext.len() as u64).saturating_sub(h as u64); // centres < end have full windows
         let mut c0 = first;
@@ -148,36 +148,14 @@ impl Hampel {
             let e0 = (c0 - h as u64 - ext_start) as usize; // ext index of the first window's start
             let span = &ext[e0..e0 + nb + w - 1];
             let all_finite = span.iter().all(|v| v.is_finite());
-            for (r, v) in self.v.iter_mut().enumerate() {
-                v[..nb].copy_from_slice(&ext[e0 + r..e0 + r + nb]);
+            if h == 5 {
+                // The default window: its network unrolled, four centres in registers.
+                hampel11(span, &mut self.v[h][..nb], &mut self.mad[..nb]);
+            } else {
+                self.sort_mad(span, nb);
             }
-            for &(a, b) in &self.pairs {
-                let (lo, hi) = self.v.split_at_mut(b);
-                let (va, vb) = (&mut lo[a][..nb], &mut hi[0][..nb]);
-                for (p, q) in va.iter_mut().zip(vb.iter_mut()) {
-                    let (x, y) = (*p, *q);
-                    // Both stores unconditional (a select here compiles to conditional
-                    // scalar stores); f64::min/max vectorise.
-                    *p = x.min(y);
-                    *q = x.max(y);
-                }
-            }
-            // MAD = the h-th smallest of {m − s_(h−i)} ∪ {s_(h+i) − m}, i = 1..h (two sorted
-            // lists): the least over splits i of the larger of their i-th and (h−i)-th elements.
-            let (v, mad) = (&self.v, &mut self.mad);
-            let med = &v[h][..nb];
-            for ((d, &m), (&top, &bot)) in mad[..nb].iter_mut().zip(med).zip(v[2 * h][..nb].iter().zip(&v[0][..nb])) {
-                let (r, l) = (top - m, m - bot);
-                *d = if r < l { r } else { l };
-            }
-            for i in 1..h {
-                for ((d, &m), (&lo, &hi)) in mad[..nb].iter_mut().zip(med).zip(v[h - i][..nb].iter().zip(&v[2 * h - i][..nb])) {
-                    let (l, r) = (m - lo, hi - m);
-                    let big = if l > r { l } else { r };
-                    *d = if big < *d { big } else { *d };
-                }
-            }
-            for (j, (&m, &d)) in med.iter().zip(&mad[..nb]).enumerate() {
+            let med = &self.v[h][..nb];
+            for (j, (&m, &d)) in med.iter().zip(&self.mad[..nb]).enumerate() {
                 let scale = (1.4826 * d).max(self.floor);
                 let xc = ext[e0 + j + h];
                 if (xc - m).abs() > self.k * scale && scale > 0.0 {
@@ -192,7 +170,111 @@ impl Hampel {
         self.next = self.next.max(end);
         let keep = (2 * h).min(ext.len());
         self.hist.clear();
-        self.hist.extend_from_slice(&self.ext[self.ext.len() - keep..]);
+        self.hist.extend_from_slice(&ext[ext.len() - keep..]);
+        self.ext = ext;
+    }
+
+    /// Median (into row h of `v`) and MAD of the `nb` windows in `span` (window j =
+    /// span[j..j+w]): the rows sorted side by side by the network.
+    #[inline(always)]
+    fn sort_mad(&mut self, span: &[f64], nb: usize) {
+        let h = self.h;
+        for (r, v) in self.v.iter_mut().enumerate() {
+            v[..nb].copy_from_slice(&span[r..r + nb]);
+        }
+        for &(a, b) in &self.pairs {
+            let (lo, hi) = self.v.split_at_mut(b);
+            let (va, vb) = (&mut lo[a][..nb], &mut hi[0][..nb]);
+            for (p, q) in va.iter_mut().zip(vb.iter_mut()) {
+                let (x, y) = (*p, *q);
+                // Both stores unconditional (a select here compiles to conditional
+                // scalar stores); f64::min/max vectorise.
+                *p = x.min(y);
+                *q = x.max(y);
+            }
+        }
+        // MAD = the h-th smallest of {m − s_(h−i)} ∪ {s_(h+i) − m}, i = 1..h (two sorted
+        // lists): the least over splits i of the larger of their i-th and (h−i)-th elements.
+        let (v, mad) = (&self.v, &mut self.mad);
+        let med = &v[h][..nb];
+        for ((d, &m), (&top, &bot)) in mad[..nb].iter_mut().zip(med).zip(v[2 * h][..nb].iter().zip(&v[0][..nb])) {
+            let (r, l) = (top - m, m - bot);
+            *d = if r < l { r } else { l };
+        }
+        for i in 1..h {
+            for ((d, &m), (&lo, &hi)) in mad[..nb].iter_mut().zip(med).zip(v[h - i][..nb].iter().zip(&v[2 * h - i][..nb])) {
+                let (l, r) = (m - lo, hi - m);
+                let big = if l > r { l } else { r };
+                *d = if big < *d { big } else { *d };
+            }
+        }
+    }
+}
+
+/// One compare-exchange per listed pair, written out (a loop over a table was not unrolled,
+/// and the rows went through memory at every step). The list in `hampel11` is
+/// `sort_network(11)`; the half-window-5 case of the Hampel test checks the result against a
+/// sort per window.
+macro_rules! net {
+    ($v:ident; $(($a:literal, $b:literal))*) => {
+        $(
+            let (x, y) = ($v[$a], $v[$b]);
+            $v[$a] = min4(x, y);
+            $v[$b] = max4(x, y);
+        )*
+    };
+}
+
+#[inline(always)]
+fn min4(x: [f64; 4], y: [f64; 4]) -> [f64; 4] {
+    [x[0].min(y[0]), x[1].min(y[1]), x[2].min(y[2]), x[3].min(y[3])]
+}
+
+#[inline(always)]
+fn max4(x: [f64; 4], y: [f64; 4]) -> [f64; 4] {
+    [x[0].max(y[0]), x[1].max(y[1]), x[2].max(y[2]), x[3].max(y[3])]
+}
+
+/// Median and MAD of the 11-sample windows span[j..j+11], j < med.len(), four centres at a
+/// time: the 11 rows of four lanes stay in registers through the whole network (the batch
+/// version loads and stores each row at every compare-exchange). The same operations as
+/// `Hampel::sort_mad` in the same order, so the results are identical.
+#[inline(always)]
+fn hampel11(span: &[f64], med: &mut [f64], mad: &mut [f64]) {
+    let nb = med.len();
+    let mut j = 0;
+    while j < nb {
+        // A last group of fewer than four repeats its last centre in the spare lanes.
+        let lanes = 4.min(nb - j);
+        let mut v = [[0.0f64; 4]; 11];
+        if lanes == 4 {
+            for (r, row) in v.iter_mut().enumerate() {
+                row.copy_from_slice(&span[j + r..j + r + 4]);
+            }
+        } else {
+            for (r, row) in v.iter_mut().enumerate() {
+                for (l, x) in row.iter_mut().enumerate() {
+                    *x = span[j + l.min(lanes - 1) + r];
+                }
+            }
+        }
+        net!(v; (0,1) (2,3) (4,5) (6,7) (8,9) (0,2) (1,3) (4,6) (5,7) (8,10) (1,2) (5,6) (9,10) (0,4) (1,5) (2,6) (3,7) (2,4) (3,5) (1,2) (3,4) (5,6) (9,10) (0,8) (1,9) (2,10) (4,8) (5,9) (6,10) (2,4) (3,5) (6,8) (7,9) (1,2) (3,4) (5,6) (7,8) (9,10));
+        let m = v[5];
+        let mut d = [0.0f64; 4];
+        for l in 0..4 {
+            let (r, lo) = (v[10][l] - m[l], m[l] - v[0][l]);
+            d[l] = if r < lo { r } else { lo };
+        }
+        for i in 1..5 {
+            for l in 0..4 {
+                let (a, b) = (m[l] - v[5 - i][l], v[10 - i][l] - m[l]);
+                let big = if a > b { a } else { b };
+                d[l] = if big < d[l] { big } else { d[l] };
+            }
+        }
+        med[j..j + lanes].copy_from_slice(&m[..lanes]);
+        mad[j..j + lanes].copy_from_slice(&d[..lanes]);
+        j += lanes;
     }
 }
 
@@ -373,6 +455,18 @@ impl InvalidStage {
 
     /// Passes on the final samples before `hz`, skipping cuts.
     fn emit(&mut self, hz: u64, out: &mut [Vec<f64>]) {
+        let fifo = std::mem::take(&mut self.fifo);
+        self.emit_from(&fifo, hz, out);
+        self.fifo = fifo;
+        let k = (hz.max(self.fifo_start) - self.fifo_start) as usize;
+        for f in self.fifo.iter_mut() {
+            f.drain(..k);
+        }
+        self.settle(hz);
+    }
+
+    /// The copying part of `emit`: `src` holds the samples from `fifo_start` on.
+    fn emit_from(&mut self, src: &[Vec<f64>], hz: u64, out: &mut [Vec<f64>]) {
         let open = self.open_from();
         let mut i = self.fifo_start;
         let hz = hz.max(i);
@@ -403,15 +497,17 @@ impl InvalidStage {
             }
             let to = cs.min(hz);
             let (lo, hi) = ((i - self.fifo_start) as usize, (to - self.fifo_start) as usize);
-            for (o, f) in out.iter_mut().zip(&self.fifo) {
+            for (o, f) in out.iter_mut().zip(src) {
                 o.extend_from_slice(&f[lo..hi]);
             }
             i = to;
         }
-        let k = (hz - self.fifo_start) as usize;
-        for f in self.fifo.iter_mut() {
-            f.drain(..k);
-        }
+    }
+
+    /// After emitting up to `hz`: moves the start on and reports the cuts that can no longer
+    /// grow.
+    fn settle(&mut self, hz: u64) {
+        let hz = hz.max(self.fifo_start);
         self.fifo_start = hz;
         // Cuts that end before the horizon can no longer grow: report them.
         while let Some(a) = self.active.first() {
@@ -436,6 +532,14 @@ impl InvalidStage {
             self.detect(x);
         } else {
             self.pos += x.first().map_or(0, Vec::len) as u64;
+            if self.fifo[0].is_empty() {
+                // Known stretches hold nothing back: the block goes out as it is, cuts skipped,
+                // without a pass through the fifo.
+                let hz = self.pos;
+                self.emit_from(x, hz, out);
+                self.settle(hz);
+                return;
+            }
         }
         for (f, v) in self.fifo.iter_mut().zip(x) {
             f.extend_from_slice(v);

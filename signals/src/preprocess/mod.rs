@@ -28,7 +28,10 @@ pub use spectral::{resample, BandPass};
 
 use crate::error::FileError;
 use crate::history::{ChannelInfo, MemorySource, Source, TimeHistory};
+use std::collections::VecDeque;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 
 /// One removed stretch [start, end) in input samples.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -148,27 +151,16 @@ impl Pipeline {
     pub fn open<'a>(&self, open: &mut dyn FnMut() -> Result<Box<dyn Source + 'a>, FileError>) -> Result<Box<dyn Source + 'a>, FileError> {
         let need_mean = self.steps.dezero == Some(Dezero::Mean) && self.lock().offsets.is_none();
         if need_mean {
-            let mut s = self.stream(open()?)?;
-            let nch = self.channels.len();
-            let mut sum = vec![0.0f64; nch];
-            let mut n = 0u64;
-            let mut blk = vec![Vec::new(); nch];
-            while s.pull_cleaned(&mut blk)? {
-                for (a, b) in sum.iter_mut().zip(&blk) {
-                    // Sample by sample, so the sum does not depend on the block sizes.
-                    for v in b {
-                        *a += v;
-                    }
-                }
-                n += blk.first().map_or(0, Vec::len) as u64;
-            }
+            let mut s = self.stream(open()?, true)?;
+            let end = s.drain()?;
+            let (sum, n) = end.sum.unwrap_or_default();
             let mut l = self.lock();
             l.offsets = Some(sum.iter().map(|s| if n == 0 { 0.0 } else { s / n as f64 }).collect());
             if l.stretches.is_none() {
-                l.stretches = s.invalid.as_ref().map(|i| i.done.clone());
+                l.stretches = end.stretches;
             }
         }
-        Ok(Box::new(self.stream(open()?)?))
+        Ok(Box::new(self.stream(open()?, false)?))
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Learned> {
@@ -176,38 +168,59 @@ impl Pipeline {
         self.learned.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    fn stream<'a>(&self, inner: Box<dyn Source + 'a>) -> Result<Preprocessed<'a>, FileError> {
+    /// A stream through the stages; `cleaned_only`: step 1 only, summed per channel (the pass
+    /// that learns the means; nothing comes out).
+    fn stream<'a>(&self, inner: Box<dyn Source + 'a>, cleaned_only: bool) -> Result<Preprocessed<'a>, FileError> {
         if inner.channels().len() != self.channels.len() {
             return Err(self.err(format!("the record has {} channels, the steps were planned for {}", inner.channels().len(), self.channels.len())));
         }
         let l = self.lock();
         let nch = self.channels.len();
         let names: Vec<String> = self.channels.iter().map(|c| c.name.clone()).collect();
-        let dezero = self.steps.dezero.map(|m| {
+        let dezero = self.steps.dezero.filter(|_| !cleaned_only).map(|m| {
             let n_static = match m {
                 Dezero::Mean => 0,
                 Dezero::Static { static_s } => ((static_s / self.dt).round() as usize).max(1),
             };
             DezeroStage { n_static, offsets: l.offsets.clone(), held: vec![Vec::new(); nch], sum: vec![0.0; nch], n: 0 }
         });
-        Ok(Preprocessed {
-            invalid: self.steps.invalid.as_ref().map(|r| invalid::InvalidStage::new(r, names, l.stretches.clone())),
+        let stages = Stages {
+            invalid: self.steps.invalid.as_ref().map(|r| invalid::InvalidStage::new(r, names.clone(), l.stretches.clone())),
             dezero,
-            fir: self.taps.as_ref().map(|h| fir::FirStage::new(h, nch)),
-            resample: self.ratio.map(|(u, d)| resample::ResampleStage::new(u, d, nch)),
+            fir: self.taps.as_ref().filter(|_| !cleaned_only).map(|h| fir::FirStage::new(h, nch)),
+            resample: self.ratio.filter(|_| !cleaned_only).map(|(u, d)| resample::ResampleStage::new(u, d, nch)),
+            sum: cleaned_only.then(|| (vec![0.0; nch], 0)),
+            names,
+            a: vec![Vec::new(); nch],
+            b: vec![Vec::new(); nch],
+        };
+        let (jobs, job_rx) = sync_channel::<Job>(DEPTH);
+        let (done_tx, done) = sync_channel::<Result<Done, String>>(DEPTH);
+        let worker = std::thread::Builder::new()
+            .name("preprocess".into())
+            .spawn(move || stages.serve(job_rx, done_tx))
+            .map_err(|e| self.err(format!("cannot start the preprocessing thread: {e}")))?;
+        Ok(Preprocessed {
             inner,
+            jobs: Some(jobs),
+            done,
+            worker: Some(worker),
+            in_flight: 0,
+            sent_last: false,
+            ended: false,
+            want: None,
+            started: false,
+            spare_raw: Vec::new(),
+            spare_out: Vec::new(),
+            ready: VecDeque::new(),
+            rpos: 0,
+            tmp: vec![Vec::new(); nch],
             dt_out: self.dt_out(),
             label: self.label.clone(),
             learned: self.learned.clone(),
             steps: self.steps.clone(),
             ratio: self.ratio,
             taps: self.taps.as_ref().map(Vec::len),
-            raw: vec![Vec::new(); nch],
-            a: vec![Vec::new(); nch],
-            b: vec![Vec::new(); nch],
-            queue: vec![Vec::new(); nch],
-            qpos: 0,
-            ended: false,
             n_in: 0,
             n_out: 0,
         })
@@ -251,6 +264,13 @@ impl DezeroStage {
         self.offsets = Some(self.sum.iter().map(|s| s / n).collect());
     }
 
+    fn subtract(&self, x: &mut [Vec<f64>]) {
+        let off = self.offsets.as_ref().expect("offsets known");
+        for (v, m) in x.iter_mut().zip(off) {
+            v.iter_mut().for_each(|a| *a -= m);
+        }
+    }
+
     fn put(&self, x: &[Vec<f64>], out: &mut [Vec<f64>]) {
         let off = self.offsets.as_ref().expect("offsets known");
         for ((o, v), m) in out.iter_mut().zip(x).zip(off) {
@@ -267,25 +287,165 @@ impl DezeroStage {
     }
 }
 
-/// A preprocessed stream (from [`Pipeline::open`]).
-pub struct Preprocessed<'a> {
-    inner: Box<dyn Source + 'a>,
+/// The stages of one stream. They run on the stream's own worker thread, so the next input
+/// block is read (a file decoded, a signal generated) while this one is filtered, and the
+/// caller works on the output already handed out.
+struct Stages {
     invalid: Option<invalid::InvalidStage>,
     dezero: Option<DezeroStage>,
     fir: Option<fir::FirStage>,
     resample: Option<resample::ResampleStage>,
+    /// Pass that learns the means: Σx per channel and the count, nothing handed out.
+    sum: Option<(Vec<f64>, u64)>,
+    names: Vec<String>,
+    a: Vec<Vec<f64>>,
+    b: Vec<Vec<f64>>,
+}
+
+/// An input block for the worker; `last` (with an empty block): the record ended.
+struct Job {
+    raw: Vec<Vec<f64>>,
+    last: bool,
+    /// A used output block to fill again.
+    out: Option<Vec<Vec<f64>>>,
+    /// With the first block: the output ranges wanted (Source::want_only).
+    want: Option<Vec<(u64, u64)>>,
+}
+
+/// The worker's answer: the output, the input buffers back, and after the last block what the
+/// pass learned.
+struct Done {
+    data: Vec<Vec<f64>>,
+    raw: Vec<Vec<f64>>,
+    end: Option<End>,
+}
+
+#[derive(Default)]
+struct End {
+    stretches: Option<Vec<Stretch>>,
+    offsets: Option<Vec<f64>>,
+    sum: Option<(Vec<f64>, u64)>,
+}
+
+/// Input blocks in flight to the worker (one being filtered, one read ahead).
+const DEPTH: usize = 2;
+
+impl Stages {
+    fn serve(mut self, jobs: Receiver<Job>, done: SyncSender<Result<Done, String>>) {
+        while let Ok(Job { raw, last, out, want }) = jobs.recv() {
+            // The band-pass's output index is the stream's unless a resampling follows.
+            if let (Some(w), Some(f), None) = (want, &mut self.fir, &self.resample) {
+                f.want_only(w);
+            }
+            let mut data = out.unwrap_or_else(|| vec![Vec::new(); self.names.len()]);
+            let r = self.run(&raw, last, &mut data).map(|_| Done { data, raw, end: last.then(|| self.end()) });
+            let stop = r.is_err() || last;
+            if done.send(r).is_err() || stop {
+                return;
+            }
+        }
+    }
+
+    fn end(&mut self) -> End {
+        End {
+            stretches: self.invalid.as_ref().map(|s| s.done.clone()),
+            offsets: self.dezero.as_ref().and_then(|d| d.offsets.clone()),
+            sum: self.sum.take(),
+        }
+    }
+
+    /// One input block through every stage into `out`; a stage that is off passes its input
+    /// through: x → a (invalid) → b (dezero) → a (band) → out (resample).
+    fn run(&mut self, x: &[Vec<f64>], last: bool, out: &mut Vec<Vec<f64>>) -> Result<(), String> {
+        let (mut a, mut b) = (std::mem::take(&mut self.a), std::mem::take(&mut self.b));
+        clear(&mut a);
+        match &mut self.invalid {
+            Some(s) if last => s.finish(&mut a),
+            Some(s) => s.push(x, &mut a),
+            None => a.iter_mut().zip(x).for_each(|(o, r)| o.extend_from_slice(r)),
+        }
+        clear(out);
+        if let Some((sum, n)) = &mut self.sum {
+            for (s, v) in sum.iter_mut().zip(&a) {
+                // Sample by sample, so the sum does not depend on the block sizes.
+                for x in v {
+                    *s += x;
+                }
+            }
+            *n += a.first().map_or(0, Vec::len) as u64;
+            (self.a, self.b) = (a, b);
+            return Ok(());
+        }
+        clear(&mut b);
+        match &mut self.dezero {
+            Some(s) if s.offsets.is_some() => {
+                // Offsets known (nothing held): subtract in place rather than copy.
+                s.subtract(&mut a);
+                std::mem::swap(&mut a, &mut b);
+            }
+            Some(s) => {
+                s.push(&a, &mut b);
+                if last {
+                    s.finish(&mut b);
+                }
+            }
+            None => std::mem::swap(&mut a, &mut b),
+        }
+        clear(&mut a);
+        if let Some(s) = &mut self.fir {
+            s.push(&b, &mut a)?;
+            if last {
+                s.finish(&mut a)?;
+            }
+        } else {
+            std::mem::swap(&mut a, &mut b);
+        }
+        if self.resample.is_some() {
+            if let Some((c, i)) = a.iter().enumerate().find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i))) {
+                return Err(format!(
+                    "channel {}: a non-finite sample (NaN or infinite) reaches the resampling ({i} samples into a block): enable invalid-stretch removal",
+                    self.names[c]
+                ));
+            }
+        }
+        match &mut self.resample {
+            Some(s) => {
+                s.push(&a, out);
+                if last {
+                    s.finish(out);
+                }
+            }
+            None => std::mem::swap(&mut a, out),
+        }
+        (self.a, self.b) = (a, b);
+        Ok(())
+    }
+}
+
+/// A preprocessed stream (from [`Pipeline::open`]).
+pub struct Preprocessed<'a> {
+    inner: Box<dyn Source + 'a>,
+    jobs: Option<SyncSender<Job>>,
+    done: Receiver<Result<Done, String>>,
+    worker: Option<JoinHandle<()>>,
+    in_flight: usize,
+    sent_last: bool,
+    ended: bool,
+    /// Source::want_only, passed on with the first block.
+    want: Option<Vec<(u64, u64)>>,
+    started: bool,
+    spare_raw: Vec<Vec<Vec<f64>>>,
+    spare_out: Vec<Vec<Vec<f64>>>,
+    /// Output blocks not yet handed out; `rpos` samples of the first are.
+    ready: VecDeque<Vec<Vec<f64>>>,
+    rpos: usize,
+    tmp: Vec<Vec<f64>>,
     dt_out: f64,
     label: String,
     learned: Arc<Mutex<Learned>>,
     steps: Steps,
     ratio: Option<(u64, u64)>,
     taps: Option<usize>,
-    raw: Vec<Vec<f64>>,
-    a: Vec<Vec<f64>>,
-    b: Vec<Vec<f64>>,
-    queue: Vec<Vec<f64>>,
-    qpos: usize,
-    ended: bool,
     n_in: u64,
     n_out: u64,
 }
@@ -297,98 +457,98 @@ fn clear(v: &mut [Vec<f64>]) {
     v.iter_mut().for_each(Vec::clear);
 }
 
+impl Drop for Preprocessed<'_> {
+    fn drop(&mut self) {
+        // Closing the job channel ends the worker after its current block.
+        self.jobs = None;
+        while self.done.recv().is_ok() {}
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+    }
+}
+
 impl Preprocessed<'_> {
     fn err(&self, m: String) -> FileError {
         FileError::Invalid { path: self.label.clone(), msg: format!("preprocessing: {m}") }
     }
 
-    /// Step 1 only (for learning the means): the next cleaned samples into `out`; false at the end.
-    fn pull_cleaned(&mut self, out: &mut [Vec<f64>]) -> Result<bool, FileError> {
-        clear(out);
-        while !self.ended {
-            let got = self.inner.read_block(&mut self.raw, PULL)?;
-            match &mut self.invalid {
-                Some(s) if got == 0 => s.finish(out),
-                Some(s) => s.push(&self.raw, out),
-                None => out.iter_mut().zip(&self.raw).for_each(|(o, r)| o.extend_from_slice(r)),
+    /// Reads the next input block: PULL/8 to PULL/4 samples unless the record ends (small
+    /// reads are gathered, so a source that hands out a few samples at a time does not cost a
+    /// thread hand-over each). At most PULL/4: an output block (the band-pass adds up
+    /// to one FFT block) stays within the PULL samples the passes ask for, so it is handed over
+    /// without a copy.
+    fn read_input(&mut self) -> Result<Vec<Vec<f64>>, FileError> {
+        let nch = self.tmp.len();
+        let mut raw = self.spare_raw.pop().unwrap_or_else(|| vec![Vec::new(); nch]);
+        let mut got = self.inner.read_block(&mut raw, PULL / 4)?;
+        let mut total = got;
+        while got > 0 && total < PULL / 8 {
+            got = self.inner.read_block(&mut self.tmp, PULL / 4 - total)?;
+            for (r, t) in raw.iter_mut().zip(&self.tmp) {
+                r.extend_from_slice(t);
             }
-            self.ended = got == 0;
-            if out.first().is_some_and(|o| !o.is_empty()) {
-                return Ok(true);
-            }
+            total += got;
         }
-        Ok(false)
+        if total == 0 {
+            clear(&mut raw);
+        }
+        self.n_in += total as u64;
+        Ok(raw)
     }
 
-    /// Reads one input block through every stage into the queue.
-    fn pull(&mut self) -> Result<(), FileError> {
-        let got = self.inner.read_block(&mut self.raw, PULL)?;
-        self.n_in += got as u64;
-        let last = got == 0;
-        // raw → a (invalid) → b (dezero) → a (band) → b (resample) → queue; a stage that is off
-        // passes its input through.
-        let (mut a, mut b) = (std::mem::take(&mut self.a), std::mem::take(&mut self.b));
-        clear(&mut a);
-        match &mut self.invalid {
-            Some(s) if last => s.finish(&mut a),
-            Some(s) => s.push(&self.raw, &mut a),
-            None => a.iter_mut().zip(&self.raw).for_each(|(o, r)| o.extend_from_slice(r)),
-        }
-        clear(&mut b);
-        match &mut self.dezero {
-            Some(s) => {
-                s.push(&a, &mut b);
-                if last {
-                    s.finish(&mut b);
-                }
+    /// Keeps up to DEPTH input blocks with the worker and takes one answer; after the last
+    /// block, what the pass learned.
+    fn advance(&mut self) -> Result<Option<End>, FileError> {
+        while self.in_flight < DEPTH && !self.sent_last {
+            self.started = true;
+            let raw = self.read_input()?;
+            let last = raw.first().is_none_or(Vec::is_empty);
+            let job = Job { raw, last, out: self.spare_out.pop(), want: self.want.take() };
+            let sent = self.jobs.as_ref().is_some_and(|j| j.send(job).is_ok());
+            if !sent {
+                break; // the worker stopped on an error: its answer is waiting
             }
-            None => std::mem::swap(&mut a, &mut b),
+            self.in_flight += 1;
+            self.sent_last = last;
         }
-        clear(&mut a);
-        if let Some(s) = &mut self.fir {
-            let r = s.push(&b, &mut a).and_then(|_| if last { s.finish(&mut a) } else { Ok(()) });
-            if let Err(e) = r {
-                return Err(self.err(e));
-            }
+        let stopped = || self.err("the preprocessing thread stopped".into());
+        if self.in_flight == 0 {
+            return Err(stopped());
+        }
+        let d = self.done.recv().map_err(|_| stopped())?;
+        self.in_flight -= 1;
+        let d = d.map_err(|m| self.err(m))?;
+        self.spare_raw.push(d.raw);
+        self.n_out += d.data.first().map_or(0, Vec::len) as u64;
+        if d.data.first().is_some_and(|v| !v.is_empty()) {
+            self.ready.push_back(d.data);
         } else {
-            std::mem::swap(&mut a, &mut b);
+            self.spare_out.push(d.data);
         }
-        clear(&mut b);
-        if self.resample.is_some() {
-            if let Some((c, i)) = a.iter().enumerate().find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i))) {
-                return Err(self.err(format!(
-                    "channel {}: a non-finite sample (NaN or infinite) reaches the resampling ({i} samples into a block): enable invalid-stretch removal",
-                    self.inner.channels()[c].name
-                )));
-            }
-        }
-        match &mut self.resample {
-            Some(s) => {
-                s.push(&a, &mut b);
-                if last {
-                    s.finish(&mut b);
-                }
-            }
-            None => std::mem::swap(&mut a, &mut b),
-        }
-        for (q, v) in self.queue.iter_mut().zip(&b) {
-            q.extend_from_slice(v);
-        }
-        self.n_out += b.first().map_or(0, Vec::len) as u64;
-        (self.a, self.b) = (a, b);
-        if last {
+        if d.end.is_some() {
             self.ended = true;
-            self.store_report();
         }
-        Ok(())
+        Ok(d.end)
     }
 
-    fn store_report(&mut self) {
+    /// Runs the stream to its end without handing anything out; what the pass learned.
+    fn drain(&mut self) -> Result<End, FileError> {
+        loop {
+            let end = self.advance()?;
+            self.spare_out.extend(self.ready.drain(..));
+            if let Some(e) = end {
+                return Ok(e);
+            }
+        }
+    }
+
+    fn store_report(&mut self, end: End) {
         let mut l = self.learned.lock().unwrap_or_else(|e| e.into_inner());
         if l.report.is_some() {
             return;
         }
-        let stretches = self.invalid.as_ref().map(|s| s.done.clone()).unwrap_or_default();
+        let stretches = end.stretches.clone().unwrap_or_default();
         let mut by: Vec<(String, usize)> = Vec::new();
         for s in &stretches {
             match by.iter_mut().find(|b| b.0 == s.channel) {
@@ -396,12 +556,11 @@ impl Preprocessed<'_> {
                 None => by.push((s.channel.clone(), s.end - s.start)),
             }
         }
-        let offsets = self.dezero.as_ref().and_then(|d| d.offsets.clone());
         l.report = Some(StepsReport {
             removed_samples: stretches.iter().map(|s| s.end - s.start).sum(),
             removed_by_channel: by,
             removed: stretches.clone(),
-            offsets: offsets.clone(),
+            offsets: end.offsets.clone(),
             band: self.steps.band,
             band_taps: self.steps.band.map(|_| self.taps.unwrap_or(0)),
             resample: self.ratio,
@@ -410,11 +569,11 @@ impl Preprocessed<'_> {
             samples_before: self.n_in as usize,
             samples_after: self.n_out as usize,
         });
-        if l.stretches.is_none() && self.invalid.is_some() {
+        if l.stretches.is_none() && self.steps.invalid.is_some() {
             l.stretches = Some(stretches);
         }
         if l.offsets.is_none() {
-            l.offsets = offsets;
+            l.offsets = end.offsets;
         }
     }
 }
@@ -434,21 +593,41 @@ impl Source for Preprocessed<'_> {
             None
         }
     }
+    fn want_only(&mut self, ranges: &[(u64, u64)]) {
+        // Only before the first block goes out (later the stream is past some of them).
+        if !self.started {
+            self.want = Some(ranges.to_vec());
+        }
+    }
     fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
-        while self.queue[0].len() - self.qpos < max && !self.ended {
-            self.pull()?;
-        }
-        let k = (self.queue[0].len() - self.qpos).min(max);
-        for (o, q) in out.iter_mut().zip(self.queue.iter_mut()) {
-            o.clear();
-            o.extend_from_slice(&q[self.qpos..self.qpos + k]);
-        }
-        self.qpos += k;
-        if self.qpos > PULL {
-            for q in self.queue.iter_mut() {
-                q.drain(..self.qpos);
+        clear(out);
+        // One output block of the worker per call (fewer than `max` samples is allowed), so a
+        // whole block is handed over without a copy.
+        while self.ready.is_empty() && !self.ended {
+            if let Some(e) = self.advance()? {
+                self.store_report(e);
             }
-            self.qpos = 0;
+        }
+        let Some(front) = self.ready.front_mut() else { return Ok(0) };
+        let len = front[0].len();
+        let k = (len - self.rpos).min(max);
+        if self.rpos == 0 && k == len {
+            // The caller's buffers go back to the worker.
+            for (o, f) in out.iter_mut().zip(front.iter_mut()) {
+                std::mem::swap(o, f);
+            }
+            clear(front);
+        } else {
+            for (o, f) in out.iter_mut().zip(front.iter()) {
+                o.extend_from_slice(&f[self.rpos..self.rpos + k]);
+            }
+            self.rpos += k;
+        }
+        if self.rpos == len || front[0].is_empty() {
+            self.rpos = 0;
+            if let Some(b) = self.ready.pop_front() {
+                self.spare_out.push(b);
+            }
         }
         Ok(k)
     }
