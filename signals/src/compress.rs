@@ -237,13 +237,15 @@ impl Stats {
         Stats { max: f64::NEG_INFINITY, min: f64::INFINITY, sq: 0.0, n: 0 }
     }
     fn add(&mut self, x: &[f64]) {
-        let mut s = 0.0;
+        // Σx² in sample order, one running sum: the same bits however the record is split
+        // into blocks (a per-block partial sum made the RMS depend on the block sizes).
+        let mut s = self.sq;
         for &v in x {
             self.max = self.max.max(v);
             self.min = self.min.min(v);
             s += v * v;
         }
-        self.sq += s;
+        self.sq = s;
         self.n += x.len() as u64;
     }
     fn rms(&self) -> f64 {

@@ -196,3 +196,29 @@ fn sweep_kept_duration_never_grows_with_the_threshold() {
         }
     }
 }
+
+#[test]
+fn streamed_preprocessing_compresses_like_the_record_in_memory() {
+    // The passes through a preprocessing pipeline (its worker thread, the band-pass skipped
+    // outside what the plan and write passes use) give the compression of the preprocessed
+    // record held in memory, bit for bit: output samples, segments and every report figure.
+    use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
+    use signals::{FileError, Source};
+    let mut s = synthetic(7);
+    s.th.data[1][200_000] = f64::NAN;
+    s.th.data[3][300_000] += 50.0; // a spike
+    let steps = Steps { invalid: Some(InvalidRule::default()), dezero: Some(Dezero::Mean), band: Some((0.5, 40.0, 1.0)), resample_dt: None };
+    let (pre, _) = steps.apply(&s.th).unwrap();
+    let (want, wrep) = compress::compress(&pre, &gates(), &Options::default()).unwrap();
+    assert!(wrep.ratio < 0.2, "ratio {}: most of the record is cut, so most band-pass blocks are skipped", wrep.ratio);
+    let p = Pipeline::new(&steps, &s.th.channels, s.th.dt, "memory").unwrap();
+    let mut raw = || -> Result<Box<dyn Source + '_>, FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+    let mut open = || p.open(&mut raw);
+    let mut got: Vec<Vec<f64>> = Vec::new();
+    let rep = compress::compress_stream(&mut open, &gates(), &Options::default(), &mut got).unwrap();
+    assert!(got == want.data, "compressed samples differ");
+    assert_eq!(rep.segments, wrep.segments);
+    assert_eq!(format!("{rep:?}"), format!("{wrep:?}"), "reports differ");
+    let pr = p.report().unwrap();
+    assert_eq!(pr.removed.iter().map(|r| r.reason.as_str()).collect::<Vec<_>>(), ["nan", "spike"]);
+}
