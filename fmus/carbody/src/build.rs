@@ -30,13 +30,25 @@ pub struct BuildOptions {
     pub damping_in_band: f64,
     /// Modal damping ratio above the test band (paper §4.2: 1 %), also used for attachment modes.
     pub damping_above_band: f64,
-    /// Cargo interface DOFs (0–2: force along x, y, z at the cargo's centre of gravity; 3–5: moment about
-    /// x, y, z) whose static correction joins the attachment modes, at every cargo element. A lateral load on
-    /// the cargo reaches the floor 1 m below as a force and a roll couple; the crossbeams' and centre sill's
-    /// response to it lives largely in modes of 200–500 Hz, far above the kept band (docs/carbody.md,
-    /// "Reduction check"). Default: y and z (50 vectors for 25 elements); x, the moments — and with them more
-    /// modes, so a slower step — on request. Empty car: no cargo, nothing added.
-    pub cargo_residual_dofs: Vec<usize>,
+    /// Static corrections for loads applied to the cargo (see [`CargoCorrections`]). Empty car: no cargo,
+    /// nothing added.
+    pub cargo_corrections: CargoCorrections,
+}
+
+/// Which static load cases on the cargo join the attachment modes. A lateral load on the cargo reaches the
+/// floor 1 m below as a force and a roll couple; the crossbeams' and centre sill's response to it lives
+/// largely in modes of 200–500 Hz, far above the kept band (docs/carbody.md, "Reduction check").
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum CargoCorrections {
+    None,
+    /// A unit load along each of `dofs` (0–2: force along x, y, z at the cargo's centre of gravity; 3–5:
+    /// moment about x, y, z) on every cargo element whose index along x is not in `skip`.
+    Points { dofs: Vec<usize>, skip: Vec<usize> },
+    /// Distributed loads (Wilson-style load-dependent Ritz vectors): along each of `dofs`, a load on every
+    /// cargo element in proportion to its mass times the Legendre polynomial P_k(x / x_end), k = 0..=max_order
+    /// — the shapes cargo inertia puts on the floor.
+    Patterns { dofs: Vec<usize>, max_order: usize },
 }
 
 impl BuildOptions {
@@ -51,7 +63,7 @@ impl BuildOptions {
             test_band_hz: 30.0,
             damping_in_band: 0.02,
             damping_above_band: 0.01,
-            cargo_residual_dofs: vec![1, 2],
+            cargo_corrections: CargoCorrections::Points { dofs: vec![1, 2], skip: vec![] },
         }
     }
 }
@@ -94,6 +106,9 @@ pub struct ModalBuild {
     pub n_rigid: usize,
     pub n_elastic: usize,
     pub n_attachment: usize,
+    /// The load vectors whose static responses became the attachment modes (contact unit loads, then the
+    /// cargo corrections), DOF × loads.
+    pub static_loads: Mat<f64>,
     pub rigid_body: RigidBodyProperties,
     pub named: Vec<NamedMode>,
     pub file: ModalFile,
@@ -109,19 +124,53 @@ fn support_dofs(f: &Frame) -> [usize; 6] {
     [6 * a, 6 * a + 1, 6 * a + 2, 6 * b + 1, 6 * b + 2, 6 * c + 2]
 }
 
-/// Unit loads on every cargo element's interface DOFs `dofs`, mapped to the floor through its link (Tᵀ e_d):
-/// one column per element and DOF. A load on the cargo reaches the structure only this way.
-fn cargo_interface_loads(f: &Frame, dofs: &[usize]) -> Result<Mat<f64>, BuildError> {
-    if let Some(d) = dofs.iter().find(|&&d| d >= 6) {
-        return Err(BuildError::Other(format!("cargo residual DOF {d} is not 0..5 (x, y, z, rx, ry, rz)")));
+/// Legendre polynomial P_k(t) by the three-term recurrence.
+fn legendre(k: usize, t: f64) -> f64 {
+    let (mut p0, mut p1) = (1.0, t);
+    if k == 0 {
+        return 1.0;
     }
-    let cargo: Vec<_> = f.model.linked.iter().filter(|l| l.kind == crate::model::MassKind::Cargo).collect();
-    let mut loads = Mat::<f64>::zeros(f.model.ndof(), cargo.len() * dofs.len());
-    for (e, l) in cargo.iter().enumerate() {
-        for (j, &d) in dofs.iter().enumerate() {
-            let row = if d < 3 { &l.translation[d] } else { &l.rotation[d - 3] };
+    for j in 1..k {
+        let p2 = ((2 * j + 1) as f64 * t * p1 - j as f64 * p0) / (j + 1) as f64;
+        p0 = p1;
+        p1 = p2;
+    }
+    p1
+}
+
+/// The cargo load cases of `c`, mapped to the floor through each element's link (Tᵀ e_d): one column per
+/// load case. A load on the cargo reaches the structure only this way.
+fn cargo_interface_loads(f: &Frame, c: &CargoCorrections) -> Result<Mat<f64>, BuildError> {
+    let dofs = match c {
+        CargoCorrections::None => return Ok(Mat::zeros(f.model.ndof(), 0)),
+        CargoCorrections::Points { dofs, .. } | CargoCorrections::Patterns { dofs, .. } => dofs,
+    };
+    if let Some(d) = dofs.iter().find(|&&d| d >= 6) {
+        return Err(BuildError::Other(format!("cargo correction DOF {d} is not 0..5 (x, y, z, rx, ry, rz)")));
+    }
+    let cargo = crate::reduction_check::cargo_elements(f);
+    // Per load case: the weight of each cargo element.
+    let cases: Vec<(usize, Vec<f64>)> = match c {
+        CargoCorrections::None => unreachable!(),
+        CargoCorrections::Points { skip, .. } => {
+            let ne = cargo.len();
+            (0..ne).filter(|e| !skip.contains(e)).flat_map(|e| dofs.iter().map(move |&d| (d, (0..ne).map(|i| if i == e { 1.0 } else { 0.0 }).collect()))).collect()
+        }
+        CargoCorrections::Patterns { max_order, .. } => {
+            let x_end = cargo.iter().map(|l| l.center[0].abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+            let total: f64 = cargo.iter().map(|l| l.mass).sum();
+            (0..=*max_order)
+                .flat_map(|k| dofs.iter().map(move |&d| (d, k)))
+                .map(|(d, k)| (d, cargo.iter().map(|l| l.mass / total * legendre(k, l.center[0] / x_end)).collect()))
+                .collect()
+        }
+    };
+    let mut loads = Mat::<f64>::zeros(f.model.ndof(), cases.len());
+    for (j, (d, w)) in cases.iter().enumerate() {
+        for (l, &we) in cargo.iter().zip(w) {
+            let row = if *d < 3 { &l.translation[*d] } else { &l.rotation[*d - 3] };
             for &(dof, c) in row {
-                loads[(dof, e * dofs.len() + j)] += c;
+                loads[(dof, j)] += we * c;
             }
         }
     }
@@ -166,7 +215,7 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let mut uniq = contact_dofs.clone();
     uniq.sort();
     uniq.dedup();
-    let cargo_loads = cargo_interface_loads(&fr, &opts.cargo_residual_dofs)?;
+    let cargo_loads = cargo_interface_loads(&fr, &opts.cargo_corrections)?;
     let nc = uniq.len();
     let loads = Mat::from_fn(k.nrows(), nc + cargo_loads.ncols(), |i, j| if j >= nc { cargo_loads[(i, j - nc)] } else if i == uniq[j] { 1.0 } else { 0.0 });
     let att = attachment_modes(k.as_ref(), m.as_ref(), loads.as_ref(), rigid.as_ref(), phi_e.as_ref(), &support_dofs(&fr))?;
@@ -280,5 +329,5 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let mut file = file;
     file.provenance.sha256 = file.content_hash().map_err(|e| BuildError::Other(e.to_string()))?;
     lap("stress + file", &mut t, &mut timings);
-    Ok(ModalBuild { n_refined: n_refine, frame: fr, k, m, full, basis, n_rigid, n_elastic, n_attachment: n_att, rigid_body: rb, named, file, timings })
+    Ok(ModalBuild { n_refined: n_refine, frame: fr, k, m, full, basis, n_rigid, n_elastic, n_attachment: n_att, static_loads: loads, rigid_body: rb, named, file, timings })
 }

@@ -13,9 +13,10 @@ pub mod dynamics;
 pub mod modal_file;
 pub mod ports;
 pub mod reduce;
+pub mod reduction_check;
 pub mod sparse;
 pub mod stress;
 pub mod zoh;
 
-pub use build::{build_modal, BuildOptions, Case, ModalBuild};
+pub use build::{build_modal, BuildOptions, CargoCorrections, Case, ModalBuild};
 pub use modal_file::{ModalFile, ModalFileError};
