@@ -207,10 +207,22 @@ fn main() {
         let chans = Synth::new(0).chans;
         let p = Pipeline::new(&steps, &chans, 1.0 / FS, "synthetic").unwrap();
         let (t0, c0) = (Instant::now(), cpu_s());
-        let mut raw = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
+        // When each pass over the record starts (the mean pass, then count, plan, write).
+        let mut marks: Vec<(Instant, f64)> = Vec::new();
+        let mut raw = || -> Result<Box<dyn Source>, FileError> {
+            marks.push((Instant::now(), cpu_s()));
+            Ok(Box::new(Synth::new(n)))
+        };
         let mut open = || p.open(&mut raw);
         let rep_p = compress::compress_stream(&mut open, &gates, &Options::default(), &mut NullSink).unwrap();
         let (tp, tp_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
+        drop(open);
+        marks.push((Instant::now(), cpu_s()));
+        let passes: Vec<String> = marks
+            .windows(2)
+            .zip(["mean", "count", "plan", "write"])
+            .map(|(w, name)| format!("{name} {:.1} s wall / {:.1} s CPU", (w[1].0 - w[0].0).as_secs_f64(), w[1].1 - w[0].1))
+            .collect();
         let pr = p.report().unwrap();
         let min_ret = rep_p.channels.iter().filter_map(|c| c.retention).fold(f64::INFINITY, f64::min);
         println!(
@@ -225,6 +237,7 @@ fn main() {
             rep_p.duration_before_h,
             rep_p.duration_after_h
         );
+        println!("  passes: {}", passes.join(", "));
     }
     if with_sweep {
         let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };

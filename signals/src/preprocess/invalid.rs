@@ -225,20 +225,25 @@ macro_rules! net {
     };
 }
 
+/// Lane-wise min and max as plain selects (one vminpd/vmaxpd each; f64::min/max add a NaN
+/// fix-up). Only the NaN case differs, and a window holding a non-finite sample is never
+/// flagged; ±0 may swap places, which changes no |x − med| or MAD.
 #[inline(always)]
 fn min4(x: [f64; 4], y: [f64; 4]) -> [f64; 4] {
-    [x[0].min(y[0]), x[1].min(y[1]), x[2].min(y[2]), x[3].min(y[3])]
+    let m = |a: f64, b: f64| if a < b { a } else { b };
+    [m(x[0], y[0]), m(x[1], y[1]), m(x[2], y[2]), m(x[3], y[3])]
 }
 
 #[inline(always)]
 fn max4(x: [f64; 4], y: [f64; 4]) -> [f64; 4] {
-    [x[0].max(y[0]), x[1].max(y[1]), x[2].max(y[2]), x[3].max(y[3])]
+    let m = |a: f64, b: f64| if a > b { a } else { b };
+    [m(x[0], y[0]), m(x[1], y[1]), m(x[2], y[2]), m(x[3], y[3])]
 }
 
 /// Median and MAD of the 11-sample windows span[j..j+11], j < med.len(), four centres at a
 /// time: the 11 rows of four lanes stay in registers through the whole network (the batch
-/// version loads and stores each row at every compare-exchange). The same operations as
-/// `Hampel::sort_mad` in the same order, so the results are identical.
+/// version loads and stores each row at every compare-exchange). The same network and MAD
+/// steps as `Hampel::sort_mad`, so the same medians, MADs and flags.
 #[inline(always)]
 fn hampel11(span: &[f64], med: &mut [f64], mad: &mut [f64]) {
     let nb = med.len();
