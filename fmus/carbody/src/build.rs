@@ -190,11 +190,12 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     lap("frame + assembly", &mut t, &mut timings);
     progress(&format!("free-free eigen solution ({} DOF)", fr.model.ndof()));
     let mut full = solve_generalized(k.as_ref(), m.as_ref())?;
+    lap("eigen: Cholesky transform + dense EVD", &mut t, &mut timings);
     // Refine everything up to 1.5 × the kept band (the top of the refined block converges slowest).
     let n_refine = (0..full.lambda.len()).take_while(|&i| full.frequency_hz(i) <= 1.5 * opts.max_frequency_hz).count();
     progress(&format!("refining the lowest {n_refine} modes"));
     refine_lowest(k.as_ref(), m.as_ref(), &mut full, n_refine, 3)?;
-    lap("eigen", &mut t, &mut timings);
+    lap("eigen: refinement", &mut t, &mut timings);
 
     let rb = rigid_body_properties(m.as_ref(), &fr.model.nodes);
     let rigid = rigid_modes(m.as_ref(), &fr.model.nodes, &rb)?;
@@ -251,9 +252,10 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
 
     // Name the global modes among the kept elastic ones.
     let mut named = Vec::new();
+    let m_sparse = crate::sparse::Csr::from_dense(m.as_ref());
     for shape in GlobalShape::ALL {
         let r = reference_field(shape, &fr.model.nodes);
-        let mac = mac_m(m.as_ref(), phi_e.as_ref(), &r);
+        let mac = mac_m(&m_sparse, phi_e.as_ref(), &r);
         let (j, &best) = mac.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("kept modes");
         let mode = n_rigid + j;
         modes[mode].label = Some(shape.label().to_string());
@@ -261,7 +263,7 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     }
 
     progress("modal stress coefficients and the modal file");
-    let gm = basis.transpose() * crate::sparse::Csr::from_dense(m.as_ref()).mul(basis.as_ref());
+    let gm = basis.transpose() * m_sparse.mul(basis.as_ref());
     let gk = basis.transpose() * crate::sparse::Csr::from_dense(k.as_ref()).mul(basis.as_ref());
     let to_rows = |a: &Mat<f64>| (0..a.nrows()).map(|i| (0..a.ncols()).map(|j| a[(i, j)]).collect()).collect();
     let mut gk_rows: Vec<Vec<f64>> = to_rows(&gk);

@@ -53,16 +53,18 @@ pub fn reference_field(shape: GlobalShape, nodes: &[[f64; 3]]) -> Col<f64> {
     u
 }
 
-/// Mass-weighted modal assurance criterion (φᵀ M r)² / ((φᵀ M φ)(rᵀ M r)).
-pub fn mac_m(m: MatRef<'_, f64>, phi: MatRef<'_, f64>, r: &Col<f64>) -> Vec<f64> {
-    let mr = m * r;
-    let rr = r.transpose() * &mr;
+/// Mass-weighted modal assurance criterion (φᵀ M r)² / ((φᵀ M φ)(rᵀ M r)). `m` is the sparse mass matrix: a
+/// dense matrix–vector product per mode read the 26 MB dense M 500 times (≈ 1 s of the build).
+pub fn mac_m(m: &crate::sparse::Csr, phi: MatRef<'_, f64>, r: &Col<f64>) -> Vec<f64> {
+    let r_mat = faer::Mat::from_fn(r.nrows(), 1, |i, _| r[i]);
+    let mr = m.mul(r_mat.as_ref());
+    let rr = (r_mat.transpose() * &mr)[(0, 0)];
     let c = mr.transpose() * phi;
+    let mphi = m.mul(phi);
     (0..phi.ncols())
         .map(|j| {
-            let pj = phi.col(j);
-            let pp = pj.transpose() * (m * pj);
-            c[j] * c[j] / (pp * rr)
+            let pp = phi.col(j).transpose() * mphi.col(j);
+            c[(0, j)] * c[(0, j)] / (pp * rr)
         })
         .collect()
 }
