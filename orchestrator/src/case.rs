@@ -8,13 +8,14 @@
 //! | `[defaults]`, `[channels.NAME]` | compress, damage | [`ChannelCase`] |
 //! | `[preprocess]` | compress | `signals::preprocess::Steps` |
 //! | `[noise]`, `[limits]` | noise, identify, iterate | [`crate::twr::case::NoiseCase`], [`crate::twr::case::LimitsCase`] |
+//! | `[rig]` | rig | [`crate::rig::RigCase`] |
 use crate::twr::case::{LimitsCase, NoiseCase};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The top-level tables, in the order docs/case.md lists them.
-pub const TABLES: [&str; 6] = ["compress", "defaults", "channels", "preprocess", "noise", "limits"];
+pub const TABLES: [&str; 7] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig"];
 
 /// Splice and playback settings of `railrig compress`.
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]
@@ -56,6 +57,7 @@ pub struct CaseFile {
     pub preprocess: Option<signals::preprocess::Steps>,
     pub noise: Option<NoiseCase>,
     pub limits: Option<LimitsCase>,
+    pub rig: Option<crate::rig::RigCase>,
 }
 
 /// Edit distance (for "did you mean").
@@ -119,6 +121,7 @@ impl CaseFile {
             preprocess: table(&v, "preprocess")?,
             noise: table(&v, "noise")?,
             limits: table(&v, "limits")?,
+            rig: table(&v, "rig")?,
         })
     }
 

@@ -15,3 +15,5 @@ pub mod time;
 pub mod twr;
 // The one case-file schema (every command's tables).
 pub mod case;
+// The assembled virtual rig: car body, bolsters, actuators, at rest, with the drive inputs (docs/rig.md).
+pub mod rig;

@@ -33,6 +33,8 @@ enum Command {
     Identify(cli::identify::Args),
     /// TWR drive iteration on a system against a target: per-pass errors, back-off, limits; writes the best drive.
     Iterate(cli::iterate::Args),
+    /// Write the assembled virtual rig (car body, bolsters, actuators at rest, drive inputs u1..u7) as an .ssp.
+    Rig(cli::rig::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Noise(a) => cli::noise::run(a),
         Command::Identify(a) => cli::identify::run(a),
         Command::Iterate(a) => cli::iterate::run(a),
+        Command::Rig(a) => cli::rig::run(a),
     };
     match result {
         Ok(code) => code,

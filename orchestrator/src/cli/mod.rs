@@ -9,3 +9,4 @@ pub mod simulate;
 pub mod noise;
 pub mod identify;
 pub mod iterate;
+pub mod rig;

@@ -1,0 +1,114 @@
+//! `railrig rig [--case CASE] --out RIG.ssp`: write the assembled virtual rig (docs/rig.md) as an SSP archive
+//! that `railrig simulate RIG.ssp --drive D.drv` runs.
+use anyhow::{anyhow, Context, Result};
+use railrig::execution::AlgorithmChoice;
+use railrig::package;
+use railrig::rig::{self, Fmus, LoadCase, RigSettings};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Case file (TOML) with a `[rig]` table (docs/case.md); without it the defaults: 1 mm gap, loaded, 0.25 ms.
+    #[arg(long)]
+    pub case: Option<PathBuf>,
+    /// The SSP archive to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Folder holding rr_actuator.fmu, rr_bolster.fmu and rr_carbody.fmu (the car body with the case's modal
+    /// file). Default: package them from the workspace into target/fmu (empty case: target/fmu/empty).
+    #[arg(long)]
+    pub fmus: Option<PathBuf>,
+    /// Workspace root for packaging (default: the Cargo workspace containing the current directory).
+    #[arg(long)]
+    pub workspace: Option<PathBuf>,
+    /// Print the rest state as JSON (docs/json.md, "rig").
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Packages the three FMUs; the empty case builds the empty car's modal file and a car body FMU around it.
+fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
+    let dir = root.join("target/fmu");
+    package::package_selected(root, &dir, Some(&["rr_actuator", "rr_bolster", "rr_carbody"]))?;
+    let mut f = Fmus::in_dir(&dir);
+    if load == LoadCase::Empty {
+        let empty = dir.join("empty");
+        std::fs::create_dir_all(&empty).with_context(|| format!("creating {}", empty.display()))?;
+        let modal = empty.join("c70e_empty.json");
+        if !modal.is_file() {
+            eprintln!("building the empty car's modal file ...");
+            let b = carbody::build_modal(&carbody::BuildOptions::for_case(carbody::Case::Empty), &mut |_: &str| {}).context("building the empty modal model")?;
+            b.file.write(&modal).with_context(|| format!("writing {}", modal.display()))?;
+        }
+        f.carbody = package::package_carbody_with_modal(root, &empty, &modal)?.path;
+    }
+    Ok(f)
+}
+
+fn algorithm_flag(a: AlgorithmChoice) -> String {
+    match a {
+        AlgorithmChoice::Jacobi(i) => format!("--algorithm jacobi --inputs {}", if i == railrig::coupling::InputApprox::Linear { "linear" } else { "hold" }),
+        AlgorithmChoice::GaussSeidel(i) => format!("--algorithm gauss-seidel --inputs {}", if i == railrig::coupling::InputApprox::Linear { "linear" } else { "hold" }),
+        AlgorithmChoice::Variable(_) => "--algorithm variable".into(),
+    }
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let settings: RigSettings = match &a.case {
+        Some(p) => {
+            let c = railrig::case::CaseFile::read(p).map_err(|e| anyhow!(e))?;
+            c.rig.unwrap_or_default().settings().map_err(|e| anyhow!("case file {}: {e}", p.display()))?
+        }
+        None => RigSettings::default(),
+    };
+    let fmus = match &a.fmus {
+        Some(d) => Fmus::in_dir(d),
+        None => {
+            let root = match &a.workspace {
+                Some(w) => w.clone(),
+                None => {
+                    let cwd = std::env::current_dir()?;
+                    package::find_workspace_root(&cwd).ok_or_else(|| anyhow!("not inside a Cargo workspace ({}); pass --fmus DIR or --workspace", cwd.display()))?
+                }
+            };
+            package_fmus(&root, settings.load)?
+        }
+    };
+    let quiet = a.json;
+    let r = rig::build(&fmus, &settings, &mut |m| {
+        if !quiet {
+            eprintln!("{m}");
+        }
+    })?;
+    railrig::ssp::write_ssp(&r.system, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    if a.json {
+        let v = serde_json::json!({
+            "out": a.out.display().to_string(),
+            "gap_m": settings.gap,
+            "load": settings.load.name(),
+            "step_s": settings.step,
+            "simulate": format!("railrig simulate {} {} --drive DRIVE", a.out.display(), algorithm_flag(settings.algorithm)),
+            "drives": rig::DRIVES.iter().map(|(u, c)| serde_json::json!({"input": u, "actuator": c})).collect::<Vec<_>>(),
+            "rest": r.rest,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        let s = &r.rest;
+        eprintln!(
+            "rig: {} components, {} connections; car body {:.1} kg, loads A/B {:.1} / {:.1} N, bolster heights {:.4e} / {:.4e} m, contact residual {:.1e} / {:.1e}",
+            r.system.components.len(),
+            r.system.connections.len(),
+            s.mass,
+            s.load[0],
+            s.load[1],
+            s.bolster_z[0],
+            s.bolster_z[1],
+            s.residual[0],
+            s.residual[1]
+        );
+        println!("{}", a.out.display());
+        eprintln!("run it: railrig simulate {} {} --drive DRIVE (channels u1..u7, docs/rig.md)", a.out.display(), algorithm_flag(settings.algorithm));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,72 @@
+//! The `[rig]` table of a case file (docs/case.md), read through the one case-file schema (`crate::case`).
+use super::{LoadCase, RigSettings};
+use crate::coupling::InputApprox;
+use crate::execution::AlgorithmChoice;
+use serde::Deserialize;
+
+#[derive(Debug, Default, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigCase {
+    /// Radial center-plate clearance [m]: 1e-3 (after the fix, default) or 2e-3 (as built).
+    pub gap_m: Option<f64>,
+    /// "loaded" (default) or "empty".
+    pub load: Option<String>,
+    /// Communication step [s] (default 2.5e-4).
+    pub step_s: Option<f64>,
+    /// "jacobi" (default) or "gauss-seidel".
+    pub algorithm: Option<String>,
+    /// "hold" or "linear" input approximation (default: hold for jacobi, linear for gauss-seidel).
+    pub inputs: Option<String>,
+}
+
+impl RigCase {
+    /// The settings, defaults filled in; errors name the key.
+    pub fn settings(&self) -> Result<RigSettings, String> {
+        let d = RigSettings::default();
+        let gap = self.gap_m.unwrap_or(d.gap);
+        if !(gap.is_finite() && gap >= 0.0) {
+            return Err(format!("[rig] gap_m = {gap}: must be a clearance >= 0 m"));
+        }
+        let step = self.step_s.unwrap_or(d.step);
+        if !(step.is_finite() && step > 0.0) {
+            return Err(format!("[rig] step_s = {step}: must be > 0 s"));
+        }
+        let load = match &self.load {
+            None => d.load,
+            Some(s) => LoadCase::parse(s).map_err(|e| format!("[rig] {e}"))?,
+        };
+        let inputs = match self.inputs.as_deref() {
+            None => None,
+            Some("hold") => Some(InputApprox::Hold),
+            Some("linear") => Some(InputApprox::Linear),
+            Some(x) => return Err(format!("[rig] inputs = '{x}': must be \"hold\" or \"linear\"")),
+        };
+        let algorithm = match self.algorithm.as_deref() {
+            None | Some("jacobi") => AlgorithmChoice::Jacobi(inputs.unwrap_or(InputApprox::Hold)),
+            Some("gauss-seidel") => AlgorithmChoice::GaussSeidel(inputs.unwrap_or(InputApprox::Linear)),
+            Some(x) => return Err(format!("[rig] algorithm = '{x}': must be \"jacobi\" or \"gauss-seidel\" (fixed step)")),
+        };
+        Ok(RigSettings { gap, load, step, algorithm })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_and_refusals() {
+        let s = RigCase::default().settings().unwrap();
+        assert_eq!(s, RigSettings::default());
+        let c: RigCase = toml::from_str("gap_m = 2e-3\nload = \"empty\"\nstep_s = 1.25e-4\nalgorithm = \"gauss-seidel\"\n").unwrap();
+        let s = c.settings().unwrap();
+        assert_eq!((s.gap, s.load, s.step), (2e-3, LoadCase::Empty, 1.25e-4));
+        assert_eq!(s.algorithm, AlgorithmChoice::GaussSeidel(InputApprox::Linear));
+        for (text, key) in [("gap_m = -1.0", "gap_m"), ("step_s = 0.0", "step_s"), ("load = \"full\"", "load"), ("algorithm = \"variable\"", "algorithm"), ("inputs = \"cubic\"", "inputs")] {
+            let c: RigCase = toml::from_str(text).unwrap();
+            let e = c.settings().unwrap_err();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        assert!(toml::from_str::<RigCase>("gap = 1e-3").is_err(), "unknown key refused");
+    }
+}

@@ -1,0 +1,237 @@
+//! The assembled virtual rig (DESIGN.md §2, docs/rig.md): the flexible car body, the two dummy bolsters with
+//! five actuators each and the coupler actuator, connected as the FMUs' port contracts say (docs/ports.md), with
+//! parameter bindings that put the whole rig in static equilibrium at t = 0, and seven open drive inputs
+//! `u1..u7` (the TWR drives in DESIGN.md's channel order, then the coupler force).
+//!
+//! Format-neutral: [`build`] returns a [`SystemStructure`]; `ssp::write_ssp` writes it, [`crate::execution`]
+//! runs it. The equilibrium is solved with the FMUs' own model libraries and checked by an initial exchange of
+//! the assembled FMUs ([`rest`]).
+mod case;
+mod rest;
+
+pub use case::RigCase;
+pub use rest::{RestState, REST_TOLERANCE};
+
+use crate::coupling::InputApprox;
+use crate::execution::AlgorithmChoice;
+use crate::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, Value};
+use rr_actuator::Class;
+use std::path::{Path, PathBuf};
+
+/// Component names. One bolster per end; its actuators are `<end>_<slot>`.
+pub const CARBODY: &str = "car";
+pub const BOLSTERS: [&str; 2] = ["bol_a", "bol_b"];
+pub const COUPLER: &str = "cpl";
+/// The five actuator slots of a bolster (docs/ports.md rr_bolster), with their class.
+pub const SLOTS: [(&str, Class); 5] =
+    [("zl", Class::Vertical), ("zr", Class::Vertical), ("y", Class::Lateral), ("xl", Class::Longitudinal), ("xr", Class::Longitudinal)];
+/// The drive inputs in DESIGN.md §2 order: A-left vertical, A-right vertical, A lateral, B-left vertical,
+/// B-right vertical, B lateral, then the coupler force (channel 7). (system connector, actuator component)
+pub const DRIVES: [(&str, &str); 7] =
+    [("u1", "a_zl"), ("u2", "a_zr"), ("u3", "a_y"), ("u4", "b_zl"), ("u5", "b_zr"), ("u6", "b_y"), ("u7", COUPLER)];
+
+/// Body motion ports the bolster reads, per end (`body.<port>` ← carbody `<e>.<port>`).
+pub const BODY_MOTION: [&str; 20] = [
+    "cp1.z", "cp1.vz", "cp2.z", "cp2.vz", "cp3.z", "cp3.vz", "cp4.z", "cp4.vz", "cp.x", "cp.y", "cp.vx", "cp.vy", "sbl.z", "sbl.vz", "sbl.x",
+    "sbl.vx", "sbr.z", "sbr.vz", "sbr.x", "sbr.vx",
+];
+/// Contact forces on the body, per end (carbody `<e>.<port>` ← bolster `<port>`).
+pub const BODY_FORCES: [&str; 10] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "cp.Fx", "cp.Fy", "sbl.Fz", "sbl.Fx", "sbr.Fz", "sbr.Fx"];
+/// The vertical contact forces of one end (their sum carries that end's weight share).
+pub const VERTICAL_FORCES: [&str; 6] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "sbl.Fz", "sbr.Fz"];
+
+/// Car body load case: which modal file the car body FMU carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadCase {
+    Loaded,
+    Empty,
+}
+
+impl LoadCase {
+    pub fn name(self) -> &'static str {
+        match self {
+            LoadCase::Loaded => "loaded",
+            LoadCase::Empty => "empty",
+        }
+    }
+    pub fn parse(s: &str) -> Result<LoadCase, String> {
+        match s {
+            "loaded" => Ok(LoadCase::Loaded),
+            "empty" => Ok(LoadCase::Empty),
+            _ => Err(format!("load = '{s}': must be \"loaded\" or \"empty\"")),
+        }
+    }
+}
+
+/// The packaged FMUs the rig is built from.
+#[derive(Debug, Clone)]
+pub struct Fmus {
+    pub actuator: PathBuf,
+    pub bolster: PathBuf,
+    /// The car body FMU carrying the modal file of the load case.
+    pub carbody: PathBuf,
+}
+
+impl Fmus {
+    /// `rr_actuator.fmu`, `rr_bolster.fmu`, `rr_carbody.fmu` in one folder (what `railrig package` writes).
+    pub fn in_dir(dir: &Path) -> Fmus {
+        Fmus { actuator: dir.join("rr_actuator.fmu"), bolster: dir.join("rr_bolster.fmu"), carbody: dir.join("rr_carbody.fmu") }
+    }
+    /// Each file exists, or an error naming the missing one.
+    pub fn check(&self) -> Result<(), String> {
+        for p in [&self.actuator, &self.bolster, &self.carbody] {
+            if !p.is_file() {
+                return Err(format!("{}: no such FMU (run `railrig package`, or pass --fmus DIR)", p.display()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The rig's settings (the case file's `[rig]` table, docs/case.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigSettings {
+    /// Radial center-plate clearance of both bolsters [m] (1 mm after the fix, 2 mm as built).
+    pub gap: f64,
+    pub load: LoadCase,
+    /// Communication step [s].
+    pub step: f64,
+    /// Master algorithm the rig is run with (the SSP carries the step; `railrig simulate` takes the algorithm
+    /// as `--algorithm`, see docs/rig.md).
+    pub algorithm: AlgorithmChoice,
+}
+
+impl Default for RigSettings {
+    fn default() -> Self {
+        RigSettings { gap: 1e-3, load: LoadCase::Loaded, step: 2.5e-4, algorithm: AlgorithmChoice::Jacobi(InputApprox::Hold) }
+    }
+}
+
+/// The free parameters of the rest state: the car body's contact height and each bolster's height. Everything
+/// else follows from them and the FMUs' defaults (see [`rest`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heights {
+    /// Car body `rest.z`: where its vertical contact points rest [m].
+    pub body_z: f64,
+    /// Bolster heights (A, B) [m]: the air-spring pressure is chosen so each bolster rests there.
+    pub bolster_z: [f64; 2],
+    /// Static load on each bolster [N] (the car body's `weight.a`, `weight.b`).
+    pub load: [f64; 2],
+}
+
+/// A built rig: the system and the rest state it starts in.
+#[derive(Debug, Clone)]
+pub struct Rig {
+    pub system: SystemStructure,
+    pub rest: RestState,
+    pub settings: RigSettings,
+}
+
+fn end_prefix(e: usize) -> &'static str {
+    ["a", "b"][e]
+}
+
+/// The air-spring gauge pressure that makes a bolster with the default mass, air-spring stiffness and area rest
+/// at height `z` under `load` (rr_bolster: z = (2·p·A − load − m·g)/(2·k)).
+pub fn air_pressure(load: f64, z: f64) -> f64 {
+    let p = bolster::params::Params::default();
+    (2.0 * p.air_k * z + load + p.m * bolster::params::G) / (2.0 * p.air_a)
+}
+
+/// The assembled system for given rest heights: components, parameter bindings, every connection, the drive
+/// inputs. `start` (optional) gives start values for connected inputs (`component.input` → value), so a master
+/// without an iterated initial exchange starts at the same point.
+pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64)]) -> SystemStructure {
+    let mut sys = SystemStructure { name: "railrig_rig".into(), step_size: Some(s.step), start_time: Some(0.0), ..Default::default() };
+    sys.add_component(CARBODY, &fmus.carbody).real("rest.z", h.body_z);
+    for e in 0..2 {
+        let (ep, bn) = (end_prefix(e), BOLSTERS[e]);
+        let b = sys.add_component(bn, &fmus.bolster);
+        b.set("end", Value::String(ep.to_uppercase()))
+            .real("load", h.load[e])
+            .real("air.p", air_pressure(h.load[e], h.bolster_z[e]))
+            .real("cp.clearance", s.gap);
+        for (slot, class) in SLOTS {
+            let name = format!("{ep}_{slot}");
+            let c = sys.add_component(&name, &fmus.actuator);
+            for (p, v) in class.values() {
+                if p == "control" {
+                    c.set(p, Value::Integer(v as i32));
+                } else {
+                    c.real(p, v);
+                }
+            }
+            // commands at the attachments' rest positions: vertical ones at the bolster height, the rest at 0
+            let rest_cmd = if class == Class::Vertical { h.bolster_z[e] } else { 0.0 };
+            c.real("cmd", rest_cmd);
+            sys.connect(&format!("{bn}.act.{slot}.x"), &format!("{name}.rod.x"));
+            sys.connect(&format!("{bn}.act.{slot}.v"), &format!("{name}.rod.v"));
+            for p in ["F", "K", "C", "x_meas", "v_meas"] {
+                sys.connect(&format!("{name}.{p}"), &format!("{bn}.act.{slot}.{p}"));
+            }
+        }
+        for m in BODY_MOTION {
+            sys.connect(&format!("{CARBODY}.{ep}.{m}"), &format!("{bn}.body.{m}"));
+        }
+        for f in BODY_FORCES {
+            sys.connect(&format!("{bn}.{f}"), &format!("{CARBODY}.{ep}.{f}"));
+        }
+    }
+    // the coupler actuator plays the coupler force on the body's A-end coupler; its axis is the body's +x, so a
+    // positive force pulls the body toward A (tension)
+    let c = sys.add_component(COUPLER, &fmus.actuator);
+    for (p, v) in Class::Coupler.values() {
+        if p == "control" {
+            c.set(p, Value::Integer(v as i32));
+        } else {
+            c.real(p, v);
+        }
+    }
+    c.real("cmd", 0.0);
+    sys.connect(&format!("{CARBODY}.coupler.x"), &format!("{COUPLER}.rod.x"));
+    sys.connect(&format!("{CARBODY}.coupler.v"), &format!("{COUPLER}.rod.v"));
+    sys.connect(&format!("{COUPLER}.F"), &format!("{CARBODY}.coupler.F"));
+    // drive inputs: a drive value is the displacement from the rest command (vertical: + bolster height)
+    for (u, comp) in DRIVES {
+        let offset = match comp {
+            "a_zl" | "a_zr" => h.bolster_z[0],
+            "b_zl" | "b_zr" => h.bolster_z[1],
+            _ => 0.0,
+        };
+        sys.connectors.push(SystemConnector { name: u.into(), kind: ConnectorKind::Input });
+        let transform = (offset != 0.0).then_some(Linear { factor: 1.0, offset });
+        sys.connections.push(Connection { start: Endpoint::system(u), end: Endpoint::new(comp, "cmd"), transform });
+    }
+    for (name, v) in start {
+        let ep = sys.resolve_endpoint(name);
+        if let Some(c) = ep.component.as_deref().and_then(|c| sys.component_mut(c)) {
+            c.real(&ep.variable, *v);
+        }
+    }
+    sys
+}
+
+/// Builds the rig: finds the rest state ([`rest::solve`]) and assembles the system with it, start values
+/// included. `progress` hears about each equilibrium iteration.
+pub fn build(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Result<Rig, RigError> {
+    fmus.check().map_err(RigError::Setup)?;
+    if !(s.gap.is_finite() && s.gap >= 0.0) {
+        return Err(RigError::Setup(format!("gap = {} m: must be a clearance >= 0", s.gap)));
+    }
+    if !(s.step.is_finite() && s.step > 0.0) {
+        return Err(RigError::Setup(format!("step = {} s: must be > 0", s.step)));
+    }
+    let rest = rest::solve(fmus, s, progress)?;
+    let system = assemble(fmus, s, &rest.heights, &rest.start_values);
+    Ok(Rig { system, rest, settings: s.clone() })
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RigError {
+    #[error("{0}")]
+    Setup(String),
+    #[error(transparent)]
+    Master(#[from] crate::error::MasterError),
+    #[error("the rig's rest state did not converge: {0}")]
+    Rest(String),
+}
