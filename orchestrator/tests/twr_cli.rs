@@ -3,8 +3,8 @@
 //! least-squares optimum of an unreachable target, and clear errors for bad inputs.
 //!
 //! Plants: `rr_linplant` (fmus/testkit/linplant; 6 drives, 12 accelerations, 10 modes 1.5–30 Hz, ζ = 3 %,
-//! run at 200 Hz), whose sampled response is `rr_linplant::Plant::simulate` and whose FRF is
-//! `rr_linplant::Plant::frf` (both end-of-step, as the master reads it); `rr_clearance`
+//! run at 200 Hz), whose sampled response is `linplant::Plant::simulate` and whose FRF is
+//! `linplant::Plant::frf` (both end-of-step, as the master reads it); `rr_clearance`
 //! (fmus/testkit/clearance): the twr reference plant behind a free play of ±gap on every drive.
 use signals::preprocess::BandPass;
 use signals::{ChannelInfo, TimeHistory};
@@ -49,8 +49,8 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// rr_linplant at its default parameters, stepped at DT.
-fn linplant() -> rr_linplant::Plant {
-    rr_linplant::Plant::new(rr_linplant::Params::default(), DT).unwrap()
+fn linplant() -> linplant::Plant {
+    linplant::Plant::new(linplant::Params::default(), DT).unwrap()
 }
 
 /// The linear plant inside rr_clearance at its default parameters (`rr_clearance::plant`; built here from

@@ -37,7 +37,7 @@ fn s(p: &Path) -> &str {
 }
 
 /// A reachable target: the plant's response to a seeded band-limited drive (2 s ramps), 12 channels.
-fn write_target(path: &Path, p: &rr_linplant::Plant) {
+fn write_target(path: &Path, p: &linplant::Plant) {
     use rand::SeedableRng;
     use rand_distr::Distribution;
     let n = (TARGET_S / H).round() as usize;
@@ -68,7 +68,7 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     railrig::package::package_selected(&root, &out, Some(&["rr_twr", "rr_linplant"])).expect("packaging rr_twr, rr_linplant");
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let lin = rr_linplant::Plant::new(rr_linplant::Params::default(), H).unwrap();
+    let lin = linplant::Plant::new(linplant::Params::default(), H).unwrap();
     let target = d.join("target.csv");
     write_target(&target, &lin);
 
@@ -100,7 +100,7 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     let settle = (SETTLE_S / H).round() as usize;
     let n_t = (TARGET_S / H).round() as usize;
     let total = n_id + settle + cli_passes.len() * (n_t + settle);
-    let pp = rr_linplant::Params::default();
+    let pp = linplant::Params::default();
     let cfg = json!({
         "h": H, "stop": (total + 10) as f64 * H,
         "twr": {

@@ -1,11 +1,11 @@
 //! rr_twr with rr_linplant in one fmpy co-simulation (tests/python/twr_fmpy.py): both FMUs pass
 //! `fmpy validate`; the linear plant's FRF rebuilt by scipy (cont2discrete) from docs/ports.md equals
-//! `rr_linplant::Plant::frf`; the run — identification, then the iteration passes — ends with the same
+//! `linplant::Plant::frf`; the run — identification, then the iteration passes — ends with the same
 //! per-channel RMS errors as the `twr` library run natively on the same plant, target and settings, and
 //! plays the target's coupler channel as u7.
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use rr_linplant::{Params, Plant as LinPlant};
+use linplant::{Params, Plant as LinPlant};
 use serde_json::{json, Value};
 use signals::{ChannelInfo, TimeHistory};
 use std::process::Command;

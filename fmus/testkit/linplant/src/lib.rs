@@ -1,4 +1,7 @@
-//! `rr_linplant`: a linear MIMO plant with a known answer, as an FMU — the test bench of TWR.
+//! `linplant`: a linear MIMO plant with a known answer — the test bench of TWR. The model type
+//! [`LinPlant`] is exported as the `rr_linplant` FMU by the thin crate in fmus/testkit/linplant/fmu; this library
+//! has no `fmi2*` symbols, so tests and tools that need the model or its analytic FRF natively link it
+//! alongside any one FMU crate (docs/fmi-export.md, "one FMU per link").
 //!
 //! Six displacement drives `u1..u6` [m] excite `n_modes` lightly damped modes; the twelve outputs
 //! `y1..y12` [m/s²] are modal acceleration sums (with direct feedthrough, as a displacement-driven rig):
@@ -132,7 +135,7 @@ impl Plant {
     }
 }
 
-/// The FMU.
+/// The FMU's model (exported as `rr_linplant` by fmus/testkit/linplant/fmu).
 pub struct LinPlant {
     params: Params,
     /// Built at the first step (the step size fixes the discretisation); the FMU is fixed-step.
@@ -258,8 +261,6 @@ impl Model for LinPlant {
         Ok(())
     }
 }
-
-fmi_export::export_fmu!(LinPlant);
 
 #[cfg(test)]
 mod tests {

@@ -4,7 +4,7 @@
 use fmi_export::{Call, Instance, Resources, Status};
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use rr_linplant::{LinPlant, Params, Plant};
+use linplant::{LinPlant, Params, Plant};
 use rr_twr::config::vr;
 use rr_twr::TwrFmu;
 use signals::{ChannelInfo, TimeHistory};
@@ -61,8 +61,8 @@ fn plant_instance() -> Instance<LinPlant> {
     let mut p = Instance::<LinPlant>::new("plant", None, Resources::none(), None, false).unwrap();
     let pp = params();
     assert_eq!(p.setup_experiment(None, 0.0, None), Status::Ok);
-    assert_eq!(p.set_integer(&[rr_linplant::vr::SEED, rr_linplant::vr::N_MODES], &[pp.seed as i32, pp.n_modes as i32]), Status::Ok);
-    assert_eq!(p.set_real(&[rr_linplant::vr::F1, rr_linplant::vr::F2, rr_linplant::vr::ZETA], &[pp.f1, pp.f2, pp.zeta]), Status::Ok);
+    assert_eq!(p.set_integer(&[linplant::vr::SEED, linplant::vr::N_MODES], &[pp.seed as i32, pp.n_modes as i32]), Status::Ok);
+    assert_eq!(p.set_real(&[linplant::vr::F1, linplant::vr::F2, linplant::vr::ZETA], &[pp.f1, pp.f2, pp.zeta]), Status::Ok);
     p
 }
 
@@ -76,8 +76,8 @@ fn init(t: &mut Instance<TwrFmu>, p: &mut Instance<LinPlant>) -> Status {
 /// Jacobi steps k0..k1; returns the drives u1..u6 at every communication point and the last status.
 fn run(t: &mut Instance<TwrFmu>, p: &mut Instance<LinPlant>, k0: usize, k1: usize, n_y: usize) -> (Vec<[f64; 7]>, Status) {
     let uv: Vec<u32> = (0..7).map(|j| vr::U1 + j).collect();
-    let pu: Vec<u32> = (0..6).map(|j| rr_linplant::vr::U1 + j).collect();
-    let py: Vec<u32> = (0..12).map(|i| rr_linplant::vr::Y1 + i).collect();
+    let pu: Vec<u32> = (0..6).map(|j| linplant::vr::U1 + j).collect();
+    let py: Vec<u32> = (0..12).map(|i| linplant::vr::Y1 + i).collect();
     let ty: Vec<u32> = (0..n_y as u32).map(|i| vr::Y1 + i).collect();
     let mut rec = Vec::new();
     for k in k0..k1 {
@@ -212,8 +212,8 @@ fn force_limits_back_off_a_drive_before_it_is_played_and_raise_the_alarm() {
     assert_eq!(t.set_real(&[vr::LIMIT_FORCE_VERTICAL], &[limit]), Status::Ok);
     assert_eq!(init(&mut t, &mut p), Status::Ok);
     let uv: Vec<u32> = (0..6).map(|j| vr::U1 + j).collect();
-    let pu: Vec<u32> = (0..6).map(|j| rr_linplant::vr::U1 + j).collect();
-    let py: Vec<u32> = (0..12).map(|i| rr_linplant::vr::Y1 + i).collect();
+    let pu: Vec<u32> = (0..6).map(|j| linplant::vr::U1 + j).collect();
+    let py: Vec<u32> = (0..12).map(|i| linplant::vr::Y1 + i).collect();
     let ty: Vec<u32> = (0..12).map(|i| vr::Y1 + i).collect();
     let (mut warnings, mut y3_passes) = (0, 0.0f64);
     for k in 0..S1 + 3 * PASS + 10 {
