@@ -11,9 +11,9 @@ pub struct RigCase {
     pub gap_m: Option<f64>,
     /// "loaded" (default) or "empty".
     pub load: Option<String>,
-    /// Communication step [s] (default 2.5e-4).
+    /// Communication step [s] (default 1.25e-4, the measured stable step; docs/rig.md).
     pub step_s: Option<f64>,
-    /// "jacobi" (default) or "gauss-seidel".
+    /// "gauss-seidel" (default) or "jacobi".
     pub algorithm: Option<String>,
     /// "hold" or "linear" input approximation (default: hold for jacobi, linear for gauss-seidel).
     pub inputs: Option<String>,
@@ -42,7 +42,11 @@ impl RigCase {
             Some(x) => return Err(format!("[rig] inputs = '{x}': must be \"hold\" or \"linear\"")),
         };
         let algorithm = match self.algorithm.as_deref() {
-            None | Some("jacobi") => AlgorithmChoice::Jacobi(inputs.unwrap_or(InputApprox::Hold)),
+            None => match inputs {
+                None => d.algorithm,
+                Some(i) => AlgorithmChoice::GaussSeidel(i),
+            },
+            Some("jacobi") => AlgorithmChoice::Jacobi(inputs.unwrap_or(InputApprox::Hold)),
             Some("gauss-seidel") => AlgorithmChoice::GaussSeidel(inputs.unwrap_or(InputApprox::Linear)),
             Some(x) => return Err(format!("[rig] algorithm = '{x}': must be \"jacobi\" or \"gauss-seidel\" (fixed step)")),
         };
@@ -58,10 +62,10 @@ mod tests {
     fn defaults_and_refusals() {
         let s = RigCase::default().settings().unwrap();
         assert_eq!(s, RigSettings::default());
-        let c: RigCase = toml::from_str("gap_m = 2e-3\nload = \"empty\"\nstep_s = 1.25e-4\nalgorithm = \"gauss-seidel\"\n").unwrap();
+        let c: RigCase = toml::from_str("gap_m = 2e-3\nload = \"empty\"\nstep_s = 2.5e-4\nalgorithm = \"jacobi\"\n").unwrap();
         let s = c.settings().unwrap();
-        assert_eq!((s.gap, s.load, s.step), (2e-3, LoadCase::Empty, 1.25e-4));
-        assert_eq!(s.algorithm, AlgorithmChoice::GaussSeidel(InputApprox::Linear));
+        assert_eq!((s.gap, s.load, s.step), (2e-3, LoadCase::Empty, 2.5e-4));
+        assert_eq!(s.algorithm, AlgorithmChoice::Jacobi(InputApprox::Hold));
         for (text, key) in [("gap_m = -1.0", "gap_m"), ("step_s = 0.0", "step_s"), ("load = \"full\"", "load"), ("algorithm = \"variable\"", "algorithm"), ("inputs = \"cubic\"", "inputs")] {
             let c: RigCase = toml::from_str(text).unwrap();
             let e = c.settings().unwrap_err();

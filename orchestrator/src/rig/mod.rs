@@ -103,7 +103,9 @@ pub struct RigSettings {
 
 impl Default for RigSettings {
     fn default() -> Self {
-        RigSettings { gap: 1e-3, load: LoadCase::Loaded, step: 2.5e-4, algorithm: AlgorithmChoice::Jacobi(InputApprox::Hold) }
+        // Gauss-Seidel at 0.125 ms: the measured stable choice (docs/rig.md "Stable communication steps"): Jacobi
+        // needs 0.0625 ms for the body–bolster rims, and at 0.25 ms the coupler link limit-cycles
+        RigSettings { gap: 1e-3, load: LoadCase::Loaded, step: 1.25e-4, algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear) }
     }
 }
 
