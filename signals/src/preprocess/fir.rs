@@ -217,12 +217,16 @@ impl FirStage {
                 let x1 = &ext[2 * *p][start..];
                 let x2 = if 2 * *p + 1 < nch { Some(&ext[2 * *p + 1][start..]) } else { None };
                 let m = x1.len().min(n);
-                for (z, &a) in lane.buf[..m].iter_mut().zip(&x1[..m]) {
-                    *z = Complex64::new(a, 0.0);
-                }
-                if let Some(x2) = x2 {
-                    for (z, &a) in lane.buf[..m].iter_mut().zip(&x2[..m]) {
-                        z.im = a;
+                match x2 {
+                    Some(x2) => {
+                        for ((z, &a), &b) in lane.buf[..m].iter_mut().zip(&x1[..m]).zip(&x2[..m]) {
+                            *z = Complex64::new(a, b);
+                        }
+                    }
+                    None => {
+                        for (z, &a) in lane.buf[..m].iter_mut().zip(&x1[..m]) {
+                            *z = Complex64::new(a, 0.0);
+                        }
                     }
                 }
                 lane.buf[m..].iter_mut().for_each(|z| *z = Complex64::default());
