@@ -22,6 +22,10 @@ pub struct Args {
     /// Workspace root for packaging (default: the Cargo workspace containing the current directory).
     #[arg(long)]
     pub workspace: Option<PathBuf>,
+    /// Leave out the drive inputs u1..u7 (commands stay at rest): for masters that cannot read SSP system-level
+    /// connectors (libcosim).
+    #[arg(long)]
+    pub no_drive_inputs: bool,
     /// Print the rest state as JSON (docs/json.md, "rig").
     #[arg(long)]
     pub json: bool,
@@ -81,7 +85,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             eprintln!("{m}");
         }
     })?;
-    railrig::ssp::write_ssp(&r.system, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    let system = if a.no_drive_inputs { r.without_drive_inputs() } else { r.system.clone() };
+    railrig::ssp::write_ssp(&system, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
     if a.json {
         let v = serde_json::json!({
             "out": a.out.display().to_string(),

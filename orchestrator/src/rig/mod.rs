@@ -129,6 +129,17 @@ pub struct Rig {
     pub settings: RigSettings,
 }
 
+impl Rig {
+    /// The system without the drive inputs `u1..u7` (the commands stay at their rest bindings): for masters
+    /// that cannot read SSP system-level connectors (libcosim refuses the archive with them, docs/rig.md).
+    pub fn without_drive_inputs(&self) -> SystemStructure {
+        let mut s = self.system.clone();
+        s.connectors.clear();
+        s.connections.retain(|c| c.start.component.is_some());
+        s
+    }
+}
+
 fn end_prefix(e: usize) -> &'static str {
     ["a", "b"][e]
 }
