@@ -26,7 +26,7 @@ pub struct Args {
     /// connectors (libcosim).
     #[arg(long)]
     pub no_drive_inputs: bool,
-    /// Print the rest state as JSON (docs/json.md, "rig").
+    /// Print the rest state as JSON (docs/rig.md, "--json").
     #[arg(long)]
     pub json: bool,
 }
