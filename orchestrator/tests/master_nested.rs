@@ -26,71 +26,91 @@ const SSM: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
   <ssm:MappingEntry source="gain_factor" target="k"><ssc:LinearTransformation factor="4" offset="0"/></ssm:MappingEntry>
 </ssm:ParameterMapping>"#;
 
-/// drive → src (k = 2, b = 0.25 from .ssv + .ssm) → ×2+3 → outer [ g (k = 3) → inner [ ×10+1 → g (k = 5) ] ×0.5 ] → out
-const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+/// An SSP system with one Real input and one Real output connector around its elements, its own parameter
+/// bindings and its connections: the shape all three levels of the rig share.
+fn system(name: &str, (input, output): (&str, &str), elements: &str, bindings: &str, connections: &str) -> String {
+    format!(
+        r#"<ssd:System name="{name}">
+<ssd:Connectors>
+  <ssd:Connector name="{input}" kind="input"><ssc:Real/></ssd:Connector>
+  <ssd:Connector name="{output}" kind="output"><ssc:Real/></ssd:Connector>
+</ssd:Connectors>
+<ssd:Elements>
+{elements}
+</ssd:Elements>
+{bindings}
+<ssd:Connections>
+{connections}
+</ssd:Connections>
+</ssd:System>"#
+    )
+}
+
+/// Inline Real parameter values as the ParameterBindings of a component or system, followed inside the
+/// binding by `mapping` (an inline ParameterMapping, or "").
+fn values(set: &str, params: &[(&str, f64)], mapping: &str) -> String {
+    let p: String = params.iter().map(|(n, v)| format!(r#"<ssv:Parameter name="{n}"><ssv:Real value="{v}"/></ssv:Parameter>"#)).collect();
+    format!(
+        r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+  <ssv:ParameterSet version="1.0" name="{set}"><ssv:Parameters>{p}</ssv:Parameters></ssv:ParameterSet>
+</ssd:ParameterValues>{mapping}</ssd:ParameterBinding></ssd:ParameterBindings>"#
+    )
+}
+
+/// drive → src (k = 2, b = 0.25 from .ssv + .ssm) → ×2+3 → outer [ g (k = 3) → inner [ ×10+1 → g (k = 5) ] ×0.5 ] → out,
+/// with `outer_bindings` the outer system's own bindings (which set inner.g.k).
+fn rig(outer_bindings: &str) -> String {
+    let inner = system(
+        "inner",
+        ("u", "y"),
+        r#"<ssd:Component name="g" source="resources/gain.fmu"/>"#,
+        "",
+        r#"<ssd:Connection startConnector="u" endElement="g" endConnector="u"><ssc:LinearTransformation factor="10" offset="1"/></ssd:Connection>
+<ssd:Connection startElement="g" startConnector="y" endConnector="y"/>"#,
+    );
+    let outer = system(
+        "outer",
+        ("in", "y"),
+        &format!(r#"<ssd:Component name="g" source="resources/gain.fmu">{}</ssd:Component>
+{inner}"#, values("g", &[("k", 3.0)], "")),
+        outer_bindings,
+        r#"<ssd:Connection startConnector="in" endElement="g" endConnector="u"/>
+<ssd:Connection startElement="g" startConnector="y" endElement="inner" endConnector="u"/>
+<ssd:Connection startElement="inner" startConnector="y" endConnector="y"><ssc:LinearTransformation factor="0.5" offset="0"/></ssd:Connection>"#,
+    );
+    let root = system(
+        "rig",
+        ("drive", "out"),
+        &format!(
+            r#"<ssd:Component name="src" source="resources/gain.fmu">
+  <ssd:ParameterBindings>
+    <ssd:ParameterBinding source="resources/src.ssv" prefix="src.">
+      <ssd:ParameterMapping source="resources/src.ssm"/>
+    </ssd:ParameterBinding>
+  </ssd:ParameterBindings>
+</ssd:Component>
+{outer}"#
+        ),
+        "",
+        r#"<ssd:Connection startConnector="drive" endElement="src" endConnector="u"/>
+<ssd:Connection startElement="src" startConnector="y" endElement="outer" endConnector="in"><ssc:LinearTransformation factor="2" offset="3"/></ssd:Connection>
+<ssd:Connection startElement="outer" startConnector="y" endConnector="out"/>"#,
+    );
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
     xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
     version="1.0" name="rig">
-  <ssd:System name="rig">
-    <ssd:Connectors>
-      <ssd:Connector name="drive" kind="input"><ssc:Real/></ssd:Connector>
-      <ssd:Connector name="out" kind="output"><ssc:Real/></ssd:Connector>
-    </ssd:Connectors>
-    <ssd:Elements>
-      <ssd:Component name="src" source="resources/gain.fmu">
-        <ssd:ParameterBindings>
-          <ssd:ParameterBinding source="resources/src.ssv" prefix="src.">
-            <ssd:ParameterMapping source="resources/src.ssm"/>
-          </ssd:ParameterBinding>
-        </ssd:ParameterBindings>
-      </ssd:Component>
-      <ssd:System name="outer">
-        <ssd:Connectors>
-          <ssd:Connector name="in" kind="input"><ssc:Real/></ssd:Connector>
-          <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
-        </ssd:Connectors>
-        <ssd:Elements>
-          <ssd:Component name="g" source="resources/gain.fmu">
-            <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-              <ssv:ParameterSet version="1.0" name="g"><ssv:Parameters>
-                <ssv:Parameter name="k"><ssv:Real value="3"/></ssv:Parameter>
-              </ssv:Parameters></ssv:ParameterSet>
-            </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
-          </ssd:Component>
-          <ssd:System name="inner">
-            <ssd:Connectors>
-              <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
-              <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>
-            </ssd:Connectors>
-            <ssd:Elements>
-              <ssd:Component name="g" source="resources/gain.fmu"/>
-            </ssd:Elements>
-            <ssd:Connections>
-              <ssd:Connection startConnector="u" endElement="g" endConnector="u"><ssc:LinearTransformation factor="10" offset="1"/></ssd:Connection>
-              <ssd:Connection startElement="g" startConnector="y" endConnector="y"/>
-            </ssd:Connections>
-          </ssd:System>
-        </ssd:Elements>
-        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
-          <ssv:ParameterSet version="1.0" name="outer"><ssv:Parameters>
-            <ssv:Parameter name="inner.g.k"><ssv:Real value="5"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
-        <ssd:Connections>
-          <ssd:Connection startConnector="in" endElement="g" endConnector="u"/>
-          <ssd:Connection startElement="g" startConnector="y" endElement="inner" endConnector="u"/>
-          <ssd:Connection startElement="inner" startConnector="y" endConnector="y"><ssc:LinearTransformation factor="0.5" offset="0"/></ssd:Connection>
-        </ssd:Connections>
-      </ssd:System>
-    </ssd:Elements>
-    <ssd:Connections>
-      <ssd:Connection startConnector="drive" endElement="src" endConnector="u"/>
-      <ssd:Connection startElement="src" startConnector="y" endElement="outer" endConnector="in"><ssc:LinearTransformation factor="2" offset="3"/></ssd:Connection>
-      <ssd:Connection startElement="outer" startConnector="y" endConnector="out"/>
-    </ssd:Connections>
-  </ssd:System>
-  <ssd:DefaultExperiment startTime="0" stopTime="0.05"/>
-</ssd:SystemStructureDescription>"#;
+{root}
+<ssd:DefaultExperiment startTime="0" stopTime="0.05"/>
+</ssd:SystemStructureDescription>"#
+    )
+}
+
+/// The rig with outer's binding inner.g.k = 5.
+fn ssd() -> String {
+    rig(&values("outer", &[("inner.g.k", 5.0)], ""))
+}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("railrig-nested-{}-{name}", std::process::id()));
@@ -115,7 +135,7 @@ fn err(dir: &Path, name: &str, ssd: &str) -> String {
 #[test]
 fn a_two_level_system_is_flattened_with_its_connectors_resolved_and_mapped_bindings() {
     let d = scratch("flat");
-    let l = railrig::ssp::read(&write(&d, "rig.ssd", SSD)).unwrap();
+    let l = railrig::ssp::read(&write(&d, "rig.ssd", &ssd())).unwrap();
     let s = &l.structure;
     let names: Vec<&str> = s.components.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["src", "outer.g", "outer.inner.g"]);
@@ -155,7 +175,7 @@ fn a_two_level_system_is_flattened_with_its_connectors_resolved_and_mapped_bindi
 #[test]
 fn railrig_simulate_runs_the_nested_system_by_its_flattened_names() {
     let d = scratch("cli");
-    let ssd = write(&d, "rig.ssd", SSD);
+    let ssd = write(&d, "rig.ssd", &ssd());
     let mut csv = String::from("time,drive\n");
     for i in 0..=10 {
         csv.push_str(&format!("{},1.5\n", i as f64 * 0.01));
@@ -180,35 +200,35 @@ fn railrig_simulate_runs_the_nested_system_by_its_flattened_names() {
 fn dangling_or_misdirected_system_connectors_and_bad_mappings_are_refused() {
     let d = scratch("errors");
     // nothing feeds outer.in
-    let msg = err(&d, "dangling.ssd", &SSD.replace(r#"<ssd:Connection startElement="src" startConnector="y" endElement="outer" endConnector="in"><ssc:LinearTransformation factor="2" offset="3"/></ssd:Connection>"#, ""));
+    let msg = err(&d, "dangling.ssd", &ssd().replace(r#"<ssd:Connection startElement="src" startConnector="y" endElement="outer" endConnector="in"><ssc:LinearTransformation factor="2" offset="3"/></ssd:Connection>"#, ""));
     assert!(msg.contains("dangling.ssd line") && msg.contains("system connector outer.in is dangling") && msg.contains("outer.g.u"), "{msg}");
     // nothing inside inner feeds inner.y
-    let msg = err(&d, "dangling_out.ssd", &SSD.replace(r#"<ssd:Connection startElement="g" startConnector="y" endConnector="y"/>"#, ""));
+    let msg = err(&d, "dangling_out.ssd", &ssd().replace(r#"<ssd:Connection startElement="g" startConnector="y" endConnector="y"/>"#, ""));
     assert!(msg.contains("system connector outer.inner.y is dangling"), "{msg}");
     // a connector the sub-system does not declare
-    let msg = err(&d, "undeclared.ssd", &SSD.replace(r#"endElement="inner" endConnector="u""#, r#"endElement="inner" endConnector="w""#));
+    let msg = err(&d, "undeclared.ssd", &ssd().replace(r#"endElement="inner" endConnector="u""#, r#"endElement="inner" endConnector="w""#));
     assert!(msg.contains("system 'outer.inner' has no connector 'w'"), "{msg}");
     // into a sub-system through its output
-    let msg = err(&d, "direction.ssd", &SSD.replace(r#"endElement="outer" endConnector="in""#, r#"endElement="outer" endConnector="y""#));
+    let msg = err(&d, "direction.ssd", &ssd().replace(r#"endElement="outer" endConnector="in""#, r#"endElement="outer" endConnector="y""#));
     assert!(msg.contains("outer.y is an output connector of system 'outer'") && msg.contains("can end only at an input"), "{msg}");
     // a sub-system connector fed twice
-    let msg = err(&d, "twice.ssd", &SSD.replace(r#"<ssd:Connection startConnector="drive" endElement="src" endConnector="u"/>"#, r#"<ssd:Connection startConnector="drive" endElement="src" endConnector="u"/><ssd:Connection startConnector="drive" endElement="outer" endConnector="in"/>"#));
+    let msg = err(&d, "twice.ssd", &ssd().replace(r#"<ssd:Connection startConnector="drive" endElement="src" endConnector="u"/>"#, r#"<ssd:Connection startConnector="drive" endElement="src" endConnector="u"/><ssd:Connection startConnector="drive" endElement="outer" endConnector="in"/>"#));
     assert!(msg.contains("system connector outer.in is already fed by"), "{msg}");
     // flattened name clash: a root component named "outer.g"
-    let msg = err(&d, "clash.ssd", &SSD.replace(r#"<ssd:Component name="src" source="resources/gain.fmu">"#, r#"<ssd:Component name="outer.g" source="resources/gain.fmu"/><ssd:Component name="src" source="resources/gain.fmu">"#));
+    let msg = err(&d, "clash.ssd", &ssd().replace(r#"<ssd:Component name="src" source="resources/gain.fmu">"#, r#"<ssd:Component name="outer.g" source="resources/gain.fmu"/><ssd:Component name="src" source="resources/gain.fmu">"#));
     assert!(msg.contains("element name 'outer.g' is already used"), "{msg}");
     // a mapping entry for a parameter the .ssv does not have, with the .ssm's file and line
     std::fs::write(d.join("resources/src.ssm"), SSM.replace(r#"source="gain_factor""#, r#"source="gain_fctor""#)).unwrap();
-    let msg = err(&d, "map.ssd", SSD);
+    let msg = err(&d, "map.ssd", &ssd());
     assert!(msg.contains("(resources/src.ssm) line 4") && msg.contains("no parameter 'gain_fctor'"), "{msg}");
     // a LinearTransformation on a non-Real parameter
     std::fs::write(d.join("resources/src.ssv"), SSV.replace(r#"<ssv:Real value="0.5"/>"#, r#"<ssv:Integer value="2"/>"#)).unwrap();
     std::fs::write(d.join("resources/src.ssm"), SSM).unwrap();
-    let msg = err(&d, "map_int.ssd", SSD);
+    let msg = err(&d, "map_int.ssd", &ssd());
     assert!(msg.contains("needs a Real parameter, this one is Integer"), "{msg}");
     // a mapping file that is not there
     std::fs::remove_file(d.join("resources/src.ssm")).unwrap();
-    let msg = err(&d, "map_missing.ssd", SSD);
+    let msg = err(&d, "map_missing.ssd", &ssd());
     assert!(msg.contains("parameter mapping file 'resources/src.ssm'"), "{msg}");
 }
 
@@ -216,17 +236,13 @@ fn dangling_or_misdirected_system_connectors_and_bad_mappings_are_refused() {
 fn an_inline_mapping_renames_a_system_level_binding() {
     let d = scratch("inline");
     // outer's binding names "inner.g.gain" → mapped to "inner.g.k" with ×2 + 1: k = 2·2 + 1 = 5
-    let ssd = SSD.replace(
-        r#"<ssv:Parameter name="inner.g.k"><ssv:Real value="5"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues></ssd:ParameterBinding>"#,
-        r#"<ssv:Parameter name="inner.g.gain"><ssv:Real value="2"/></ssv:Parameter>
-          </ssv:Parameters></ssv:ParameterSet>
-        </ssd:ParameterValues>
-        <ssd:ParameterMapping><ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">
-          <ssm:MappingEntry source="inner.g.gain" target="inner.g.k"><ssc:LinearTransformation factor="2" offset="1"/></ssm:MappingEntry>
-        </ssm:ParameterMapping></ssd:ParameterMapping></ssd:ParameterBinding>"#,
-    );
+    let ssd = rig(&values(
+        "outer",
+        &[("inner.g.gain", 2.0)],
+        r#"<ssd:ParameterMapping><ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">
+  <ssm:MappingEntry source="inner.g.gain" target="inner.g.k"><ssc:LinearTransformation factor="2" offset="1"/></ssm:MappingEntry>
+</ssm:ParameterMapping></ssd:ParameterMapping>"#,
+    ));
     assert!(ssd.contains("inner.g.gain"));
     let l = railrig::ssp::read(&write(&d, "inline.ssd", &ssd)).unwrap();
     let g = l.structure.components.iter().find(|c| c.name == "outer.inner.g").unwrap();

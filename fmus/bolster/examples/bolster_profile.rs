@@ -12,16 +12,8 @@ fn main() {
     let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
     let chatter = std::env::args().nth(2).as_deref() == Some("chatter");
     let p = Params::default();
-    let r = p.rest();
-    let mut d = Drive::default();
-    d.cp_z = [r.body_z; 4];
-    d.sb_z = [r.body_z; 2];
-    d.k[dynamics::ZL] = 7e8;
-    d.k[dynamics::ZR] = 7e8;
-    d.c[dynamics::ZL] = 2e5;
-    d.c[dynamics::ZR] = 2e5;
+    let (mut d, mut q, mut v) = Drive::resting_on_oil_columns(&p, 7e8, 2e5);
     let h = 2.5e-4;
-    let (mut q, mut v): ([f64; 5], [f64; 5]) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
     if chatter {
         d.f[dynamics::AY] = 2e4;
         v[1] = 0.2;

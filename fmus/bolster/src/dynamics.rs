@@ -56,6 +56,23 @@ pub struct Drive {
     pub sb_vx: [f64; 2],
 }
 
+impl Drive {
+    /// The static rest (`Params::rest`: body seated on the plate and the side bearings, bolster at its rest
+    /// height) with both vertical actuators holding the rest attachment as oil columns of stiffness `k` [N/m]
+    /// and damping `c` [N·s/m], no forces, nothing moving; with the state `(q, v)` of that rest. The one
+    /// operating point of the doStep bench (rr_bolster) and the callgrind workload (examples/bolster_profile).
+    pub fn resting_on_oil_columns(p: &Params, k: f64, c: f64) -> (Drive, [f64; 5], [f64; 5]) {
+        let r = p.rest();
+        let (q, v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
+        let mut d = Drive { cp_z: [r.body_z; 4], sb_z: [r.body_z; 2], xk: attachments(p, &q, &v).0, ..Drive::default() };
+        for a in [ZL, ZR] {
+            d.k[a] = k;
+            d.c[a] = c;
+        }
+        (d, q, v)
+    }
+}
+
 /// Forces on the car body (+ along the axes), contact states and diagnostics at one instant.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Contacts {
@@ -374,6 +391,23 @@ mod tests {
         add(&mut qf, p.act_x_y, 0.0, fa[XL], 0.0, 0.0);
         add(&mut qf, -p.act_x_y, 0.0, fa[XR], 0.0, 0.0);
         qf
+    }
+
+    /// The bench/profiling operating point is a rest: a wrong contact-point height or a missing oil column
+    /// would move the bolster by millimetres within the 0.1 s run; rounding of the bisected rest moves it by
+    /// residual force / stiffness ≈ 1e-4 N / 7e8 N/m.
+    #[test]
+    fn resting_on_oil_columns_stays_at_rest() {
+        let p = Params::default();
+        let (d, q0, v0) = Drive::resting_on_oil_columns(&p, 7e8, 2e5);
+        let (mut q, mut v) = (q0, v0);
+        for _ in 0..400 {
+            let n = substeps(&p, &d, 2.5e-4).unwrap();
+            advance(&p, &d, &mut q, &mut v, 2.5e-4, n);
+        }
+        for i in 0..5 {
+            assert!((q[i] - q0[i]).abs() < 1e-9 && v[i].abs() < 1e-6, "coordinate {i}: q {} (rest {}), v {}", q[i], q0[i], v[i]);
+        }
     }
 
     #[test]

@@ -35,26 +35,14 @@ fn main() {
     eprintln!("estimate: {:.2} s, {} averages", t.elapsed().as_secs_f64(), frf.averages);
     let acc = twr::accuracy::compare(&frf, |f| p.frf(f), 0.5, 40.0, 0.95, 0.02, 0.01);
     println!("{est:?} nfft {nfft} record {dur} s noise {rel}: {acc:?}");
-    let mut rows = Vec::new();
-    for k in 0..frf.n_lines() {
-        let f = frf.freq(k);
-        if !(0.5..=40.0).contains(&f) || !frf.excited[k] {
-            continue;
-        }
-        let h = p.frf(f);
-        for o in 0..12 {
-            if frf.coherence[k * 12 + o] <= 0.95 {
-                continue;
-            }
-            let rmax = (0..6).map(|i| h[o * 6 + i].norm()).fold(0.0, f64::max);
-            for i in 0..6 {
-                let a = h[o * 6 + i].norm();
-                let e = frf.at(k, o, i).norm();
-                let sd = frf.std_err[(k * 12 + o) * 6 + i];
-                rows.push((f, o, i, (e - a) / a, (e - a) / sd, sd / e, a / rmax, frf.coherence[k * 12 + o]));
-            }
-        }
-    }
+    // (f, o, i, relative error, z, σ/|Ĥ|, |H|/row max, γ²)
+    let rows: Vec<_> = twr::accuracy::coherent_elements(&frf, |f| p.frf(f), 0.5, 40.0, 0.95)
+        .iter()
+        .map(|el| {
+            let (a, e, sd) = (el.exact, el.estimate, el.std_err);
+            (el.f, el.o, el.i, (e - a) / a, (e - a) / sd, sd / e, a / el.row_max, el.coherence)
+        })
+        .collect();
     // z by |H|/row-max band (bias would show at the strong elements)
     for (lo, hi) in [(0.0, 0.05), (0.05, 0.25), (0.25, 1.01)] {
         let b: Vec<_> = rows.iter().filter(|r| r.6 >= lo && r.6 < hi).collect();

@@ -4,6 +4,7 @@
 //! written), noise-free. Prints the worst element error, the share of elements over 2 % and the
 //! median coherence, so the error's cause (bias vs random leakage) can be read off its scaling.
 //! Run: cargo run --release -p twr --example frf_study
+use twr::accuracy::coherent_elements;
 use twr::excitation::{noise, NoiseSettings};
 use twr::frf::{estimate, Estimator, WelchSettings, Window};
 use twr::plant::ModalPlant;
@@ -28,35 +29,21 @@ fn main() {
             let (mut worst, mut n, mut over, mut worst_f) = (0.0f64, 0usize, 0usize, 0.0);
             // The same restricted to elements carrying ≥ 25 % of their row's largest magnitude.
             let (mut worst25, mut n25, mut over25) = (0.0f64, 0usize, 0usize);
-            let mut coh = Vec::new();
-            for k in 0..frf.n_lines() {
-                let f = frf.freq(k);
-                if !(0.5..=40.0).contains(&f) || !frf.excited[k] {
-                    continue;
+            // Every output's coherence (one per line and output), the judged elements only above 0.95.
+            let all = coherent_elements(&frf, |f| p.frf(f), 0.5, 40.0, f64::NEG_INFINITY);
+            let mut coh: Vec<f64> = all.iter().filter(|el| el.i == 0).map(|el| el.coherence).collect();
+            for el in all.iter().filter(|el| el.coherence > 0.95) {
+                let e = (el.estimate - el.exact).abs() / el.exact;
+                if e > worst {
+                    worst = e;
+                    worst_f = el.f;
                 }
-                let h = p.frf(f);
-                for o in 0..12 {
-                    let g = frf.coherence[k * 12 + o];
-                    coh.push(g);
-                    if g <= 0.95 {
-                        continue;
-                    }
-                    let row_max = (0..6).map(|i| h[o * 6 + i].norm()).fold(0.0, f64::max);
-                    for i in 0..6 {
-                        let a = h[o * 6 + i].norm();
-                        let e = (frf.at(k, o, i).norm() - a).abs() / a;
-                        if e > worst {
-                            worst = e;
-                            worst_f = f;
-                        }
-                        n += 1;
-                        over += (e > 0.02) as usize;
-                        if a >= 0.25 * row_max {
-                            worst25 = worst25.max(e);
-                            n25 += 1;
-                            over25 += (e > 0.02) as usize;
-                        }
-                    }
+                n += 1;
+                over += (e > 0.02) as usize;
+                if el.exact >= 0.25 * el.row_max {
+                    worst25 = worst25.max(e);
+                    n25 += 1;
+                    over25 += (e > 0.02) as usize;
                 }
             }
             coh.sort_by(|a, b| a.partial_cmp(b).unwrap());

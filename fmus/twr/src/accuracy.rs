@@ -41,13 +41,31 @@ pub struct Accuracy {
     pub excluded_weak: usize,
 }
 
-/// Compares `frf` with the exact `h(f)` (row-major n_out × n_in) on the excited lines in `[f_lo, f_hi]` and the
-/// outputs with coherence > `coherence_min`; `tol` is the relative accuracy asked (0.02), `alpha` the
-/// family-wise false-alarm probability (0.01).
-pub fn compare(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coherence_min: f64, tol: f64, alpha: f64) -> Accuracy {
+/// One coherent element of an estimate beside the exact answer: what [`compare`] judges, and the rows the
+/// FRF studies (examples/frf_study, examples/frf_noise_study) print.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Element {
+    /// Frequency line of the estimate and its frequency [Hz].
+    pub line: usize,
+    pub f: f64,
+    /// Output and input index.
+    pub o: usize,
+    pub i: usize,
+    /// `|H|` (exact), `|Ĥ|` (estimated) and the estimate's predicted standard error of `|Ĥ|`.
+    pub exact: f64,
+    pub estimate: f64,
+    pub std_err: f64,
+    /// The largest exact `|H|` of this output's row at this line.
+    pub row_max: f64,
+    /// The output's multiple coherence at this line.
+    pub coherence: f64,
+}
+
+/// Every element of `frf` on the excited lines in `[f_lo, f_hi]` and the outputs with coherence >
+/// `coherence_min`, beside the exact `h(f)` (row-major n_out × n_in), line by line, output-major.
+pub fn coherent_elements(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coherence_min: f64) -> Vec<Element> {
     let (n_in, n_out) = (frf.n_in, frf.n_out);
-    // (relative error, z, σ/|Ĥ|, weak, σ/|H|)
-    let mut rows: Vec<(f64, f64, f64, bool, f64)> = Vec::new();
+    let mut out = Vec::new();
     for k in 0..frf.n_lines() {
         let f = frf.freq(k);
         if f < f_lo || f > f_hi || !frf.excited[k] {
@@ -55,19 +73,34 @@ pub fn compare(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coh
         }
         let hk = h(f);
         for o in 0..n_out {
-            if !(frf.coherence[k * n_out + o] > coherence_min) {
+            let coherence = frf.coherence[k * n_out + o];
+            if !(coherence > coherence_min) {
                 continue;
             }
             let row_max = (0..n_in).map(|i| hk[o * n_in + i].norm()).fold(0.0, f64::max);
             for i in 0..n_in {
-                let a = hk[o * n_in + i].norm();
-                let e = frf.at(k, o, i).norm();
-                let sd = frf.std_err[(k * n_out + o) * n_in + i];
-                let z = if sd > 0.0 { (e - a) / sd } else if e == a { 0.0 } else { f64::INFINITY };
-                rows.push(((e - a) / a, z, if e > 0.0 { sd / e } else { f64::INFINITY }, a < 0.25 * row_max, sd / a));
+                let (exact, estimate) = (hk[o * n_in + i].norm(), frf.at(k, o, i).norm());
+                let std_err = frf.std_err[(k * n_out + o) * n_in + i];
+                out.push(Element { line: k, f, o, i, exact, estimate, std_err, row_max, coherence });
             }
         }
     }
+    out
+}
+
+/// Compares `frf` with the exact `h(f)` (row-major n_out × n_in) on the excited lines in `[f_lo, f_hi]` and the
+/// outputs with coherence > `coherence_min`; `tol` is the relative accuracy asked (0.02), `alpha` the
+/// family-wise false-alarm probability (0.01).
+pub fn compare(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coherence_min: f64, tol: f64, alpha: f64) -> Accuracy {
+    // (relative error, z, σ/|Ĥ|, weak, σ/|H|)
+    let rows: Vec<(f64, f64, f64, bool, f64)> = coherent_elements(frf, h, f_lo, f_hi, coherence_min)
+        .iter()
+        .map(|el| {
+            let (a, e, sd) = (el.exact, el.estimate, el.std_err);
+            let z = if sd > 0.0 { (e - a) / sd } else if e == a { 0.0 } else { f64::INFINITY };
+            ((e - a) / a, z, if e > 0.0 { sd / e } else { f64::INFINITY }, a < 0.25 * el.row_max, sd / a)
+        })
+        .collect();
     let n = rows.len();
     let kq = family_quantile(n, alpha);
     let mut acc = Accuracy { n, over: 0, k: kq, applicable: 0, applicable_over: 0, applicable_worst: 0.0, expected_over: 0.0, z_rms: 0.0, z_max: 0.0, z_mean: 0.0, excluded: 0, excluded_weak: 0 };

@@ -15,6 +15,10 @@ use rr_bolster::params::Params;
 use rr_bolster::{input, output, vr, Bolster, INPUTS};
 
 const H: f64 = 2.5e-4;
+/// The vertical actuators as oil columns (stiffness [N/m], damping [N·s/m]): the same in the C-ABI inputs and
+/// in the peer's `Drive`.
+const OIL_K: f64 = 7e8;
+const OIL_C: f64 = 2e5;
 
 /// The 27 outputs of DESIGN.md §2 (value references).
 fn design_outputs() -> Vec<u32> {
@@ -32,8 +36,8 @@ fn inputs(p: &Params, fy: f64) -> Vec<f64> {
     let r = p.rest();
     let mut u: Vec<f64> = (0..INPUTS.len()).map(|i| rr_bolster::input_start(i, &r)).collect();
     for a in [dynamics::ZL, dynamics::ZR] {
-        u[input::act_k(a)] = 7e8;
-        u[input::act_c(a)] = 2e5;
+        u[input::act_k(a)] = OIL_K;
+        u[input::act_c(a)] = OIL_C;
     }
     u[input::act_f(dynamics::AY)] = fy;
     u
@@ -78,17 +82,7 @@ fn bench(c: &mut Criterion) {
             assert!(out.iter().all(|x| x.is_finite()));
         }
         // Peer: the model core, same operating point, the actuators' reference at the rest attachment.
-        let r = p.rest();
-        let mut d = Drive::default();
-        d.cp_z = [r.body_z; 4];
-        d.sb_z = [r.body_z; 2];
-        d.k[dynamics::ZL] = 7e8;
-        d.k[dynamics::ZR] = 7e8;
-        d.c[dynamics::ZL] = 2e5;
-        d.c[dynamics::ZR] = 2e5;
-        d.xk[dynamics::ZL] = r.z;
-        d.xk[dynamics::ZR] = r.z;
-        let (mut q, mut v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
+        let (mut d, mut q, mut v) = Drive::resting_on_oil_columns(&p, OIL_K, OIL_C);
         let mut k = 0u64;
         c.bench_function(&format!("rr_bolster {label}: peer, model core step (dynamics::advance)"), |b| {
             b.iter(|| {
