@@ -45,7 +45,7 @@ pub struct RestState {
     /// The car body's own report: unbalanced rigid force / weight, and the spread of its loaded contact points.
     pub body_imbalance: f64,
     pub body_spread: f64,
-    /// Equilibrium iterations (initial exchanges of the whole rig).
+    /// Newton iterations of the static solve.
     pub iterations: usize,
     /// Start value of every connected input at the rest state (`component.input`, value).
     #[serde(skip)]
@@ -75,7 +75,7 @@ fn weights(fmus: &Fmus, s: &RigSettings) -> Result<(f64, [f64; 2]), RigError> {
     Ok((read(&ex, &obs[0])?, [read(&ex, &obs[1])?, read(&ex, &obs[2])?]))
 }
 
-/// Σ vertical contact forces per end after the initial exchange of the rig at these heights.
+/// Σ vertical contact forces per end, as the bolsters report them after the initial exchange.
 fn contact_sums(ex: &Execution) -> Result<[f64; 2], RigError> {
     let mut out = [0.0; 2];
     for (e, b) in BOLSTERS.iter().enumerate() {
