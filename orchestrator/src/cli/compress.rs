@@ -78,6 +78,9 @@ impl Source for Progress {
     fn len_hint(&self) -> Option<u64> {
         self.inner.len_hint()
     }
+    fn want_only(&mut self, ranges: &[(u64, u64)]) {
+        self.inner.want_only(ranges)
+    }
     fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
         let n = self.inner.read_block(out, max)?;
         self.bar.inc(n as u64);
