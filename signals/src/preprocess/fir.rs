@@ -249,7 +249,7 @@ impl FirStage {
     pub(crate) fn push(&mut self, x: &[Vec<f64>], out: &mut [Vec<f64>]) -> Result<(), String> {
         let m = self.m as u64;
         for (c, (e, v)) in self.ext.iter_mut().zip(x).enumerate() {
-            if let Some(i) = v.iter().position(|s| !s.is_finite()) {
+            if let Some(i) = (!super::all_finite(v)).then(|| v.iter().position(|s| !s.is_finite())).flatten() {
                 return Err(format!(
                     "channel {}: sample {} is not finite (NaN or infinite) at the band-pass: enable invalid-stretch removal",
                     c + 1,

@@ -147,7 +147,7 @@ impl Hampel {
             let nb = ((end - c0) as usize).min(BATCH);
             let e0 = (c0 - h as u64 - ext_start) as usize; // ext index of the first window's start
             let span = &ext[e0..e0 + nb + w - 1];
-            let all_finite = span.iter().all(|v| v.is_finite());
+            let all_finite = super::all_finite(span);
             if h == 5 {
                 // The default window: its network unrolled, four centres in registers.
                 hampel11(span, &mut self.v[h][..nb], &mut self.mad[..nb]);
@@ -375,7 +375,7 @@ impl InvalidStage {
             if let Some(hp) = hp.as_mut() {
                 hp.push(v, pos, |i| marks.push((i, i + 1, 2)));
             }
-            if nan_run.is_some() || !v.iter().all(|s| s.is_finite()) {
+            if nan_run.is_some() || !super::all_finite(v) {
                 for (j, &s) in v.iter().enumerate() {
                     let i = pos + j as u64;
                     match (s.is_finite(), **nan_run) {
@@ -388,7 +388,17 @@ impl InvalidStage {
                     }
                 }
             }
-            if dropouts {
+            // Dropouts. Usually no two neighbours are equal: then the current run ends at the
+            // block's first sample and the block's last sample starts the next one (a run of
+            // one; dropouts are ≥ 2 samples), found without the per-sample loop below.
+            let no_repeats = || v.first().is_some_and(|&f| f != run.1) && v.windows(2).fold(true, |a, w| a & (w[0] != w[1]));
+            if dropouts && no_repeats() {
+                let (rs, rv) = **run;
+                if pos - rs >= drop_len && rv.is_finite() {
+                    marks.push((rs, pos, 0));
+                }
+                **run = (pos + v.len() as u64 - 1, v[v.len() - 1]);
+            } else if dropouts {
                 let (mut rs, mut rv) = **run;
                 let mut j = 0usize;
                 while j < v.len() {

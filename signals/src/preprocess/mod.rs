@@ -401,7 +401,8 @@ impl Stages {
             std::mem::swap(&mut a, &mut b);
         }
         if self.resample.is_some() {
-            if let Some((c, i)) = a.iter().enumerate().find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i))) {
+            let bad = a.iter().enumerate().filter(|(_, v)| !all_finite(v)).find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i)));
+            if let Some((c, i)) = bad {
                 return Err(format!(
                     "channel {}: a non-finite sample (NaN or infinite) reaches the resampling ({i} samples into a block): enable invalid-stretch removal",
                     self.names[c]
@@ -455,6 +456,13 @@ const PULL: usize = 1 << 16;
 
 fn clear(v: &mut [Vec<f64>]) {
     v.iter_mut().for_each(Vec::clear);
+}
+
+/// Are all samples finite? Without an early exit, so it vectorises (the common answer is yes;
+/// callers look for the position only when it is no).
+#[inline]
+pub(crate) fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |a, v| a & v.is_finite())
 }
 
 impl Drop for Preprocessed<'_> {
