@@ -1,5 +1,5 @@
-//! `railrig rig` writes an SSP that `railrig simulate` runs, and the same archive runs in libcosimpy with the
-//! same result. libcosim refuses an archive with SSP system-level connectors (`from_ssp_file` returns no
+//! `railrig rig` writes an SSP that `railrig simulate` runs, and the same archive runs in libcosimpy and in
+//! ecospy with the same result. libcosim refuses an archive with SSP system-level connectors (`from_ssp_file` returns no
 //! execution), so this comparison uses `--no-drive-inputs` (commands at their rest bindings); the signal compared
 //! is the rig's own start transient (the bolsters' longitudinal preload taken up by their actuators, see
 //! rig_assembly.rs), under Jacobi at 0.0625 ms (the Jacobi-stable step, docs/rig.md) — libcosim's algorithm.
@@ -50,7 +50,7 @@ print("RAILRIG_JSON " + json.dumps(rows), flush=True)
 "#;
 
 #[test]
-fn written_ssp_runs_in_railrig_simulate_and_libcosim_alike() {
+fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
     let dir = std::env::temp_dir().join(format!("railrig-rig-ssp-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
@@ -103,6 +103,27 @@ fn written_ssp_runs_in_railrig_simulate_and_libcosim_alike() {
         eprintln!("{v}: max |x| {range:.3e}, max |railrig − libcosim| {diff:.3e} ({:.1e} of the range)", diff / range.max(f64::MIN_POSITIVE));
         assert!(range > 0.0, "{v} does not move: the comparison would not test anything");
         assert!(diff <= 1e-6 * range + 1e-9, "{v}: railrig and libcosim differ by {diff} (range {range})");
+    }
+    // ecos (ecospy), asked for the writer's parameter set (docs/master.md: ecos applies bindings only as a named
+    // set): same steps, same bound
+    let script = railrig_tests::workspace_root().join("tests/python/master_ecos.py");
+    let mut args = vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), railrig::ssp::PARAMETER_SET.to_string()];
+    args.extend(VARS.iter().map(|s| s.to_string()));
+    let out = Command::new(railrig_tests::require_python()).args(&args).output().unwrap();
+    assert!(out.status.success(), "ecospy: {}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from master_ecos.py");
+    let ec: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert!(ec["ecos"].is_object(), "ecospy could not run the rig: {}", ec["ecos_error"]);
+    for v in VARS {
+        let c = header.iter().position(|h| *h == v).unwrap();
+        let ours: Vec<f64> = rows[1..].iter().map(|r| r[c]).collect();
+        let theirs: Vec<f64> = ec["ecos"][v].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(theirs.len(), STEPS);
+        let range = ours.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        let diff = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        eprintln!("{v}: max |railrig − ecos| {diff:.3e} ({:.1e} of the range)", diff / range.max(f64::MIN_POSITIVE));
+        assert!(diff <= 1e-6 * range + 1e-9, "{v}: railrig and ecos differ by {diff} (range {range})");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
