@@ -11,7 +11,7 @@ use signals::{ChannelInfo, TimeHistory};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
-use twr::plant::ModalPlant;
+use twr::plant::{ClearancePlant, ModalPlant};
 use twr::C64;
 
 const DT: f64 = 0.005;
@@ -61,23 +61,7 @@ fn clearance_linear() -> ModalPlant {
 
 /// rr_clearance natively: the free play on every drive, then the linear plant (end-of-step outputs).
 fn clearance_simulate(gap: f64, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let v: Vec<Vec<f64>> = u
-        .iter()
-        .map(|ch| {
-            let mut p = 0.0f64;
-            ch.iter()
-                .map(|&x| {
-                    if x - p > gap {
-                        p = x - gap;
-                    } else if x - p < -gap {
-                        p = x + gap;
-                    }
-                    p
-                })
-                .collect()
-        })
-        .collect();
-    clearance_linear().simulate_end(&v)
+    ClearancePlant { linear: clearance_linear(), gap }.simulate_end(u)
 }
 
 /// Which FMU a test runs: the file, its instance name (the file stem) and `--set` overrides.

@@ -239,9 +239,9 @@ pub struct ClearancePlant {
 }
 
 impl ClearancePlant {
-    pub fn simulate(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
-        let v: Vec<Vec<f64>> = u
-            .iter()
+    /// The drives after the free play: per drive the transmitted displacement, from rest at 0.
+    pub fn transmitted(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        u.iter()
             .map(|ch| {
                 let mut p = 0.0f64;
                 ch.iter()
@@ -255,7 +255,15 @@ impl ClearancePlant {
                     })
                     .collect()
             })
-            .collect();
-        self.linear.simulate(&v)
+            .collect()
+    }
+
+    pub fn simulate(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        self.linear.simulate(&self.transmitted(u))
+    }
+
+    /// As [`Self::simulate`] with each output read at the end of its step: what the rr_clearance FMU outputs.
+    pub fn simulate_end(&self, u: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        self.linear.simulate_end(&self.transmitted(u))
     }
 }
