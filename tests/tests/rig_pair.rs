@@ -14,9 +14,9 @@
 //!   Gauss-Seidel with the actuators first, F is fresh and refers to the predicted end of the step, and only
 //!   the x_meas reference is consistent (the own position is off by K·v·h).
 //! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (DESIGN.md §4: H·ω ≈ 0.25).
-use fmi_export::{Instance, Resources, Status};
-use rr_actuator::{Actuator, Class, Drive, RrActuator};
+use actuator::{Actuator, Class, Drive, RrActuator};
 use bolster::Bolster;
+use fmi_export::{Instance, Resources, Status};
 use std::collections::HashMap;
 
 const H: f64 = 2.5e-4;
@@ -225,14 +225,14 @@ fn reference(n: usize, h: f64) -> Vec<f64> {
     let (mut z, mut v) = (0.0, 0.0);
     let dt = 2.5e-5;
     let sub = (h / dt).round() as usize;
-    let acc = |s: &rr_actuator::State, z: f64, v: f64, t: f64| {
+    let acc = |s: &actuator::State, z: f64, v: f64, t: f64| {
         let d = Drive { y: z, v, r: cmd(t) };
         let f = act.outputs(s, z, v).force;
         (act.derivative(s, &d), (f + pa - k * z - c * v - m * G) / m)
     };
-    let add = |s: &rr_actuator::State, h: f64, d: &rr_actuator::State| {
+    let add = |s: &actuator::State, h: f64, d: &actuator::State| {
         let (a, b) = (s.to_array(), d.to_array());
-        rr_actuator::State::from_array(&std::array::from_fn(|i| a[i] + h * b[i]))
+        actuator::State::from_array(&std::array::from_fn(|i| a[i] + h * b[i]))
     };
     let mut out = Vec::with_capacity(n + 1);
     out.push(z);
@@ -246,7 +246,7 @@ fn reference(n: usize, h: f64) -> Vec<f64> {
             let (k3, a3) = acc(&add(&s, dt / 2.0, &k2), z + dt / 2.0 * (v + dt / 2.0 * a1), v + dt / 2.0 * a2, tc);
             let (k4, a4) = acc(&add(&s, dt, &k3), z + dt * (v + dt / 2.0 * a2), v + dt * a3, tc);
             let (x, d1, d2, d3, d4) = (s.to_array(), k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
-            s = rr_actuator::State::from_array(&std::array::from_fn(|i| x[i] + dt / 6.0 * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i])));
+            s = actuator::State::from_array(&std::array::from_fn(|i| x[i] + dt / 6.0 * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i])));
             // position/velocity of the mass by the RK4 stages (positions from the stage velocities)
             let (v1, v2, v3, v4) = (v, v + dt / 2.0 * a1, v + dt / 2.0 * a2, v + dt * a3);
             z += dt / 6.0 * (v1 + 2.0 * (v2 + v3) + v4);

@@ -2,9 +2,9 @@
 //! loaded machine where wall time is not: N communication steps of 0.25 ms of the vertical actuator's model
 //! core along a 5 Hz, 2 mm rod motion under a command 1 mm ahead (the bench's operating point).
 //!
-//!     cargo build --release -p rr_actuator --example actuator_profile
+//!     cargo build --release -p actuator --example actuator_profile
 //!     valgrind --tool=callgrind target/release/examples/actuator_profile 20000
-use rr_actuator::{Actuator, Class, StepInputs};
+use actuator::{Actuator, Class, StepInputs};
 use std::hint::black_box;
 
 fn main() {

@@ -1,4 +1,5 @@
-//! `rr_actuator`: one hydraulic servo actuator of the rig as an FMI 2.0 co-simulation FMU.
+//! `actuator`: the model of one hydraulic servo actuator of the rig (library), exported as the FMI 2.0
+//! co-simulation FMU `rr_actuator` by fmus/actuator/fmu; the rig assembly and native tests link this crate.
 //!
 //! Servo valve (second-order spool, orifice flow with a smoothed square root), double-ended cylinder (two
 //! chambers, bulk modulus, stroke-dependent volumes, cross-port leakage, smoothed Coulomb + viscous friction,
@@ -255,4 +256,3 @@ impl Model for RrActuator {
     }
 }
 
-fmi_export::export_fmu!(RrActuator);

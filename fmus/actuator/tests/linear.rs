@@ -3,7 +3,7 @@
 //! at 5 Hz on a stiff load.
 mod common;
 use common::*;
-use rr_actuator::{Class, Params};
+use actuator::{Class, Params};
 use std::f64::consts::PI;
 
 /// Quantities of the linear model shared by both loops.

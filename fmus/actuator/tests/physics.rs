@@ -3,7 +3,7 @@
 //! formulas and the parameters, not from the model's code.
 mod common;
 use common::*;
-use rr_actuator::{Class, Mode, Params};
+use actuator::{Class, Mode, Params};
 use std::f64::consts::PI;
 
 fn vertical() -> Params {

@@ -15,7 +15,7 @@ pub use rest::{RestState, REST_TOLERANCE};
 use crate::coupling::InputApprox;
 use crate::execution::AlgorithmChoice;
 use crate::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, Value};
-use crate::actuator_presets::Class;
+use actuator::Class;
 use std::path::{Path, PathBuf};
 
 /// Component names. One bolster per end; its actuators are `<end>_<slot>`.

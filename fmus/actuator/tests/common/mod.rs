@@ -2,7 +2,7 @@
 //! monolithic ODE by RK4 so the tests see the model's physics without co-simulation coupling error; a small
 //! complex type for the hand-derived linear transfer functions; sine correlation.
 #![allow(dead_code)]
-use rr_actuator::{Actuator, Drive, Params, State};
+use actuator::{Actuator, Drive, Params, State};
 
 /// Actuator + load `m ÿ = F − k_load·y − c_load·ẏ`.
 pub struct Rig {
@@ -34,7 +34,7 @@ impl Rig {
         let t = self.t;
         let add = |s: &State, h: f64, d: &State| {
             let (a, b) = (s.to_array(), d.to_array());
-            let mut o = [0.0; rr_actuator::actuator::N];
+            let mut o = [0.0; actuator::actuator::N];
             for i in 0..o.len() {
                 o[i] = a[i] + h * b[i];
             }
@@ -45,7 +45,7 @@ impl Rig {
         let (k3, y3, v3) = self.deriv(&add(&self.s, dt / 2.0, &k2), self.y + dt / 2.0 * y2, self.v + dt / 2.0 * v2, r(t + dt / 2.0));
         let (k4, y4, v4) = self.deriv(&add(&self.s, dt, &k3), self.y + dt * y3, self.v + dt * v3, r(t + dt));
         let (a, d1, d2, d3, d4) = (self.s.to_array(), k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
-        let mut o = [0.0; rr_actuator::actuator::N];
+        let mut o = [0.0; actuator::actuator::N];
         for i in 0..o.len() {
             o[i] = a[i] + dt / 6.0 * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i]);
         }
