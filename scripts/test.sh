@@ -3,13 +3,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup-venv.sh
-# --- fmi-export (issue 3): the fmi crate (independent importer in tests/tests/fmi_importer.rs) runs bindgen,
-# which needs libclang ---
-if ! ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 && ! ls /usr/lib/x86_64-linux-gnu/libclang*.so* >/dev/null 2>&1; then
+# The fmi crate (the independent importer of the FMI tests) runs bindgen, which loads libclang.
+if ! bash scripts/has-libclang.sh; then
     echo "libclang missing: installing libclang-dev (apt)" >&2
     apt-get update -qq && apt-get install -y -qq libclang-dev
 fi
-# --- end fmi-export ---
 # A cold debug build of the workspace needs about 10 GB; say so before the linker dies of a full disk.
 target_dir="${CARGO_TARGET_DIR:-target}"
 mkdir -p "$target_dir"
