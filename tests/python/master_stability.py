@@ -1,7 +1,8 @@
 """Linear stability analysis of the master's two-mass test system (orchestrator/tests/master_coupling.rs):
 spectral radius of the macro-step map, both bodies integrated exactly (matrix exponential), Jacobi exchange.
 Two models of the force output at a communication point:
-  notes: F(t_n) = k_c(x2(t_n) - x1(t_n)) + d_c(...)  -- the cosim notes' assumption (section 7.2 table)
+  notes: F(t_n) = k_c(x2(t_n) - x1(t_n)) + d_c(...)  -- the force sees the partner's displacement at the
+         communication point (the usual textbook exchange; docs/master.md compares both)
   fmi:   F(t_n) computed by the FMU at the end of its step from the input it was given over that step
          (held: x1(t_{n-1}); linear: its extrapolation) -- what an FMI 2.0 CS FMU can do (no get after set)
 usage: master_stability.py ZETA [ZETA ...]   prints RAILRIG_JSON {"notes": {"hold": [...], "linear": [...]}, "fmi": {...}}

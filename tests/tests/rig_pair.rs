@@ -13,7 +13,7 @@
 //!   only by K times the extrapolation error (second order) and give the same error within 20 %; under
 //!   Gauss-Seidel with the actuators first, F is fresh and refers to the predicted end of the step, and only
 //!   the x_meas reference is consistent (the own position is off by K·v·h).
-//! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (DESIGN.md §4: H·ω ≈ 0.25).
+//! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (H·ω ≈ 0.25: docs/design.md, "Coupling").
 use actuator::{Actuator, Class, Drive, RrActuator};
 use bolster::Bolster;
 use fmi_export::{Instance, Resources, Status};

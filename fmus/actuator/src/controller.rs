@@ -1,4 +1,4 @@
-//! Inner-loop servo controller, MTS style (physics-notes §3.3), in continuous time with its own states
+//! Inner-loop servo controller, MTS style, in continuous time with its own states
 //! (integrated with the hydraulics at the internal step, which is finer than a 1–6 kHz digital loop).
 //!
 //! Displacement control (`cmd` = reference position r [m]):

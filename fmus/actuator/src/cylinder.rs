@@ -1,6 +1,5 @@
 //! Double-ended cylinder (equal areas, MTS 244 type): two chambers with pressure build-up from the bulk modulus
-//! in stroke-dependent volumes, cross-port leakage, friction and physical end stops (physics-notes §3.1 items
-//! 3–5).
+//! in stroke-dependent volumes, cross-port leakage, friction and physical end stops (Merritt 1967).
 //!
 //! Chamber state: the *pressure potential* `ψ_i = p_i + β·ln(V_i(y)/V_mid)`. For a constant bulk modulus,
 //! `ψ_i` measures the oil mass in the chamber (`β·ln(m_i/ρ_0 V_mid)` up to a constant), so

@@ -5,8 +5,8 @@
 //! chambers, bulk modulus, stroke-dependent volumes, cross-port leakage, smoothed Coulomb + viscous friction,
 //! end stops) and the inner-loop controller (displacement PID with velocity feed-forward and Δp stabilisation,
 //! force control, or open loop). The rod follows the attached body (`rod.x`, `rod.v`); `F` is the force on that
-//! body, `K`/`C` its present stiffness and damping seen from the rod for the stiffness-augmented coupling of
-//! DESIGN.md §4. Equations and parameters: docs/actuator.md; ports: docs/ports.md.
+//! body, `K`/`C` its present stiffness and damping seen from the rod for the stiffness-augmented coupling
+//! (docs/design.md, "Coupling"). Equations and parameters: docs/actuator.md; ports: docs/ports.md.
 //!
 //! Over a communication step the rod moves as `rod.x + rod.v·τ + a·τ²/2` (a = der(rod.v) or der(rod.x, 2) when
 //! the host sets it) and the command as `cmd + der(cmd)·τ`; the state is advanced by RK4 at the largest step

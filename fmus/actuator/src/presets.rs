@@ -13,7 +13,7 @@ pub enum Class {
     Coupler,
 }
 
-/// Supply and return pressure of the rig (MTS 3000 psi systems; physics-notes §3.2).
+/// Supply and return pressure of the rig (MTS 3000 psi systems).
 pub const P_SUPPLY: f64 = 21.0e6;
 pub const P_RETURN: f64 = 0.3e6;
 const LPM: f64 = 1e-3 / 60.0;
@@ -48,7 +48,7 @@ impl Class {
 
     pub fn params(self) -> Params {
         let (f_rated, stroke) = self.rating();
-        // A = F/p_s (physics-notes §3.2); hose + manifold volume per side; valve flow for ≈0.4–0.5 m/s.
+        // A = F/p_s; hose + manifold volume per side; valve flow for ≈0.4–0.5 m/s.
         let area = f_rated / P_SUPPLY;
         let (hose, q_lpm, f_valve, control) = match self {
             Class::Vertical => (0.5e-3, 1000.0, 100.0, Mode::Displacement),
@@ -60,7 +60,7 @@ impl Class {
             control,
             area,
             stroke,
-            // 10 mm dead stroke plus hose/manifold (physics-notes §3.2: V0 ≈ A(0.075 + 0.010) + 0.5 L).
+            // 10 mm dead stroke plus hose/manifold (V0 ≈ A(0.075 + 0.010) + 0.5 L at mid-stroke).
             v_dead: area * 0.010 + hose,
             beta: 1.2e9,
             p_s: P_SUPPLY,

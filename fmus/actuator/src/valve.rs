@@ -1,5 +1,5 @@
 //! Servo valve: second-order spool and the metering edges of a critically lapped 4-way valve
-//! (physics-notes §3.1 items 1–2, Merritt 1967).
+//! (Merritt 1967).
 
 /// Regularised square root with sign: `Δp / (Δp² + ε²)^{1/4}`. Equals `sign(Δp)·√|Δp|` for |Δp| ≫ ε and has
 /// the finite slope 1/√ε at 0, so the flow stays Lipschitz where a chamber reaches supply or return pressure.

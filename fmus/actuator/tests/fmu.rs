@@ -305,7 +305,7 @@ fn presets_are_valid_and_follow_table_1() {
         assert!(((p.area * p.p_s - f) / f).abs() < 1e-12, "{}: A = F/p_s", c.name());
         assert!(((a.f_max() - (p.p_s - p.p_t) * p.area) / a.f_max()).abs() < 1e-12);
         assert_eq!(p.f_limit, f);
-        // 0–30 Hz: the valve's 90° point at least 3× the band (Moog's rule of physics-notes §3.1).
+        // 0–30 Hz: the valve's 90° point at least 3× the band (Moog's valve selection rule).
         assert!(p.f_valve >= 3.0 * 25.0, "{}: f_valve {}", c.name(), p.f_valve);
         assert_eq!(c.values().len(), PARAMS.len() + 1);
     }

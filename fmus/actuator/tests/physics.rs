@@ -1,6 +1,6 @@
 //! Physics of the actuator model (native, monolithic with its load): step response, force saturation,
-//! oil-column frequency, energy conservation. Expected numbers are computed here from the physics-notes §3
-//! formulas and the parameters, not from the model's code.
+//! oil-column frequency, energy conservation. Expected numbers are computed here from the formulas of
+//! docs/actuator.md and the parameters, not from the model's code.
 mod common;
 use common::*;
 use actuator::{Class, Mode, Params};

@@ -33,7 +33,7 @@ fn rim_dy(p: &Params, i: usize) -> f64 {
 }
 
 /// Inputs over one communication step: actuator forces with their stiffness/damping and the rod motion those
-/// refer to (the actuators' `x_meas`, `v_meas`: stiffness-augmented coupling, DESIGN.md §4, docs/ports.md), and
+/// refer to (the actuators' `x_meas`, `v_meas`: stiffness-augmented coupling, docs/ports.md), and
 /// the car body's contact-point motion at the communication point, extrapolated linearly with its velocity over
 /// the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -1,7 +1,7 @@
 //! Gap sensitivity (the paper's finding, §3.3): the same harmonic lateral actuator force on the bolster gives
 //! larger impact forces on the car body and larger body-side acceleration spikes with the 2 mm (as built) center
 //! disc gap than with the 1 mm one. The body end is a rigid lateral mass coupled in-process at the 0.25 ms
-//! communication step (the bolster FMU owns the stiff contact, DESIGN.md §4).
+//! communication step (the bolster FMU owns the stiff contact: docs/design.md, "Coupling").
 mod common;
 use common::*;
 use std::f64::consts::PI;

@@ -1,5 +1,5 @@
 //! Modal build of the default frame model (frame, assembly, dense eigen + refinement, attachment modes, stress
-//! coefficients, file), loaded and empty. Target (issue 8) ≤ 5 s on the 2-core machine. Ten samples (a build
+//! coefficients, file), loaded and empty. Target ≤ 5 s on the 2-core machine. Ten samples (a build
 //! takes seconds); run with `cargo bench -p carbody --bench modal_build -- --warm-up-time 1 --measurement-time 3`
 //! (criterion then takes as long as ten builds need). The peer in the same run: the dense Cholesky factorisation
 //! of the 1806 × 1806 mass matrix, the cheapest step every build performs.

@@ -1,4 +1,4 @@
-//! The car body FMU's ports (DESIGN.md §2, docs/ports.md) and the modal-file points they sit on. The force
+//! The car body FMU's ports (docs/ports.md) and the modal-file points they sit on. The force
 //! inputs and motion outputs are fixed by the rig; accelerations and stresses come from the file's measuring
 //! points and gauges, so a user's own modal file brings its own outputs.
 use crate::modal_file::{ModalFile, PointRole};

@@ -1,4 +1,4 @@
-//! Reduction check (issue 8): gauge stresses of the reduced modal model under a harmonic load against the
+//! Reduction check: gauge stresses of the reduced modal model under a harmonic load against the
 //! full frame model's direct frequency-response solution, (K (1 + iη) − ω² M) u = f, solved densely. Both
 //! sides use the same hysteretic damping η, so their difference is the modal truncation alone.
 //!

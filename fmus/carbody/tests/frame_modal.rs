@@ -1,5 +1,5 @@
 //! The default C70E frame: eigen solution quality, rigid modes, mass bookkeeping, calibrated mass and the
-//! plausible frequency windows of issue 8.
+//! plausible frequency windows (docs/carbody.md, "Frequencies").
 mod common;
 use common::{empty, loaded, print_table};
 use faer::Mat;

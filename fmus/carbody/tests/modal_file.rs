@@ -65,7 +65,7 @@ fn content_is_physical() {
             }
         }
     }
-    // Every port of DESIGN.md §2 and every gauge and measuring point is present.
+    // Every port of docs/ports.md (rr_carbody) and every gauge and measuring point is present.
     let names: Vec<&str> = f.points.iter().map(|p| p.name.as_str()).chain(f.gauges.iter().map(|g| g.name.as_str())).collect();
     for e in ["a", "b"] {
         for p in ["cp1", "cp2", "cp3", "cp4", "cp", "sbl", "sbr"] {

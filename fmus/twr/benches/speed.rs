@@ -1,4 +1,4 @@
-//! Benchmarks (notes §9): one drive update, 6 drives × 16 responses × 650 k samples (≤ 1 s), and
+//! Benchmarks: one drive update, 6 drives × 16 responses × 650 k samples (≤ 1 s), and
 //! the FRF estimate from a 30-min 500 Hz noise record, 6 × 16 (≤ 2 s). Single thread.
 //! Each is quoted as a ratio to a peer measured in the same run: for the FRF, the windowed FFTs of every
 //! Welch frame of the 22 channels alone (the part no Welch estimator can skip); for the drive update, one

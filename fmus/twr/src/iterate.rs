@@ -20,7 +20,7 @@ pub trait Plant {
     fn play(&mut self, drive: &[Vec<f64>], dt: f64) -> Result<Vec<Vec<f64>>, TwrError>;
 }
 
-/// Actuator limits per drive (DESIGN §3 / paper Table 1): displacement [m] and velocity [m/s].
+/// Actuator limits per drive (paper Table 1): displacement [m] and velocity [m/s].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DriveLimits {
     pub disp: Vec<f64>,

@@ -1,4 +1,4 @@
-//! Per-channel replication metrics (notes §2.4), target `yt` against response `y`.
+//! Per-channel replication metrics, target `yt` against response `y`.
 use crate::spectral::{peak, rms};
 use signals::rainflow::{self, Residue};
 

@@ -5,7 +5,7 @@
 //! its residual `E_k = (I − H H⁺)·Y_k` is the smallest error of every channel *jointly* (in the summed
 //! energy; no drive makes every channel better at once). The RMS of its inverse DFT per channel,
 //! relative to the target channel's RMS, is what an iteration on an independent random target should
-//! approach (issue 9: "within 5 % of the least-squares optimum"). Used by the tests of the library and
+//! approach (within 5 % of the least-squares optimum). Used by the tests of the library and
 //! of `railrig iterate`; exact for the analytic `H`, so it is a reference independent of any estimate.
 use crate::error::{input, TwrError};
 use crate::la;

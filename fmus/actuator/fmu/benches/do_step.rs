@@ -1,6 +1,6 @@
 //! One 0.25 ms fmi2DoStep of the vertical actuator through the C ABI (the `fmi2*` symbols this crate exports,
 //! driven by `fmi_export::testing`), with the inputs a master sets every step, and the peer: the model's own
-//! Rust step in the same run. Target (issue 6): ≤ 0.5 µs.
+//! Rust step in the same run. Target: ≤ 0.5 µs.
 //!
 //!     cargo bench -p rr_actuator --bench do_step -- --warm-up-time 1 --measurement-time 3
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -145,7 +145,7 @@ pub fn wrap(p: f64) -> f64 {
     x
 }
 
-/// `sqrt_s` of physics-notes §3.1, written out here so the expected numbers do not call the model's code.
+/// `sqrt_s` of docs/actuator.md, written out here so the expected numbers do not call the model's code.
 pub fn sqrt_s(dp: f64, eps: f64) -> f64 {
     dp / (dp * dp + eps * eps).powf(0.25)
 }

@@ -2,10 +2,11 @@
 //! bearings, two vertical oil columns of 7e8 N/m) and chattering (the plate rattling across the bowl clearance
 //! under an alternating lateral actuator force), each three ways in the same run:
 //! - through the C ABI, what a master does per step: fmi2SetReal of the 45 inputs, fmi2DoStep, fmi2GetReal of
-//!   the 27 outputs DESIGN.md §2 lists (attachment motion, contact forces, accelerations, contact states);
+//!   the 27 outputs a rig connects (attachment motion, contact forces, accelerations, contact states;
+//!   docs/ports.md, rr_bolster);
 //! - fmi2DoStep alone;
 //! - the peer: the model's own Rust step (`dynamics::advance` with its sub-step count), same operating point.
-//! Target (issue 7): ≤ 1 µs per step.
+//! Target: ≤ 1 µs per step.
 //!
 //!     cargo bench -p rr_bolster --bench step -- --warm-up-time 1 --measurement-time 3
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -20,7 +21,7 @@ const H: f64 = 2.5e-4;
 const OIL_K: f64 = 7e8;
 const OIL_C: f64 = 2e5;
 
-/// The 27 outputs of DESIGN.md §2 (value references).
+/// The 27 outputs a rig connects (value references).
 fn design_outputs() -> Vec<u32> {
     let mut o: Vec<u32> = (0..10).map(|a| vr::output(output::act_x(0) + a)).collect(); // act.*.x/v
     o.extend((0..10).map(|i| vr::output(output::cp_fz(0) + i))); // cp1..4.Fz, cp.Fx/Fy, sb*.Fz/Fx

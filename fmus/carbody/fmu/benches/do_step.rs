@@ -3,7 +3,7 @@
 //! 21 contact/coupler forces, step, get the 42 contact-point motions, 6 accelerations and 4 gauge stresses.
 //! Peers in the same run: the model's step alone (`carbody::dynamics::Body::step`, no FMI layer) and one
 //! n × n matrix–vector product (n modes, plain iterator sum) (what a coupled, non-diagonal discretisation would cost at the least).
-//! Target (issue 8): ≤ 3 µs per doStep. Driven by `fmi_export::testing` (the shared C-ABI bench harness).
+//! Target: ≤ 3 µs per doStep. Driven by `fmi_export::testing` (the shared C-ABI bench harness).
 //!
 //!     cargo bench -p rr_carbody --bench do_step -- --warm-up-time 1 --measurement-time 3
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -1,4 +1,4 @@
-//! `rr_carbody`: the flexible C70E car body FMU (issue 8). The model is `carbody::dynamics` (modal body on the
+//! `rr_carbody`: the flexible C70E car body FMU. The model is `carbody::dynamics` (modal body on the
 //! load bar, exact held-input integration); this crate only declares the variables — generated from the modal
 //! file in `resources/modal.json`, so the data is the one source of the measuring points and gauges — and maps
 //! them to the model. Ports: docs/ports.md; model: docs/carbody.md.

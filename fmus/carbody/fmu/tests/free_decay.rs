@@ -1,5 +1,5 @@
-//! Integration accuracy against closed-form solutions (issue 8: "free decay of one mode equals the analytic
-//! damped response to 1e-9"), on the packaged default modal file.
+//! Integration accuracy against closed-form solutions (free decay of one mode equals the analytic
+//! damped response to 1e-9), on the packaged default modal file.
 mod common;
 use carbody::dynamics::{Body, Settings, System};
 use common::{analytic, file, Fmu, H};

@@ -1,5 +1,5 @@
-//! Static equilibrium at the start (DESIGN.md §2: each FMU starts from the static equilibrium its parameters
-//! imply; with the bolsters' rest forces the body must stay at rest), and the complete FMU state.
+//! Static equilibrium at the start (docs/design.md, "Static rest": each FMU starts from the static equilibrium
+//! its parameters imply; with the bolsters' rest forces the body must stay at rest), and the complete FMU state.
 mod common;
 use common::{file, Fmu, H};
 use fmi_export::{Call, Instance, Resources, Status};

@@ -86,9 +86,9 @@ pub mod alarm {
     }
 }
 
-/// Paper Table 1 (DESIGN §3): the 4 vertical actuators (drives u1–u4) ±630 kN, the 2 lateral ones
+/// Paper Table 1: the 4 vertical actuators (drives u1–u4) ±630 kN, the 2 lateral ones
 /// (u5, u6) ±400 kN, both ±75 mm; the velocity limit is the CLI's `[limits]` default (valves sized for
-/// ≈ 0.4 m/s, physics notes).
+/// ≈ 0.4–0.5 m/s, docs/actuator.md `Q_rated`).
 pub mod table1 {
     pub const DISP_M: f64 = 0.075;
     pub const VEL_M_S: f64 = 0.4;
@@ -112,7 +112,7 @@ pub fn variables() -> Vec<Var> {
         v.push(Var::real(&format!("y{}", i + 1), vr::Y1 + i as u32).input(0.0).describe("Response channel (as the target's channel of the same position); unused beyond the target's count"));
     }
     for j in 0..N_DRIVES {
-        v.push(Var::real(&format!("u{}", j + 1), vr::U1 + j as u32).output().unit("m").describe("Drive displacement (DESIGN §2 order), sample for the coming step").no_feedthrough());
+        v.push(Var::real(&format!("u{}", j + 1), vr::U1 + j as u32).output().unit("m").describe("Drive displacement (channel order of docs/design.md), sample for the coming step").no_feedthrough());
     }
     v.push(Var::real("u7", vr::U7).output().unit("N").describe("Coupler force from the target's coupler channel during passes (0 otherwise)").no_feedthrough());
     v.push(Var::real("err_max", vr::ERR_MAX).output().describe("Worst RMS error (Eq. 6) of the last completed pass (0 before the first)").no_feedthrough());
