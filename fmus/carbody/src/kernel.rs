@@ -7,8 +7,8 @@
 //! step ([`crate::dynamics::Body::step`] picks it at run time) gives bit for bit the results of the portable
 //! build that any x86-64 (or other target) runs. No FMA for the same reason (a fused multiply–add rounds once
 //! where the portable build rounds twice). Explicit intrinsics rather than auto-vectorised loops: LLVM's SLP
-//! vectoriser chose to vectorise the 4-row block across rows (shuffles on every load) — 34 k instructions per
-//! step where these kernels take about a third of that (docs/carbody.md, "Speed").
+//! vectoriser chose to vectorise the 4-row block across rows (shuffles on every load), which costs far more
+//! instructions per step (counts: docs/carbody.md, "Speed").
 
 /// Values per lane: one AVX-512 register, two AVX2, four SSE2.
 pub const W: usize = 8;
