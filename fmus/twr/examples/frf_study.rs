@@ -1,6 +1,6 @@
 //! FRF accuracy study on the reference 6 × 12 plant (10 modes 1.5–30 Hz, ζ = 3 %, 200 Hz): for each
 //! estimator, frame length and number of averages, the identified |Ĥ| against the analytic FRF on every
-//! element of every line in 0.5–40 Hz whose output coherence is > 0.95 (the criterion as
+//! element of every line in 0.5–40 Hz whose output coherence is > 0.95 (the acceptance criterion as
 //! written), noise-free. Prints the worst element error, the share of elements over 2 % and the
 //! median coherence, so the error's cause (bias vs random leakage) can be read off its scaling.
 //! Run: cargo run --release -p twr --example frf_study

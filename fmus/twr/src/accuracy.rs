@@ -1,6 +1,6 @@
 //! How close an identified FRF is to a known one, judged against the estimate's own predicted error.
 //!
-//! The criterion is "|Ĥ| within 2 % of |H| where the coherence is > 0.95". Per element that
+//! The acceptance criterion is "|Ĥ| within 2 % of |H| where the coherence is > 0.95". Per element that
 //! cannot hold from a finite record: the random error of `|Ĥ_oi|` is `std_err` ([`crate::frf::std_err_h1`]),
 //! and *relative* to `|H_oi|` it grows as `Σ_j |H_oj|² / |H_oi|²` — without bound at an element's own
 //! anti-resonance (|H_oi| → 0) while the output's multiple coherence stays high, and large for any element

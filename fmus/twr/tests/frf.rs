@@ -1,5 +1,5 @@
 //! Identification on the exact 6 × 12 modal plant: H1 / H2 / Hv (Welch) and the LPM against the
-//! analytic FRF, by the criterion (|Ĥ| within 2 % where the coherence is > 0.95) as far as a
+//! analytic FRF, by the acceptance criterion (|Ĥ| within 2 % where the coherence is > 0.95) as far as a
 //! finite record can deliver it ([`twr::accuracy`]): on every coherent element whose predicted random
 //! error allows 2 % (k·σ/|Ĥ| ≤ 2 %, k the 1 %-family-wise normal quantile for all N elements), none may
 //! be over 2 %; on all of them the normalised error z = (|Ĥ| − |H|)/σ must be standard normal, so the
@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 use twr::accuracy::{compare, Accuracy};
 use twr::frf::{estimate, Estimator, WelchSettings};
 
-/// The criterion on the applicable elements and the calibration that makes the split honest
+/// The acceptance criterion on the applicable elements and the calibration that makes the split honest
 /// ([`Accuracy::verdict`]), plus a floor on the number of elements.
 fn criterion(name: &str, a: &Accuracy) -> Vec<String> {
     eprintln!("{name}: {}", a.summary());
