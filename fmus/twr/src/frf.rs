@@ -44,7 +44,7 @@ pub struct WelchSettings {
 
 impl WelchSettings {
     /// Hann, 50 % overlap, H1, and the shortest power-of-two frame with Δf ≤ ζ·f_min/2. Δf ≤ ζ·f_min
-    /// is the notes' minimum; the Hann resolution bias at a peak, ≈ −⅓(1.5·Δf / 2ζf)², is 5.6 % there
+    /// (the half-power bandwidth 2ζf at f_min, halved) is the usual minimum; the Hann resolution bias at a peak, ≈ −⅓(1.5·Δf / 2ζf)², is 5.6 % there
     /// and 1.4 % at half of it, hence the factor 2.
     pub fn for_resolution(dt: f64, zeta: f64, f_min: f64) -> Self {
         let need = (2.0 / (dt * zeta * f_min)).ceil().max(8.0) as usize;
