@@ -1,7 +1,7 @@
 //! rr_actuator packaged (through the packaging library) and judged by fmpy: `validate_fmu` finds no problems,
 //! and `simulate_fmu` with a step command (rod driven at constant speed) equals the native in-process run of
 //! the same model with the same step sequence to 1e-6 relative.
-use actuator::RrActuator;
+use rr_actuator::RrActuator;
 use fmi_export::{Instance, Resources, Status};
 use std::collections::HashMap;
 use std::process::Command;

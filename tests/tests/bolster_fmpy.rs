@@ -1,7 +1,7 @@
 //! rr_bolster packaged and judged by fmpy 0.3.32: `validate_fmu` finds no problems, and `simulate_fmu` with an
 //! input table (rattling lateral force, vertical pulses, moving body) gives the native in-process run to 1e-6.
 use fmi_export::{Instance, Resources, Status};
-use bolster::Bolster;
+use rr_bolster::Bolster;
 use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::process::Command;

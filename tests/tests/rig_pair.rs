@@ -1,5 +1,4 @@
-//! rr_actuator and rr_bolster coupled natively (both rlibs, each through the export layer's instance API, the
-//! calls a master makes) at a 0.25 ms communication step, Jacobi exchange, stiffness-augmented as the contract
+//! rr_actuator and rr_bolster coupled natively at a 0.25 ms communication step, Jacobi exchange, stiffness-augmented as the contract
 //! says (docs/ports.md, "Coupling rr_actuator ↔ rr_bolster"): the bolster receives each vertical actuator's F,
 //! K, C and the rod motion they refer to (x_meas, v_meas), and applies F − K (x − x_meas) − C (v − v_meas).
 //!
@@ -14,8 +13,8 @@
 //!   Gauss-Seidel with the actuators first, F is fresh and refers to the predicted end of the step, and only
 //!   the x_meas reference is consistent (the own position is off by K·v·h).
 //! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (H·ω ≈ 0.25: docs/design.md, "Coupling").
-use actuator::{Actuator, Class, Drive, RrActuator};
-use bolster::Bolster;
+use actuator::{Actuator, ActuatorInputs, Class, State, StepInputs};
+use rr_bolster::Bolster;
 use fmi_export::{Instance, Resources, Status};
 use std::collections::HashMap;
 
@@ -48,6 +47,52 @@ impl<M: fmi_export::Model> Fmu<M> {
     }
 }
 
+/// The actuator as rr_actuator steps it (fmus/actuator/fmu: equilibrium at initialisation, `Actuator::advance`
+/// over the step with the rod extrapolated by `rod.v`, outputs at the end of that extrapolation), on the plain
+/// `actuator` library: a test binary links at most one FMU crate (docs/fmi-export.md, rule 3), and this one
+/// links rr_bolster.
+struct NativeActuator {
+    act: Actuator,
+    state: State,
+    inp: std::collections::HashMap<&'static str, f64>,
+    out: [f64; 5],
+}
+
+impl NativeActuator {
+    fn new() -> Self {
+        let act = Actuator::new(Class::Vertical.params()).expect("vertical preset");
+        NativeActuator { act, state: State::default(), inp: [("cmd", 0.0), ("rod.x", 0.0), ("rod.v", 0.0)].into(), out: [0.0; 5] }
+    }
+    fn set(&mut self, n: &'static str, x: f64) {
+        *self.inp.get_mut(n).unwrap_or_else(|| panic!("no input {n}")) = x;
+    }
+    fn get(&self, n: &str) -> f64 {
+        let i = ["F", "K", "C", "x_meas", "v_meas"].iter().position(|m| *m == n).unwrap_or_else(|| panic!("no output {n}"));
+        self.out[i]
+    }
+    fn publish(&mut self, y: f64, v: f64) {
+        let o = self.act.outputs(&self.state, y, v);
+        self.out = [o.force, o.k, o.c, y, v];
+    }
+    fn initialize(&mut self) {
+        let (y, v) = (self.inp["rod.x"], self.inp["rod.v"]);
+        self.state = self.act.equilibrium(y, self.inp["cmd"]);
+        self.publish(y, v);
+    }
+    /// false if the state became non-finite (where rr_actuator's doStep returns fmi2Error).
+    fn do_step(&mut self, h: f64) -> bool {
+        let inp = StepInputs { y: self.inp["rod.x"], v: self.inp["rod.v"], a: 0.0, r: self.inp["cmd"], rdot: 0.0 };
+        let next = self.act.advance(&self.state, &inp, h);
+        if !next.to_array().iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        self.state = next;
+        let end = inp.at(h);
+        self.publish(end.y, end.v);
+        true
+    }
+}
+
 /// How the bolster's actuator reference is fed.
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Reference {
@@ -63,7 +108,7 @@ enum Reference {
 /// springs' shear stiffness).
 struct Pair {
     bol: Fmu<Bolster>,
-    act: [Fmu<RrActuator>; 2],
+    act: [NativeActuator; 2],
     reference: Reference,
     t: f64,
     h: f64,
@@ -86,15 +131,13 @@ impl Pair {
             bol.set(&format!("act.{a}.x_meas"), rest_z);
         }
         assert_eq!(bol.inst.exit_initialization_mode(), Status::Ok);
-        let mut act = [Fmu::<RrActuator>::new("zl"), Fmu::<RrActuator>::new("zr")];
+        let mut act = [NativeActuator::new(), NativeActuator::new()];
         for (i, a) in act.iter_mut().enumerate() {
-            assert_eq!(a.inst.setup_experiment(None, 0.0, None), Status::Ok);
-            assert_eq!(a.inst.enter_initialization_mode(), Status::Ok);
             let (x, v) = (bol.get(&format!("act.{}.x", ENDS[i])), bol.get(&format!("act.{}.v", ENDS[i])));
             a.set("rod.x", x);
             a.set("rod.v", v);
             a.set("cmd", cmd0);
-            assert_eq!(a.inst.exit_initialization_mode(), Status::Ok);
+            a.initialize();
         }
         let mut p = Pair { bol, act, reference, t: 0.0, h };
         p.exchange();
@@ -137,8 +180,8 @@ impl Pair {
     fn step(&mut self, cmd: f64, gauss_seidel: bool) -> bool {
         for a in self.act.iter_mut() {
             a.set("cmd", cmd);
-            // fmi2Warning: an actuator alarm rose (force or travel limit); the rig keeps running
-            if !matches!(a.inst.do_step(self.t, self.h, true), Status::Ok | Status::Warning) {
+            // an actuator alarm (force or travel limit) keeps the rig running, as rr_actuator's fmi2Warning does
+            if !a.do_step(self.h) {
                 return false;
             }
         }
@@ -226,7 +269,7 @@ fn reference(n: usize, h: f64) -> Vec<f64> {
     let dt = 2.5e-5;
     let sub = (h / dt).round() as usize;
     let acc = |s: &actuator::State, z: f64, v: f64, t: f64| {
-        let d = Drive { y: z, v, r: cmd(t) };
+        let d = ActuatorInputs { y: z, v, r: cmd(t) };
         let f = act.outputs(s, z, v).force;
         (act.derivative(s, &d), (f + pa - k * z - c * v - m * G) / m)
     };

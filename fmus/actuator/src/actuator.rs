@@ -44,9 +44,9 @@ impl State {
     }
 }
 
-/// The rod motion and the command at an instant.
+/// The actuator's inputs at an instant: rod motion and command.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Drive {
+pub struct ActuatorInputs {
     /// Rod position [m] and velocity [m/s] along the actuator axis (extension positive).
     pub y: f64,
     pub v: f64,
@@ -66,8 +66,8 @@ pub struct StepInputs {
 
 impl StepInputs {
     #[inline]
-    pub fn at(&self, tau: f64) -> Drive {
-        Drive { y: self.y + tau * (self.v + 0.5 * self.a * tau), v: self.v + self.a * tau, r: self.r + self.rdot * tau }
+    pub fn at(&self, tau: f64) -> ActuatorInputs {
+        ActuatorInputs { y: self.y + tau * (self.v + 0.5 * self.a * tau), v: self.v + self.a * tau, r: self.r + self.rdot * tau }
     }
 }
 
@@ -212,7 +212,7 @@ impl Actuator {
     /// `ln(V/V_mid) = ln(V0/V_mid) + ln(1 + ΔV/V0)` with the short series while |ΔV/V0| ≤ 0.01 (always, within
     /// a step, short of a rod faster than 1 m/s), else the exact logarithm.
     #[inline]
-    pub fn point(&self, an: &Anchor, d: &Drive) -> Geometry {
+    pub fn point(&self, an: &Anchor, d: &ActuatorInputs) -> Geometry {
         let c = &self.cyl;
         let dv = c.area * (c.piston(d.y) - an.yp);
         let (x1, x2) = (dv * an.inv_v1, -dv * an.inv_v2);
@@ -233,19 +233,19 @@ impl Actuator {
 
     /// Everything a derivative needs at rod motion `d`, from scratch.
     #[inline]
-    pub fn geometry(&self, d: &Drive) -> Geometry {
+    pub fn geometry(&self, d: &ActuatorInputs) -> Geometry {
         self.point(&self.anchor(d.y), d)
     }
 
     /// Time derivative of the state for the rod motion and command `d`.
     #[inline]
-    pub fn derivative(&self, s: &State, d: &Drive) -> State {
+    pub fn derivative(&self, s: &State, d: &ActuatorInputs) -> State {
         self.derivative_in(s, d, &self.geometry(d))
     }
 
     /// [`Actuator::derivative`] with the grid point's [`Geometry`] already computed.
     #[inline]
-    pub fn derivative_in(&self, s: &State, d: &Drive, g: &Geometry) -> State {
+    pub fn derivative_in(&self, s: &State, d: &ActuatorInputs, g: &Geometry) -> State {
         let (p1, p2) = (s.psi1 - g.l1, s.psi2 - g.l2);
         let dp = p1 - p2;
         // The force (friction, stops) is only measured by the force loop.

@@ -4,7 +4,7 @@
 //!
 //!     cargo build --release -p bolster --example bolster_profile
 //!     valgrind --tool=callgrind target/release/examples/bolster_profile 20000 [closed|chatter]
-use bolster::dynamics::{self, Drive};
+use bolster::dynamics::{self, BolsterInputs};
 use bolster::params::Params;
 use std::hint::black_box;
 
@@ -12,7 +12,7 @@ fn main() {
     let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
     let chatter = std::env::args().nth(2).as_deref() == Some("chatter");
     let p = Params::default();
-    let (mut d, mut q, mut v) = Drive::resting_on_oil_columns(&p, 7e8, 2e5);
+    let (mut d, mut q, mut v) = BolsterInputs::resting_on_oil_columns(&p, 7e8, 2e5);
     let h = 2.5e-4;
     if chatter {
         d.f[dynamics::AY] = 2e4;

@@ -37,7 +37,7 @@ fn rim_dy(p: &Params, i: usize) -> f64 {
 /// the car body's contact-point motion at the communication point, extrapolated linearly with its velocity over
 /// the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Drive {
+pub struct BolsterInputs {
     pub f: [f64; 5],
     pub k: [f64; 5],
     pub c: [f64; 5],
@@ -56,15 +56,15 @@ pub struct Drive {
     pub sb_vx: [f64; 2],
 }
 
-impl Drive {
+impl BolsterInputs {
     /// The static rest (`Params::rest`: body seated on the plate and the side bearings, bolster at its rest
     /// height) with both vertical actuators holding the rest attachment as oil columns of stiffness `k` [N/m]
     /// and damping `c` [N·s/m], no forces, nothing moving; with the state `(q, v)` of that rest. The one
     /// operating point of the doStep bench (rr_bolster) and the callgrind workload (examples/bolster_profile).
-    pub fn resting_on_oil_columns(p: &Params, k: f64, c: f64) -> (Drive, [f64; 5], [f64; 5]) {
+    pub fn resting_on_oil_columns(p: &Params, k: f64, c: f64) -> (BolsterInputs, [f64; 5], [f64; 5]) {
         let r = p.rest();
         let (q, v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
-        let mut d = Drive { cp_z: [r.body_z; 4], sb_z: [r.body_z; 2], xk: attachments(p, &q, &v).0, ..Drive::default() };
+        let mut d = BolsterInputs { cp_z: [r.body_z; 4], sb_z: [r.body_z; 2], xk: attachments(p, &q, &v).0, ..BolsterInputs::default() };
         for a in [ZL, ZR] {
             d.k[a] = k;
             d.c[a] = c;
@@ -132,7 +132,7 @@ pub struct Linear {
 }
 
 impl Linear {
-    pub fn new(p: &Params, d: &Drive) -> Linear {
+    pub fn new(p: &Params, d: &BolsterInputs) -> Linear {
         let (ay, az) = (p.air_y, p.air_z);
         let (a, yz, b) = (p.act_z_y, p.act_y_z, p.act_x_y);
         // Actuator forces at their reference motion: F + K x_ref + C v_ref, along each attachment row
@@ -199,7 +199,7 @@ fn add(qf: &mut [f64; 5], dy: f64, dz: f64, fx: f64, fy: f64, fz: f64) {
 /// Generalized force on the bolster at time `tau` into the step: the affine elements plus the contacts; with
 /// `RECORD` also the contact forces on the body and the contact states (the sub-steps skip that bookkeeping).
 #[inline(always)]
-fn forces<const RECORD: bool>(p: &Params, d: &Drive, lin: &Linear, q: &[f64; 5], v: &[f64; 5], tau: f64, c: &mut Contacts) -> [f64; 5] {
+fn forces<const RECORD: bool>(p: &Params, d: &BolsterInputs, lin: &Linear, q: &[f64; 5], v: &[f64; 5], tau: f64, c: &mut Contacts) -> [f64; 5] {
     let mut qf = lin.force(q, v);
     // center plate rim points: vertical, unilateral
     for i in 0..4 {
@@ -267,7 +267,7 @@ fn forces<const RECORD: bool>(p: &Params, d: &Drive, lin: &Linear, q: &[f64; 5],
 }
 
 /// Generalized force on the bolster at time `tau` into the step, and the contact forces on the body.
-pub fn eval(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> ([f64; 5], Contacts) {
+pub fn eval(p: &Params, d: &BolsterInputs, q: &[f64; 5], v: &[f64; 5], tau: f64) -> ([f64; 5], Contacts) {
     let mut c = Contacts::default();
     let f = forces::<true>(p, d, &Linear::new(p, d), q, v, tau, &mut c);
     (f, c)
@@ -280,7 +280,7 @@ pub fn inv_mass(p: &Params) -> [f64; 5] {
 
 /// An upper bound of the stiffest mode's ω and of the damping rate c/m, from the diagonal stiffness and damping
 /// of every element at full engagement (roller branch, all contacts closed) plus the actuators' K and C.
-pub fn stiffness_bound(p: &Params, d: &Drive) -> (f64, f64) {
+pub fn stiffness_bound(p: &Params, d: &BolsterInputs) -> (f64, f64) {
     let (r, s, ay, az) = (p.cp_r, p.sb_y, p.air_y, p.air_z);
     let (a, yz, b) = (p.act_z_y, p.act_y_z, p.act_x_y);
     let kz = 4.0 * p.cp_k + 2.0 * p.sb_k2 + 2.0 * p.air_k + d.k[ZL] + d.k[ZR];
@@ -301,7 +301,7 @@ pub fn stiffness_bound(p: &Params, d: &Drive) -> (f64, f64) {
 }
 
 /// Number of sub-steps for a communication step `h`: ω·h_sub ≤ `omega_h` and (c/m)·h_sub ≤ 0.1.
-pub fn substeps(p: &Params, d: &Drive, h: f64) -> Result<usize, String> {
+pub fn substeps(p: &Params, d: &BolsterInputs, h: f64) -> Result<usize, String> {
     let (w, rate) = stiffness_bound(p, d);
     let n = (h * w / p.omega_h).max(h * rate / 0.1).ceil().max(1.0);
     if !(n <= 1e6) {
@@ -313,7 +313,7 @@ pub fn substeps(p: &Params, d: &Drive, h: f64) -> Result<usize, String> {
 /// Advances `(q, v)` over `h` with `n` velocity-Verlet (Störmer–Verlet, kick–drift–kick) sub-steps. Symplectic
 /// for the elastic forces, so with damping off the energy error stays bounded (no drift) through repeated
 /// contact; damping uses the half-step velocity. Returns the end-of-step forces, evaluated with the end velocity.
-pub fn advance(p: &Params, d: &Drive, q: &mut [f64; 5], v: &mut [f64; 5], h: f64, n: usize) -> ([f64; 5], Contacts) {
+pub fn advance(p: &Params, d: &BolsterInputs, q: &mut [f64; 5], v: &mut [f64; 5], h: f64, n: usize) -> ([f64; 5], Contacts) {
     let im = inv_mass(p);
     let lin = Linear::new(p, d);
     let hs = h / n as f64;
@@ -337,7 +337,7 @@ pub fn advance(p: &Params, d: &Drive, q: &mut [f64; 5], v: &mut [f64; 5], h: f64
 /// Mechanical energy of the bolster with the car body's contact points held where `d` puts them at `tau` and
 /// the actuators acting as their constant force `F` plus their spring `K` about `xk`: kinetic + gravity + air
 /// springs + contact potentials. Conserved when every damping is zero and the body does not move.
-pub fn energy(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5], tau: f64) -> f64 {
+pub fn energy(p: &Params, d: &BolsterInputs, q: &[f64; 5], v: &[f64; 5], tau: f64) -> f64 {
     let m = [p.m, p.m, p.m, p.i_roll, p.i_yaw];
     let mut e: f64 = (0..5).map(|i| 0.5 * m[i] * v[i] * v[i]).sum();
     e += p.m * G * q[Z];
@@ -375,7 +375,7 @@ mod tests {
 
     /// The affine elements written element by element (gravity, each air spring, each actuator at its
     /// attachment), as the generalized force of a point force: the reference the assembled [`Linear`] must equal.
-    fn elementwise(p: &Params, d: &Drive, q: &[f64; 5], v: &[f64; 5]) -> [f64; 5] {
+    fn elementwise(p: &Params, d: &BolsterInputs, q: &[f64; 5], v: &[f64; 5]) -> [f64; 5] {
         let mut qf = [0.0, 0.0, -p.m * G, 0.0, 0.0];
         for dy in [p.air_y, -p.air_y] {
             let fz = p.air_p * p.air_a - p.air_k * (q[Z] + q[PHI] * dy) - p.air_c * (v[Z] + v[PHI] * dy);
@@ -399,7 +399,7 @@ mod tests {
     #[test]
     fn resting_on_oil_columns_stays_at_rest() {
         let p = Params::default();
-        let (d, q0, v0) = Drive::resting_on_oil_columns(&p, 7e8, 2e5);
+        let (d, q0, v0) = BolsterInputs::resting_on_oil_columns(&p, 7e8, 2e5);
         let (mut q, mut v) = (q0, v0);
         for _ in 0..400 {
             let n = substeps(&p, &d, 2.5e-4).unwrap();
@@ -415,13 +415,13 @@ mod tests {
         let p = Params::default();
         // deterministic, unequal values in every slot so no symmetry hides a sign
         let w = |i: usize, s: f64| s * (1.0 + 0.37 * i as f64).sin();
-        let d = Drive {
+        let d = BolsterInputs {
             f: std::array::from_fn(|i| w(i, 3e4)),
             k: std::array::from_fn(|i| 5e8 + w(i + 5, 2e8)),
             c: std::array::from_fn(|i| 1e5 + w(i + 10, 5e4)),
             xk: std::array::from_fn(|i| w(i + 15, 2e-3)),
             vk: std::array::from_fn(|i| w(i + 20, 0.05)),
-            ..Drive::default()
+            ..BolsterInputs::default()
         };
         let q: [f64; 5] = std::array::from_fn(|i| w(i + 25, 1e-3));
         let v: [f64; 5] = std::array::from_fn(|i| w(i + 30, 0.02));

@@ -163,7 +163,7 @@ impl Statics {
             }
             let m = &motion[e];
             // BODY_MOTION order: cp1..4 (z, vz), cp (x, y, vx, vy), sbl (z, vz, x, vx), sbr (z, vz, x, vx)
-            let d = bd::Drive {
+            let d = bd::BolsterInputs {
                 cp_z: [m[0], m[2], m[4], m[6]],
                 cp_vz: [m[1], m[3], m[5], m[7]],
                 cp_xy: [m[8], m[9]],

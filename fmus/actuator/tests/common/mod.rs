@@ -2,7 +2,7 @@
 //! monolithic ODE by RK4 so the tests see the model's physics without co-simulation coupling error; a small
 //! complex type for the hand-derived linear transfer functions; sine correlation.
 #![allow(dead_code)]
-use actuator::{Actuator, Drive, Params, State};
+use actuator::{Actuator, ActuatorInputs, Params, State};
 
 /// Actuator + load `m ÿ = F − k_load·y − c_load·ẏ`.
 pub struct Rig {
@@ -23,7 +23,7 @@ impl Rig {
     }
 
     fn deriv(&self, s: &State, y: f64, v: f64, r: f64) -> (State, f64, f64) {
-        let d = Drive { y, v, r };
+        let d = ActuatorInputs { y, v, r };
         let ds = self.act.derivative(s, &d);
         let f = self.act.outputs(s, y, v).force;
         (ds, v, (f - self.k_load * y) / self.m)

@@ -11,13 +11,13 @@
 //!     cargo bench -p rr_bolster --bench step -- --warm-up-time 1 --measurement-time 3
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fmi_export::testing::Fmu;
-use rr_bolster::dynamics::{self, Drive};
+use rr_bolster::dynamics::{self, BolsterInputs};
 use rr_bolster::params::Params;
 use rr_bolster::{input, output, vr, Bolster, INPUTS};
 
 const H: f64 = 2.5e-4;
 /// The vertical actuators as oil columns (stiffness [N/m], damping [N·s/m]): the same in the C-ABI inputs and
-/// in the peer's `Drive`.
+/// in the peer's `BolsterInputs`.
 const OIL_K: f64 = 7e8;
 const OIL_C: f64 = 2e5;
 
@@ -83,7 +83,7 @@ fn bench(c: &mut Criterion) {
             assert!(out.iter().all(|x| x.is_finite()));
         }
         // Peer: the model core, same operating point, the actuators' reference at the rest attachment.
-        let (mut d, mut q, mut v) = Drive::resting_on_oil_columns(&p, OIL_K, OIL_C);
+        let (mut d, mut q, mut v) = BolsterInputs::resting_on_oil_columns(&p, OIL_K, OIL_C);
         let mut k = 0u64;
         c.bench_function(&format!("rr_bolster {label}: peer, model core step (dynamics::advance)"), |b| {
             b.iter(|| {

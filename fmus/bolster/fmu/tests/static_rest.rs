@@ -1,7 +1,7 @@
 //! Static equilibrium at initialization: forces balance the load, and a run with zero drives stays at rest.
 mod common;
 use common::*;
-use bolster::params::G;
+use rr_bolster::params::G;
 
 fn check_balance(r: &mut Rig) {
     let load = r.get("load");

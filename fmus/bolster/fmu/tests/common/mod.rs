@@ -2,7 +2,7 @@
 //! rigid car-body end coupled at the communication step.
 #![allow(dead_code)]
 use fmi_export::{Instance, Resources, Status};
-use bolster::Bolster;
+use rr_bolster::Bolster;
 use std::collections::HashMap;
 
 pub const H: f64 = 2.5e-4;

@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use fmi_export::{Call, Instance, Resources, State, Status};
-use bolster::{vr, Bolster};
+use rr_bolster::{vr, Bolster};
 use std::sync::{Arc, Mutex};
 
 fn logged() -> (Instance<Bolster>, Arc<Mutex<Vec<String>>>) {

@@ -2,7 +2,7 @@
 //! differences of F, accuracy of the internal step, bit-exact FMU state, alarms, refusal of bad parameters and
 //! non-finite inputs.
 use fmi_export::{Call, Instance, Resources, Status};
-use actuator::{vr, Class, RrActuator, PARAMS};
+use rr_actuator::{vr, Class, RrActuator, PARAMS};
 use std::sync::{Arc, Mutex};
 
 type Inst = Instance<RrActuator>;
@@ -208,7 +208,7 @@ fn travel_and_force_alarms_raise_bits_and_log_a_warning() {
     assert_eq!(i.get_integer(&[vr::ALARM], &mut a), Status::Ok);
     let f = get(&mut i, vr::F);
     eprintln!("alarm bits {} with F = {f:.0} N", a[0]);
-    assert_eq!(a[0], actuator::alarm::TRAVEL | actuator::alarm::FORCE);
+    assert_eq!(a[0], rr_actuator::alarm::TRAVEL | rr_actuator::alarm::FORCE);
     let log: Vec<String> = msgs.lock().unwrap().iter().map(|m| m.1.clone()).filter(|m| m.contains("alarm")).collect();
     eprintln!("{log:?}");
     // Held against the rod the loop saturates at -(p_s - p_t)·A: both limits, each logged once (rising edge).
@@ -219,7 +219,7 @@ fn travel_and_force_alarms_raise_bits_and_log_a_warning() {
     set(&mut i, &[vr::CMD, vr::ROD_X, vr::ROD_V], &[0.0755, 0.0765, 0.0]);
     step_checked(&mut i, t, H);
     assert_eq!(i.get_integer(&[vr::ALARM], &mut a), Status::Ok);
-    assert!(a[0] & actuator::alarm::END_STOP != 0);
+    assert!(a[0] & rr_actuator::alarm::END_STOP != 0);
     assert!(msgs.lock().unwrap().iter().any(|m| m.1.contains("end stop")));
 }
 
@@ -300,7 +300,7 @@ fn presets_are_valid_and_follow_table_1() {
     for c in Class::ALL {
         let p = c.params();
         let (f, s) = c.rating();
-        let a = actuator::Actuator::new(p).unwrap_or_else(|e| panic!("{}: {e}", c.name()));
+        let a = rr_actuator::Actuator::new(p).unwrap_or_else(|e| panic!("{}: {e}", c.name()));
         assert_eq!(p.stroke, s);
         assert!(((p.area * p.p_s - f) / f).abs() < 1e-12, "{}: A = F/p_s", c.name());
         assert!(((a.f_max() - (p.p_s - p.p_t) * p.area) / a.f_max()).abs() < 1e-12);
