@@ -1,4 +1,4 @@
-//! `railrig modal`: build the C70E car body's modal model from the parametric frame model (issue 8) and
+//! `railrig modal`: build the C70E car body's modal model from the parametric frame model and
 //! write its modal file (`docs/modal-file.md`); prints the frequency table, or JSON with `--json`
 //! (`docs/carbody.md`).
 use anyhow::Context;

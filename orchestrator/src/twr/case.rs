@@ -45,7 +45,7 @@ pub struct NoiseCase {
     /// RMS displacement per drive [m].
     #[serde(default = "d_rms")]
     pub rms_m: PerDrive,
-    /// Number of drives when neither `rms_m` nor `names` is a list (default 6, DESIGN §2).
+    /// Number of drives when neither `rms_m` nor `names` is a list (default 6: docs/design.md, "Drive channels").
     pub drives: Option<usize>,
     /// Drive channel names (default u1..uN).
     pub names: Option<Vec<String>>,
@@ -103,7 +103,7 @@ pub struct LimitsCase {
     /// Peak displacement per drive [m] (paper Table 1: ±75 mm for the vertical and lateral actuators).
     #[serde(default = "d_disp")]
     pub disp_m: PerDrive,
-    /// Peak velocity per drive [m/s] (physics notes: the valves are sized for ≈ 0.4 m/s).
+    /// Peak velocity per drive [m/s] (the valves are sized for ≈ 0.4–0.5 m/s, docs/actuator.md `Q_rated`).
     #[serde(default = "d_vel")]
     pub vel_m_s: PerDrive,
     /// Force limits on response channels: `{ channel = "comp.var", max_n = 630e3 }`, checked after a pass.
