@@ -8,6 +8,7 @@
 use crate::error::{input, TwrError};
 use crate::frf::Frf;
 use crate::la;
+use crate::metrics::ControlBand;
 use crate::spectral::{band_gain, tukey};
 use crate::C64;
 use rustfft::{Fft, FftPlanner};
@@ -36,7 +37,7 @@ pub struct InverseSettings {
 
 impl Default for InverseSettings {
     fn default() -> Self {
-        InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-3 }, f_lo: 0.5, f_hi: 40.0, taper_hz: 0.5, weights: Vec::new() }
+        InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-3 }, f_lo: ControlBand::default().f_lo, f_hi: ControlBand::default().f_hi, taper_hz: ControlBand::default().edge_hz, weights: Vec::new() }
     }
 }
 

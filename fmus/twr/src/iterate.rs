@@ -11,7 +11,7 @@
 use crate::error::{input, TwrError};
 use crate::frf::Frf;
 use crate::inverse::{Applier, Inverse};
-use crate::metrics::{self, ChannelMetrics};
+use crate::metrics::{self, ChannelMetrics, ControlBand};
 use crate::spectral::{peak, peak_rate, ramp};
 use signals::TimeHistory;
 
@@ -85,11 +85,20 @@ pub struct IterSettings {
     /// Channel weights for the pass score; empty = all 1, 0 = not scored.
     pub weights: Vec<f64>,
     pub limits: Option<DriveLimits>,
+    /// Band in which the errors are judged (mean removed); the inverse's band by default.
+    #[serde(default)]
+    pub band: ControlBand,
+    /// Judge every channel by itself: a channel whose error grew since its best pass has its share of
+    /// the error update scaled by `backoff_factor` (a gain per channel, on top of β), so one channel the
+    /// linear inverse cannot follow does not drive the others away; the pass is kept when the RMS over
+    /// the weighted channels' errors improved (not the worst channel's).
+    #[serde(default)]
+    pub per_channel: bool,
 }
 
 impl Default for IterSettings {
     fn default() -> Self {
-        IterSettings { alpha: 0.7, beta: 0.8, passes: 10, tol: 0.01, backoff: true, backoff_factor: 0.5, min_beta: 0.02, ramp_s: 1.0, weights: Vec::new(), limits: None }
+        IterSettings { alpha: 0.7, beta: 0.8, passes: 10, tol: 0.01, backoff: true, backoff_factor: 0.5, min_beta: 0.02, ramp_s: 1.0, weights: Vec::new(), limits: None, band: ControlBand::default(), per_channel: false }
     }
 }
 
@@ -150,6 +159,11 @@ pub struct Snapshot {
     pub history: Vec<PassRecord>,
     pub notes: Vec<String>,
     pub done: Option<Stop>,
+    /// Per-channel gains and best errors (`per_channel`); empty = all 1 / none yet.
+    #[serde(default)]
+    pub channel_gain: Vec<f64>,
+    #[serde(default)]
+    pub channel_best: Vec<f64>,
 }
 
 /// One TWR iteration over a target, pass by pass: [`Iteration::drive`] → play → [`Iteration::record`].
@@ -170,6 +184,9 @@ pub struct Iteration {
     done: Option<Stop>,
     work: Vec<Vec<f64>>,
     delta: Vec<Vec<f64>>,
+    /// Per-channel gains on the error (all 1 unless `per_channel`) and each channel's best error.
+    channel_gain: Vec<f64>,
+    channel_best: Vec<f64>,
     /// Forward model of the force channels (see [`Iteration::set_force_model`]) and its output buffer.
     forces: Option<(Applier, Vec<Vec<f64>>)>,
 }
@@ -234,6 +251,7 @@ impl Iteration {
         if !(s.backoff_factor > 0.0 && s.backoff_factor < 1.0 && s.min_beta > 0.0) {
             return input("iteration: need 0 < backoff_factor < 1 and min_beta > 0");
         }
+        s.band.check().map_err(TwrError::Input)?;
         let weights = if s.weights.is_empty() { vec![1.0; n] } else { s.weights.clone() };
         if weights.len() != n {
             return input(format!("iteration: {} weights for {n} target channels", weights.len()));
@@ -272,6 +290,8 @@ impl Iteration {
             done: None,
             work: vec![vec![0.0; len]; n],
             delta: vec![vec![0.0; len]; inv.n_in],
+            channel_gain: vec![1.0; n],
+            channel_best: vec![f64::INFINITY; n],
             forces: None,
             s,
         };
@@ -288,6 +308,8 @@ impl Iteration {
             history: self.history.clone(),
             notes: self.notes.clone(),
             done: self.done,
+            channel_gain: self.channel_gain.clone(),
+            channel_best: self.channel_best.clone(),
         }
     }
 
@@ -307,6 +329,10 @@ impl Iteration {
         it.history = snap.history;
         it.notes = snap.notes;
         it.done = snap.done;
+        if snap.channel_gain.len() == it.channel_gain.len() && snap.channel_best.len() == it.channel_best.len() {
+            it.channel_gain = snap.channel_gain;
+            it.channel_best = snap.channel_best;
+        }
         Ok(it)
     }
 
@@ -319,6 +345,10 @@ impl Iteration {
     }
     pub fn target(&self) -> &[Vec<f64>] {
         &self.target
+    }
+    /// Per-channel gains on the error update (all 1 unless `per_channel`).
+    pub fn channel_gains(&self) -> &[f64] {
+        &self.channel_gain
     }
     /// The best drive played so far (the result), if any pass succeeded.
     pub fn best_drive(&self) -> Option<&[Vec<f64>]> {
@@ -424,10 +454,26 @@ impl Iteration {
         if !finite {
             notes.push(format!("pass {pass}: response holds NaN or infinite samples; pass rejected"));
         }
-        let met: Option<Vec<ChannelMetrics>> = finite.then(|| self.target.iter().zip(y).map(|(t, r)| metrics::channel(t, r)).collect());
+        let met: Option<Vec<ChannelMetrics>> = finite.then(|| self.target.iter().zip(y).map(|(t, r)| metrics::channel(t, r, self.dt, &self.s.band)).collect());
         let mut score = f64::INFINITY;
         if let Some(m) = &met {
-            score = m.iter().zip(&self.weights).filter(|(_, w)| **w > 0.0).map(|(c, w)| c.rms_error * w).fold(0.0, f64::max);
+            let scored = m.iter().zip(&self.weights).filter(|(_, w)| **w > 0.0).map(|(c, w)| c.rms_error * w);
+            score = if self.s.per_channel {
+                let (s2, k) = scored.fold((0.0, 0usize), |(a, k), e| (a + e * e, k + 1));
+                (s2 / k.max(1) as f64).sqrt()
+            } else {
+                scored.fold(0.0, f64::max)
+            };
+            if self.s.per_channel {
+                for (i, c) in m.iter().enumerate() {
+                    if c.rms_error < self.channel_best[i] {
+                        self.channel_best[i] = c.rms_error;
+                    } else if self.channel_best[i].is_finite() {
+                        self.channel_gain[i] *= self.s.backoff_factor;
+                        notes.push(format!("pass {pass}: channel {} error {:.4} ≥ its best {:.4}; its gain → {:.4}", i + 1, c.rms_error, self.channel_best[i], self.channel_gain[i]));
+                    }
+                }
+            }
             if let Some(l) = &self.s.limits {
                 for &(c, fmax) in &l.force {
                     let p = peak(&y[c]);
@@ -443,10 +489,11 @@ impl Iteration {
         let improved = !failed && self.best.as_ref().is_none_or(|b| score < b.score);
         let action;
         if improved {
-            for ((w, t), r) in self.work.iter_mut().zip(&self.target).zip(y) {
+            for (((w, t), r), &g) in self.work.iter_mut().zip(&self.target).zip(y).zip(&self.channel_gain) {
                 for ((e, a), b) in w.iter_mut().zip(t).zip(r) {
                     *e = a - b;
                 }
+                w.iter_mut().for_each(|e| *e *= g);
             }
             self.applier.apply(&self.work, &mut self.delta)?;
             let prev = self.best.take();
@@ -468,10 +515,11 @@ impl Iteration {
             notes.push(format!("pass {pass}: worst error {score:.4} ≥ best {:.4}; back to the best drive, β → {:.4}", self.best.as_ref().unwrap().score, self.beta));
             action = Action::Reverted;
         } else {
-            for ((w, t), r) in self.work.iter_mut().zip(&self.target).zip(y) {
+            for (((w, t), r), &g) in self.work.iter_mut().zip(&self.target).zip(y).zip(&self.channel_gain) {
                 for ((e, a), b) in w.iter_mut().zip(t).zip(r) {
                     *e = a - b;
                 }
+                w.iter_mut().for_each(|e| *e *= g);
             }
             self.applier.apply(&self.work, &mut self.delta)?;
             action = Action::Continued;

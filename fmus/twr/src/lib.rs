@@ -3,6 +3,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`decimate`] | anti-alias decimation of master-step responses to the drive interval |
 //! | [`excitation`] | uncorrelated white + pink band-limited noise drives, ramps, actuator limits |
 //! | [`frf`] | Welch H1 / H2 / Hv MIMO FRF, multiple coherence, condition number per line |
 //! | [`lpm`] | leakage-free FRF by the local polynomial method on the whole record |
@@ -14,9 +15,10 @@
 //! | [`plant`] | reference plants with known answers: exact ZOH modal MIMO plant, clearance variant |
 //!
 //! Conventions: signals are `[channel][sample]` at a sample interval `dt` [s]; drives are actuator
-//! displacements [m] in the DESIGN §2 order; an FRF is `H[line][output][input]` on the lines
+//! displacements [m] in the channel order of docs/design.md; an FRF is `H[line][output][input]` on the lines
 //! `f_k = k / (nfft·dt)`, `k = 0..=nfft/2`.
 pub mod accuracy;
+pub mod decimate;
 pub mod error;
 pub mod excitation;
 pub mod files;
@@ -34,6 +36,7 @@ pub use error::TwrError;
 pub use frf::{Estimator, Frf, WelchSettings, Window};
 pub use inverse::{Applier, Inverse, InverseSettings, Regularisation};
 pub use iterate::{DriveLimits, IterSettings, Iteration, PassRecord, Plant};
+pub use metrics::ControlBand;
 
 /// Complex sample type shared with rustfft and faer.
 pub type C64 = rustfft::num_complex::Complex<f64>;

@@ -138,9 +138,10 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "settle", vr::SETTLE, 10.0, "s", "Zero drive after the noise and after every pass, for the rig to come to rest");
     real(&mut v, "noise.duration", vr::NOISE_DURATION, 600.0, "s", "Identification noise length");
     real(&mut v, "noise.rms", vr::NOISE_RMS, 1e-3, "m", "RMS displacement of each drive's noise");
-    real(&mut v, "noise.f_lo", vr::NOISE_F_LO, 0.3, "Hz", "Noise band, lower edge");
-    real(&mut v, "noise.f_hi", vr::NOISE_F_HI, 45.0, "Hz", "Noise band, upper edge");
-    real(&mut v, "noise.edge", vr::NOISE_EDGE, 2.0, "Hz", "Width of the band's cosine edges");
+    // one control band for the noise, the inverse and the errors (twr::ControlBand)
+    real(&mut v, "noise.f_lo", vr::NOISE_F_LO, inv.f_lo, "Hz", "Noise band, lower edge");
+    real(&mut v, "noise.f_hi", vr::NOISE_F_HI, inv.f_hi, "Hz", "Noise band, upper edge");
+    real(&mut v, "noise.edge", vr::NOISE_EDGE, inv.taper_hz, "Hz", "Width of the band's cosine edges");
     real(&mut v, "noise.pink", vr::NOISE_PINK, 0.5, "", "Share of the noise variance that is pink (1/f)");
     real(&mut v, "noise.ramp", vr::NOISE_RAMP, 2.0, "s", "Cosine ramp in and out of the noise");
     real(&mut v, "frf.zeta", vr::FRF_ZETA, 0.03, "", "Lowest modal damping expected (frame length: df <= zeta*f_min/2)");
@@ -252,6 +253,8 @@ impl Config {
                 ramp_s: r(vr::ITER_RAMP),
                 weights: Vec::new(),
                 limits: Some(limits),
+                band: twr::ControlBand { f_lo: r(vr::INV_F_LO), f_hi: r(vr::INV_F_HI), edge_hz: r(vr::INV_TAPER) },
+                per_channel: false,
             },
         })
     }

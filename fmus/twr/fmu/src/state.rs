@@ -9,7 +9,7 @@ use twr::inverse::invert;
 use twr::iterate::{Action, Best, Iteration, LimitEvent, LimitKind, PassRecord, Snapshot, Stop};
 use twr::metrics::ChannelMetrics;
 
-const MAGIC: &[u8; 8] = b"RRTWRST1";
+const MAGIC: &[u8; 8] = b"RRTWRST2";
 
 #[derive(Default)]
 struct W(Vec<u8>);
@@ -81,11 +81,11 @@ fn b(x: f64) -> B {
 fn f(x: B) -> f64 {
     f64::from_bits(x)
 }
-fn mb(m: &ChannelMetrics) -> [B; 5] {
-    [b(m.rms_error), b(m.peak_error), b(m.rms_ratio), b(m.damage_ratio_m3), b(m.damage_ratio_m5)]
+fn mb(m: &ChannelMetrics) -> [B; 6] {
+    [b(m.rms_error), b(m.peak_error), b(m.rms_ratio), b(m.damage_ratio_m3), b(m.damage_ratio_m5), b(m.rms_error_full)]
 }
-fn mf(m: &[B; 5]) -> ChannelMetrics {
-    ChannelMetrics { rms_error: f(m[0]), peak_error: f(m[1]), rms_ratio: f(m[2]), damage_ratio_m3: f(m[3]), damage_ratio_m5: f(m[4]) }
+fn mf(m: &[B; 6]) -> ChannelMetrics {
+    ChannelMetrics { rms_error: f(m[0]), peak_error: f(m[1]), rms_ratio: f(m[2]), damage_ratio_m3: f(m[3]), damage_ratio_m5: f(m[4]), rms_error_full: f(m[5]) }
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -101,7 +101,7 @@ struct Small {
     out_phase: i32,
     out_iteration: i32,
     out_beta: B,
-    out_last: Vec<[B; 5]>,
+    out_last: Vec<[B; 6]>,
     out_err_max: B,
     #[serde(default)]
     out_alarm: i32,
@@ -122,7 +122,7 @@ struct IterSmall {
 struct PassBits {
     pass: usize,
     gain: B,
-    metrics: Option<Vec<[B; 5]>>,
+    metrics: Option<Vec<[B; 6]>>,
     worst_rms_error: B,
     action: Action,
     next_beta: B,
@@ -230,7 +230,7 @@ pub fn load(bytes: &[u8], cfg: Config, target: Target) -> Result<Run, String> {
             None => None,
         };
         let history = is.history.into_iter().map(PassBits::record).collect();
-        let snap = Snapshot { drive: it_drive, gain: f(is.gain), beta: f(is.beta), best, history, notes: is.notes, done: is.done };
+        let snap = Snapshot { drive: it_drive, gain: f(is.gain), beta: f(is.beta), best, history, notes: is.notes, done: is.done, channel_gain: Vec::new(), channel_best: Vec::new() };
         let mut it = Iteration::resume(&inv, &target.responses, cfg.iterate.clone(), snap).map_err(|e| e.to_string())?;
         it.set_force_model(fr).map_err(|e| e.to_string())?;
         iteration = Some(it);
