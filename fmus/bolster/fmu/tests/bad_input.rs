@@ -45,6 +45,12 @@ fn bad_parameters_are_refused_by_name() {
     refused_at_init("load", -5.0, "load");
     refused_at_init("sb.k2", 1e6, "sb.k2"); // below sb.k1
     refused_at_init("solver.omega_h", 3.0, "solver.omega_h");
+    refused_at_init("cp.mu", 1.5, "cp.mu");
+    refused_at_init("sb.mu", -0.1, "sb.mu");
+    refused_at_init("cp.kt", 0.0, "cp.kt");
+    refused_at_init("friction.v_reg", 0.0, "friction.v_reg");
+    refused_at_init("sb.travel", 0.0, "sb.travel");
+    refused_at_init("sb.preload", 2.1e5, "sb.preload"); // two of them above the load
 }
 
 #[test]
