@@ -14,7 +14,7 @@
 use signals::compress::{self, ChannelGate, NullSink, Options, Threshold};
 use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
 use signals::sn::SnCurve;
-use signals::{ChannelInfo, FileError, Source};
+use signals::{ChannelInfo, FileError, BlockSource};
 use std::time::Instant;
 
 const FS: f64 = 500.0;
@@ -42,7 +42,7 @@ impl Synth {
     }
 }
 
-impl Source for Synth {
+impl BlockSource for Synth {
     fn channels(&self) -> &[ChannelInfo] {
         &self.chans
     }
@@ -181,7 +181,7 @@ fn main() {
     while s.read_block(&mut block, 1 << 16).unwrap() > 0 {}
     let (gen, gen_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
     let (t0, c0) = (Instant::now(), cpu_s());
-    let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
+    let mut open = || -> Result<Box<dyn BlockSource>, FileError> { Ok(Box::new(Synth::new(n))) };
     let rep = compress::compress_stream(&mut open, &gates, &Options::default(), &mut NullSink).unwrap();
     let (total, total_cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
     let min_ret = rep.channels.iter().filter_map(|c| c.retention).fold(f64::INFINITY, f64::min);
@@ -209,7 +209,7 @@ fn main() {
         let (t0, c0) = (Instant::now(), cpu_s());
         // When each pass over the record starts (the mean pass, then count, plan, write).
         let mut marks: Vec<(Instant, f64)> = Vec::new();
-        let mut raw = || -> Result<Box<dyn Source>, FileError> {
+        let mut raw = || -> Result<Box<dyn BlockSource>, FileError> {
             marks.push((Instant::now(), cpu_s()));
             Ok(Box::new(Synth::new(n)))
         };
@@ -240,7 +240,7 @@ fn main() {
         println!("  passes: {}", passes.join(", "));
     }
     if with_sweep {
-        let mut open = || -> Result<Box<dyn Source>, FileError> { Ok(Box::new(Synth::new(n))) };
+        let mut open = || -> Result<Box<dyn BlockSource>, FileError> { Ok(Box::new(Synth::new(n))) };
         let rows = compress::sweep(&mut open, &gates, &Options::default(), &[23.0, 29.0, 36.0, 50.0, 70.0, 100.0]).unwrap();
         println!("{}", compress::sweep_table(&rows));
     }

@@ -31,11 +31,11 @@
 //!    kept duration never grows).
 //! 4. The output is counted again: damage before/after per channel, extremes, RMS, durations.
 //!
-//! Three streaming passes (count, choose cuts, write) over a re-openable `Source`: memory is
+//! Three streaming passes (count, choose cuts, write) over a re-openable `BlockSource`: memory is
 //! bounded by the retained turning points, not by the record length. Counting (passes 1 and 3)
 //! runs over the channels in parallel on all cores.
 use crate::error::FileError;
-use crate::history::{ChannelInfo, MemorySource, Source, TimeHistory};
+use crate::history::{BlockSource, ChannelInfo, MemorySource, TimeHistory};
 use crate::rainflow::{Counter, Cycle, CycleSink, Residue};
 use crate::sn::{Damage, MinerRule, SnCurve};
 
@@ -352,10 +352,9 @@ fn resolve(t: &Threshold, g: &ChannelGate, rs: Option<&RangeStats>, name: &str) 
     })
 }
 
-/// Opens the record afresh for each pass.
-pub type Opener<'a> = dyn FnMut() -> Result<Box<dyn Source + 'a>, FileError> + 'a;
+pub use crate::history::Opener;
 
-fn check_channels(src: &dyn Source, n: usize) -> Result<(), FileError> {
+fn check_channels(src: &dyn BlockSource, n: usize) -> Result<(), FileError> {
     if src.channels().len() != n {
         return Err(FileError::Invalid {
             path: String::new(),
@@ -794,7 +793,7 @@ pub fn compress_stream(open: &mut Opener, gates: &[ChannelGate], opts: &Options,
 /// Compresses an in-memory history.
 pub fn compress(th: &TimeHistory, gates: &[ChannelGate], opts: &Options) -> Result<(TimeHistory, Report), FileError> {
     let mut out: Vec<Vec<f64>> = vec![Vec::new(); th.channels.len()];
-    let mut open = || -> Result<Box<dyn Source + '_>, FileError> { Ok(Box::new(MemorySource::new(th))) };
+    let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(th))) };
     let rep = compress_stream(&mut open, gates, opts, &mut out)?;
     Ok((TimeHistory { dt: th.dt, channels: th.channels.clone(), data: out }, rep))
 }

@@ -3,9 +3,9 @@
 //! (dropouts, removed by preprocessing). Values are written in Rust's shortest round-trip form, so
 //! write → read is exact.
 use crate::error::FileError;
-use crate::history::{ChannelInfo, Source, TimeHistory};
+use crate::history::{ChannelInfo, BlockSource, TimeHistory};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 /// Splits `NAME [UNIT]` into name and unit (unit empty when there are no brackets).
@@ -18,10 +18,17 @@ fn split_header(cell: &str) -> ChannelInfo {
     }
 }
 
-/// Streaming CSV reader: rows are parsed as they are requested.
+/// Streaming CSV reader: rows are parsed as they are requested. The header and the first two
+/// rows go through the `csv` crate; the data rows after them are read in large blocks and parsed
+/// in place (`Plain`), as long as each line is plain: numbers, `NaN` or empty cells, separated by
+/// commas, with spaces or tabs around them. At the first other line (a quote, a comment, a blank
+/// line, another field count, a cell that is not such a number, any other byte) the `csv` crate
+/// takes over from that line on, positioned there, so every file reads to the same values or the
+/// same error as through the crate alone.
 pub struct CsvReader {
     path: String,
     rdr: csv::Reader<std::io::BufReader<File>>,
+    plain: Option<Plain>,
     channels: Vec<ChannelInfo>,
     dt: f64,
     t0: f64,
@@ -62,7 +69,7 @@ impl CsvReader {
                 return Err(FileError::Csv { path: p, line: 1, msg: format!("channel name '{}' appears twice", c.name) });
             }
         }
-        let mut r = CsvReader { path: p, rdr, channels, dt: 0.0, t0: 0.0, row: 0, record: csv::StringRecord::new(), pending: Vec::new() };
+        let mut r = CsvReader { path: p, rdr, plain: None, channels, dt: 0.0, t0: 0.0, row: 0, record: csv::StringRecord::new(), pending: Vec::new() };
         let mut rows = Vec::new();
         for _ in 0..2 {
             match r.next_row()? {
@@ -84,7 +91,51 @@ impl CsvReader {
         }
         r.pending = rows;
         r.row = 2;
+        let pos = r.rdr.position().clone();
+        let mut f = File::open(path).map_err(|e| FileError::io(&r.path, e))?;
+        f.seek(SeekFrom::Start(pos.byte())).map_err(|e| FileError::io(&r.path, e))?;
+        r.plain = Some(Plain::new(f, pos, r.channels.len() + 1));
         Ok(r)
+    }
+
+    /// Like `open`, but every row goes through the `csv` crate (the reference the plain-line
+    /// reader is tested against).
+    #[doc(hidden)]
+    pub fn open_crate_only(path: &Path) -> Result<Self, FileError> {
+        let mut r = Self::open(path)?;
+        r.plain = None;
+        Ok(r)
+    }
+
+    /// Next row through the plain-line reader into `out` ([time, ch1, ...]), its time checked;
+    /// `false` at the end of the file. At a line it does not take, the `csv` crate continues from
+    /// there.
+    fn next_row_checked(&mut self, out: &mut Vec<f64>) -> Result<bool, FileError> {
+        if let Some(pl) = &mut self.plain {
+            match pl.next(out).map_err(|e| FileError::io(&self.path, e))? {
+                Line::Row(Time::Exact) => {}
+                Line::Row(Time::Approx(a, b)) => {
+                    // Decide on the approximate time unless it is too close to the limit to tell.
+                    let expect = self.t0 + self.row as f64 * self.dt;
+                    let (d, tol) = ((out[0] - expect).abs(), 0.01 * self.dt);
+                    if !(d <= tol - 1e-13 * (out[0].abs() + expect.abs())) {
+                        out[0] = fast_float2::parse(&pl.buf[a..b]).unwrap_or(f64::NAN);
+                        self.check_time(out[0], self.row)?;
+                    }
+                    return Ok(true);
+                }
+                Line::End => return Ok(false),
+                Line::Other(pos) => {
+                    self.plain = None;
+                    self.rdr.seek_raw(SeekFrom::Start(pos.byte()), pos).map_err(|e| csv_err(&self.path, 0, &e))?;
+                    return self.next_row_checked(out);
+                }
+            }
+        } else if !self.read_into(out)? {
+            return Ok(false);
+        }
+        self.check_time(out[0], self.row)?;
+        Ok(true)
     }
 
     /// Start time [s] of the first row.
@@ -92,16 +143,23 @@ impl CsvReader {
         self.t0
     }
 
+    #[inline]
     fn check_time(&self, t: f64, row: u64) -> Result<(), FileError> {
         let expect = self.t0 + row as f64 * self.dt;
         if !((t - expect).abs() <= 0.01 * self.dt) {
-            return Err(FileError::Csv {
-                path: self.path.clone(),
-                line: row + 2,
-                msg: format!("time {t} s breaks uniform sampling (expected {expect} s, step {} s)", self.dt),
-            });
+            return Err(self.time_error(t, row));
         }
         Ok(())
+    }
+
+    #[cold]
+    fn time_error(&self, t: f64, row: u64) -> FileError {
+        let expect = self.t0 + row as f64 * self.dt;
+        FileError::Csv {
+            path: self.path.clone(),
+            line: row + 2,
+            msg: format!("time {t} s breaks uniform sampling (expected {expect} s, step {} s)", self.dt),
+        }
     }
 
     /// Next row as [time, ch1, ch2, ...], unchecked time.
@@ -149,7 +207,7 @@ fn csv_err(path: &str, line: u64, e: &csv::Error) -> FileError {
     FileError::Csv { path: path.to_string(), line, msg: e.to_string() }
 }
 
-impl Source for CsvReader {
+impl BlockSource for CsvReader {
     fn channels(&self) -> &[ChannelInfo] {
         &self.channels
     }
@@ -172,10 +230,9 @@ impl Source for CsvReader {
         }
         let mut row = Vec::with_capacity(self.channels.len() + 1);
         while n < max {
-            if !self.read_into(&mut row)? {
+            if !self.next_row_checked(&mut row)? {
                 break;
             }
-            self.check_time(row[0], self.row)?;
             self.row += 1;
             for (o, v) in out.iter_mut().zip(&row[1..]) {
                 o.push(*v);
@@ -184,6 +241,190 @@ impl Source for CsvReader {
         }
         Ok(n)
     }
+}
+
+/// What the plain-line reader found next.
+enum Line {
+    /// A row, parsed.
+    Row(Time),
+    End,
+    /// A line it does not take, starting at this position (for the `csv` crate).
+    Other(csv::Position),
+}
+
+/// The plain-line reader: the file in 4 MiB blocks, one line at a time parsed in place.
+struct Plain {
+    file: File,
+    buf: Vec<u8>,
+    /// Unread bytes are buf[start..end]; buf[start] is at file byte `byte`, on line `line`.
+    start: usize,
+    end: usize,
+    eof: bool,
+    byte: u64,
+    line: u64,
+    /// Where the `csv` crate would report the next record: just past the previous record's
+    /// terminator — its `\r` for CRLF, its `\n` otherwise; skipped blank lines do not move it.
+    next: csv::Position,
+    fields: usize,
+}
+
+impl Plain {
+    fn new(file: File, pos: csv::Position, fields: usize) -> Self {
+        Plain { file, buf: vec![0; 1 << 22], start: 0, end: 0, eof: false, byte: pos.byte(), line: pos.line(), next: pos, fields }
+    }
+
+    /// The next line (without its `\n`), reading more of the file as needed; None at the end.
+    fn line(&mut self) -> std::io::Result<Option<(usize, usize)>> {
+        loop {
+            if let Some(k) = memchr::memchr(b'\n', &self.buf[self.start..self.end]) {
+                return Ok(Some((self.start, self.start + k)));
+            }
+            if self.eof {
+                return Ok((self.start < self.end).then_some((self.start, self.end)));
+            }
+            self.buf.copy_within(self.start..self.end, 0);
+            self.end -= self.start;
+            self.start = 0;
+            if self.end == self.buf.len() {
+                let n = self.buf.len();
+                self.buf.resize(2 * n, 0);
+            }
+            let got = self.file.read(&mut self.buf[self.end..])?;
+            self.eof = got == 0;
+            self.end += got;
+        }
+    }
+
+    fn next(&mut self, out: &mut Vec<f64>) -> std::io::Result<Line> {
+        loop {
+            let Some((a, b)) = self.line()? else { return Ok(Line::End) };
+            let raw = (b - a) as u64;
+            let newline = b < self.end;
+            if raw == 0 {
+                // A blank line (or the LF of a CRLF the crate stopped at): skipped.
+                self.start += 1;
+                self.byte += 1;
+                self.line += 1;
+                continue;
+            }
+            out.clear();
+            let time = match parse_plain(&self.buf[a..b], self.fields, out) {
+                Some(Time::Approx(x, y)) => Time::Approx(a + x, a + y),
+                Some(Time::Exact) => Time::Exact,
+                None => return Ok(Line::Other(self.next.clone())),
+            };
+            let crlf = self.buf[b - 1] == b'\r';
+            let mut next = csv::Position::new();
+            if newline && !crlf {
+                next.set_byte(self.byte + raw + 1).set_line(self.line + 1);
+            } else {
+                next.set_byte(self.byte + raw).set_line(self.line);
+            }
+            next.set_record(self.next.record() + 1);
+            self.next = next;
+            let used = raw + u64::from(newline);
+            self.start += used as usize;
+            self.byte += used;
+            self.line += u64::from(newline);
+            return Ok(Line::Row(time));
+        }
+    }
+}
+
+#[inline]
+fn skip_blanks(s: &[u8], mut p: usize) -> usize {
+    while p < s.len() && (s[p] == b' ' || s[p] == b'\t') {
+        p += 1;
+    }
+    p
+}
+
+/// The time cell as `[+-]digits[.digits]` (at most 18 digits), read as m · 10^−k: within
+/// 2 ulp of the correctly rounded value. Returns the value and the bytes used; None for any other
+/// spelling.
+#[inline]
+fn time_cell(s: &[u8]) -> Option<(f64, usize)> {
+    const INV10: [f64; 19] = [1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15, 1e-16, 1e-17, 1e-18];
+    let mut p = usize::from(matches!(s.first(), Some(b'-' | b'+')));
+    let (mut m, mut digits, mut frac) = (0i64, 0usize, 0usize);
+    let mut seen_dot = false;
+    while let Some(&c) = s.get(p) {
+        match c {
+            b'0'..=b'9' => {
+                m = m.wrapping_mul(10).wrapping_add((c - b'0') as i64);
+                digits += 1;
+                frac += usize::from(seen_dot);
+            }
+            b'.' if !seen_dot => seen_dot = true,
+            _ => break,
+        }
+        p += 1;
+    }
+    if digits == 0 || digits > 18 || matches!(s.get(p), Some(b'e' | b'E' | b'.')) {
+        return None;
+    }
+    let v = m as f64 * INV10[frac];
+    Some((if s[0] == b'-' { -v } else { v }, p))
+}
+
+/// How a plain line's time cell was read.
+enum Time {
+    Exact,
+    /// Within 2 ulp; the cell is `buf[a..b]`.
+    Approx(usize, usize),
+}
+
+/// Parses a plain line of `fields` cells into `out` (the time first); None (with `out` in any
+/// state) when the line is not plain. The time cell may not be empty.
+fn parse_plain(line: &[u8], fields: usize, out: &mut Vec<f64>) -> Option<Time> {
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    let mut p = skip_blanks(line, 0);
+    let time = match time_cell(&line[p..]) {
+        Some((t, used)) => {
+            out.push(t);
+            let cell = (p, p + used);
+            p = skip_blanks(line, p + used);
+            Time::Approx(cell.0, cell.1)
+        }
+        None => Time::Exact,
+    };
+    let first = if out.is_empty() { 0 } else { 1 };
+    if first == 1 && fields > 1 {
+        if line.get(p) != Some(&b',') {
+            return None;
+        }
+        p += 1;
+    }
+    for k in first..fields {
+        p = skip_blanks(line, p);
+        match line.get(p) {
+            None | Some(b',') => {
+                if k == 0 {
+                    return None;
+                }
+                out.push(f64::NAN);
+            }
+            Some(b'0'..=b'9' | b'-' | b'+' | b'.') => match fast_float2::parse_partial::<f64, _>(&line[p..]) {
+                Ok((v, used)) => {
+                    out.push(v);
+                    p = skip_blanks(line, p + used);
+                }
+                Err(_) => return None,
+            },
+            Some(b'N') if line[p..].starts_with(b"NaN") => {
+                out.push(f64::NAN);
+                p = skip_blanks(line, p + 3);
+            }
+            Some(_) => return None,
+        }
+        if k + 1 < fields {
+            if line.get(p) != Some(&b',') {
+                return None;
+            }
+            p += 1;
+        }
+    }
+    (p == line.len()).then_some(time)
 }
 
 /// Streaming CSV writer.

@@ -1,8 +1,8 @@
 //! Multichannel time histories: equal-rate, sample-aligned channels with names and units, held in
-//! memory (`TimeHistory`) or streamed block by block (`Source`), so a 44 h × 16 channel record is
-//! processed in bounded memory.
+//! memory (`TimeHistory`) or streamed block by block (`BlockSource`), so a 44 h × 16 channel record is
+//! processed in bounded memory. File formats live in `file`, `rpc3` and `csvfile`; this module
+//! knows none of them.
 use crate::error::FileError;
-use std::path::Path;
 
 /// Name and physical unit of one channel (unit as written in the file, e.g. "MPa", "m/s^2", "kN").
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -61,24 +61,10 @@ impl TimeHistory {
     pub fn channel_index(&self, name: &str) -> Option<usize> {
         self.channels.iter().position(|c| c.name == name)
     }
-
-    /// Reads a whole file (`.csv` or an RPC III extension), chosen by extension.
-    pub fn read(path: &Path) -> Result<Self, FileError> {
-        let mut src = open(path)?;
-        read_all(src.as_mut())
-    }
-
-    /// Writes to `.csv` or RPC III by extension. RPC III is written as float32 (no quantisation).
-    pub fn write(&self, path: &Path) -> Result<(), FileError> {
-        match Format::of(path)? {
-            Format::Csv => crate::csvfile::write(path, self),
-            Format::Rpc3 => crate::rpc3::write(path, self, &crate::rpc3::WriteOptions::float32()),
-        }
-    }
 }
 
 /// A streamed multichannel time history.
-pub trait Source {
+pub trait BlockSource {
     fn channels(&self) -> &[ChannelInfo];
     /// Sample interval [s].
     fn dt(&self) -> f64;
@@ -94,8 +80,11 @@ pub trait Source {
     fn want_only(&mut self, _ranges: &[(u64, u64)]) {}
 }
 
+/// Opens a record afresh, for each pass of a multi-pass algorithm.
+pub type Opener<'a> = dyn FnMut() -> Result<Box<dyn BlockSource + 'a>, FileError> + 'a;
+
 /// Reads the rest of a source into memory.
-pub fn read_all(src: &mut dyn Source) -> Result<TimeHistory, FileError> {
+pub fn read_all(src: &mut dyn BlockSource) -> Result<TimeHistory, FileError> {
     let nc = src.channels().len();
     let mut data: Vec<Vec<f64>> = (0..nc).map(|_| Vec::with_capacity(src.len_hint().unwrap_or(0) as usize)).collect();
     let mut block = vec![Vec::new(); nc];
@@ -107,7 +96,7 @@ pub fn read_all(src: &mut dyn Source) -> Result<TimeHistory, FileError> {
     Ok(TimeHistory { dt: src.dt(), channels: src.channels().to_vec(), data })
 }
 
-/// An in-memory history as a `Source` (for code written against streams).
+/// An in-memory history as a `BlockSource` (for code written against streams).
 pub struct MemorySource<'a> {
     th: &'a TimeHistory,
     pos: usize,
@@ -119,7 +108,7 @@ impl<'a> MemorySource<'a> {
     }
 }
 
-impl Source for MemorySource<'_> {
+impl BlockSource for MemorySource<'_> {
     fn channels(&self) -> &[ChannelInfo] {
         &self.th.channels
     }
@@ -140,31 +129,70 @@ impl Source for MemorySource<'_> {
     }
 }
 
-/// File formats recognised by extension.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Format {
-    Csv,
-    Rpc3,
+/// A source that reports its progress: after every block, `report(samples read so far, total
+/// if known)`; at the end (a block of 0), once more with `done` set.
+pub struct ProgressSource<'a, F: FnMut(Progress)> {
+    inner: Box<dyn BlockSource + 'a>,
+    read: u64,
+    report: F,
 }
 
-impl Format {
-    pub fn of(path: &Path) -> Result<Format, FileError> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        match ext.as_str() {
-            "csv" => Ok(Format::Csv),
-            "rsp" | "drv" | "tim" | "rpc" => Ok(Format::Rpc3),
-            _ => Err(FileError::invalid(
-                &path.display().to_string(),
-                format!("unknown time-history extension '.{ext}' (expected .csv, .rsp, .drv, .tim or .rpc)"),
-            )),
-        }
+/// What a `ProgressSource` reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Samples per channel read so far.
+    pub samples: u64,
+    /// Samples per channel in the record, when the format states it.
+    pub total: Option<u64>,
+    /// The end of the record was reached.
+    pub done: bool,
+}
+
+impl<'a, F: FnMut(Progress)> ProgressSource<'a, F> {
+    pub fn new(inner: Box<dyn BlockSource + 'a>, report: F) -> Self {
+        ProgressSource { inner, read: 0, report }
     }
 }
 
-/// Opens a file as a stream, by extension.
-pub fn open(path: &Path) -> Result<Box<dyn Source>, FileError> {
-    Ok(match Format::of(path)? {
-        Format::Csv => Box::new(crate::csvfile::CsvReader::open(path)?),
-        Format::Rpc3 => Box::new(crate::rpc3::Rpc3Reader::open(path)?),
-    })
+impl<F: FnMut(Progress)> BlockSource for ProgressSource<'_, F> {
+    fn channels(&self) -> &[ChannelInfo] {
+        self.inner.channels()
+    }
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    fn len_hint(&self) -> Option<u64> {
+        self.inner.len_hint()
+    }
+    fn want_only(&mut self, ranges: &[(u64, u64)]) {
+        self.inner.want_only(ranges)
+    }
+    fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
+        let n = self.inner.read_block(out, max)?;
+        self.read += n as u64;
+        (self.report)(Progress { samples: self.read, total: self.inner.len_hint(), done: n == 0 });
+        Ok(n)
+    }
+}
+
+/// Indices of the channels named in `names`, in that order (all channels when `names` is empty).
+/// `path` names the record in the error.
+pub fn select_channels(channels: &[ChannelInfo], names: &[String], path: &str) -> Result<Vec<usize>, FileError> {
+    if names.is_empty() {
+        return Ok((0..channels.len()).collect());
+    }
+    names
+        .iter()
+        .map(|n| {
+            channels.iter().position(|c| &c.name == n).ok_or_else(|| {
+                FileError::invalid(
+                    path,
+                    format!(
+                        "no channel named '{n}' (channels: {})",
+                        channels.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                    ),
+                )
+            })
+        })
+        .collect()
 }

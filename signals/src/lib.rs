@@ -3,9 +3,12 @@
 //!
 //! Pure numerics and formats, no FMI. Units: time in seconds; stresses in MPa unless a channel's
 //! unit says otherwise (the S-N curves are unit-agnostic: ranges and reference ranges share a unit).
+pub mod case;
 pub mod compress;
 pub mod csvfile;
 pub mod error;
+pub mod fatigue;
+pub mod file;
 pub mod history;
 pub mod preprocess;
 pub mod rainflow;
@@ -13,4 +16,4 @@ pub mod rpc3;
 pub mod sn;
 
 pub use error::FileError;
-pub use history::{ChannelInfo, Source, TimeHistory};
+pub use history::{BlockSource, ChannelInfo, TimeHistory};

@@ -8,7 +8,7 @@
 //! The last group is written whole; the samples past FRAMES·PTS_PER_FRAME (or past
 //! `RAILRIG_SAMPLES` when present) are padding.
 use crate::error::FileError;
-use crate::history::{ChannelInfo, Source, TimeHistory};
+use crate::history::{ChannelInfo, BlockSource, TimeHistory};
 use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
@@ -102,8 +102,8 @@ pub struct Rpc3Reader {
     file: std::io::BufReader<File>,
     pub header: Header,
     pub layout: Layout,
+    /// The loaded group as stored.
     raw: Vec<u8>,
-    group: Vec<Vec<f64>>,
     group_pos: usize,
     group_len: usize,
     next_group: u64,
@@ -252,7 +252,7 @@ impl Rpc3Reader {
         let p = path.display().to_string();
         let f = File::open(path).map_err(|e| FileError::io(&p, e))?;
         let file_len = f.metadata().map_err(|e| FileError::io(&p, e))?.len();
-        let mut file = std::io::BufReader::with_capacity(1 << 16, f);
+        let mut file = std::io::BufReader::with_capacity(1 << 20, f);
         let mut first = [0u8; BLOCK];
         if file_len < BLOCK as u64 {
             return Err(FileError::rpc3(&p, format!("file is {file_len} bytes, shorter than one 512-byte header block")));
@@ -287,7 +287,6 @@ impl Rpc3Reader {
         let ppg = if layout.groups == 0 { 0 } else { layout.pts_per_group };
         Ok(Rpc3Reader {
             raw: vec![0u8; ppg * nch * layout.data_type.bytes()],
-            group: vec![vec![0.0; ppg]; nch],
             path: p,
             file,
             header,
@@ -299,39 +298,43 @@ impl Rpc3Reader {
         })
     }
 
+    /// Reads the next group's raw bytes; they are decoded as blocks are handed out.
     fn load_group(&mut self) -> Result<(), FileError> {
         self.file.read_exact(&mut self.raw).map_err(|e| FileError::io(&self.path, e))?;
-        let ppg = self.layout.pts_per_group;
-        let big = self.layout.endian == Endian::Big;
-        for (c, out) in self.group.iter_mut().enumerate() {
-            match self.layout.data_type {
-                DataType::Int16 => {
-                    let s = self.layout.scales[c];
-                    let raw = &self.raw[c * ppg * 2..(c + 1) * ppg * 2];
-                    for (o, b) in out.iter_mut().zip(raw.chunks_exact(2)) {
-                        let b = [b[0], b[1]];
-                        let v = if big { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) };
-                        *o = v as f64 * s;
-                    }
-                }
-                DataType::Float32 => {
-                    let raw = &self.raw[c * ppg * 4..(c + 1) * ppg * 4];
-                    for (o, b) in out.iter_mut().zip(raw.chunks_exact(4)) {
-                        let b = [b[0], b[1], b[2], b[3]];
-                        *o = if big { f32::from_be_bytes(b) } else { f32::from_le_bytes(b) } as f64;
-                    }
-                }
-            }
-        }
         let left = self.layout.samples - self.delivered;
-        self.group_len = (ppg as u64).min(left) as usize;
+        self.group_len = (self.layout.pts_per_group as u64).min(left) as usize;
         self.group_pos = 0;
         self.next_group += 1;
         Ok(())
     }
+
+    /// Appends samples [from, from + n) of channel `c` of the loaded group to `out`.
+    fn decode(&self, c: usize, from: usize, n: usize, out: &mut Vec<f64>) {
+        let ppg = self.layout.pts_per_group;
+        let big = self.layout.endian == Endian::Big;
+        match self.layout.data_type {
+            DataType::Int16 => {
+                let s = self.layout.scales[c];
+                let raw = &self.raw[(c * ppg + from) * 2..(c * ppg + from + n) * 2];
+                let word = |b: &[u8]| -> i16 {
+                    let b = [b[0], b[1]];
+                    if big { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) }
+                };
+                out.extend(raw.chunks_exact(2).map(|b| word(b) as f64 * s));
+            }
+            DataType::Float32 => {
+                let raw = &self.raw[(c * ppg + from) * 4..(c * ppg + from + n) * 4];
+                if big {
+                    out.extend(raw.chunks_exact(4).map(|b| f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64));
+                } else {
+                    out.extend(raw.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64));
+                }
+            }
+        }
+    }
 }
 
-impl Source for Rpc3Reader {
+impl BlockSource for Rpc3Reader {
     fn channels(&self) -> &[ChannelInfo] {
         &self.layout.channels
     }
@@ -355,8 +358,8 @@ impl Source for Rpc3Reader {
                 continue;
             }
             let take = (self.group_len - self.group_pos).min(max - n);
-            for (o, g) in out.iter_mut().zip(&self.group) {
-                o.extend_from_slice(&g[self.group_pos..self.group_pos + take]);
+            for (c, o) in out.iter_mut().enumerate() {
+                self.decode(c, self.group_pos, take, o);
             }
             self.group_pos += take;
             self.delivered += take as u64;

@@ -164,7 +164,7 @@ fn compressive_threshold_removes_more() {
 #[test]
 fn table2_sweep() {
     let s = synthetic(44);
-    let mut open = || -> Result<Box<dyn signals::Source + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+    let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
     let opts = Options { repeats: 1534.0, ..Options::default() };
     let rows = compress::sweep(&mut open, &gates(), &opts, &[10.0, 22.7, 28.7, 36.4]).unwrap();
     eprintln!("{}", compress::sweep_table(&rows));
@@ -187,7 +187,7 @@ fn table2_sweep() {
 fn sweep_kept_duration_never_grows_with_the_threshold() {
     for seed in [44, 45, 46] {
         let s = synthetic(seed);
-        let mut open = || -> Result<Box<dyn signals::Source + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+        let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
         let thr: Vec<f64> = vec![5.0, 10.0, 15.0, 20.0, 22.7, 25.0, 28.7, 32.0, 36.4, 45.0, 55.0, 70.0, 90.0, 120.0, 200.0];
         let rows = compress::sweep(&mut open, &gates(), &Options::default(), &thr).unwrap();
         eprintln!("seed {seed}\n{}", compress::sweep_table(&rows));
@@ -203,7 +203,7 @@ fn streamed_preprocessing_compresses_like_the_record_in_memory() {
     // outside what the plan and write passes use) give the compression of the preprocessed
     // record held in memory, bit for bit: output samples, segments and every report figure.
     use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
-    use signals::{FileError, Source};
+    use signals::{FileError, BlockSource};
     let mut s = synthetic(7);
     s.th.data[1][200_000] = f64::NAN;
     s.th.data[3][300_000] += 50.0; // a spike
@@ -212,7 +212,7 @@ fn streamed_preprocessing_compresses_like_the_record_in_memory() {
     let (want, wrep) = compress::compress(&pre, &gates(), &Options::default()).unwrap();
     assert!(wrep.ratio < 0.2, "ratio {}: most of the record is cut, so most band-pass blocks are skipped", wrep.ratio);
     let p = Pipeline::new(&steps, &s.th.channels, s.th.dt, "memory").unwrap();
-    let mut raw = || -> Result<Box<dyn Source + '_>, FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+    let mut raw = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
     let mut open = || p.open(&mut raw);
     let mut got: Vec<Vec<f64>> = Vec::new();
     let rep = compress::compress_stream(&mut open, &gates(), &Options::default(), &mut got).unwrap();

@@ -103,3 +103,70 @@ proptest! {
         }
     }
 }
+
+/// Reads a CSV through `CsvReader` (plain-line reader, the `csv` crate from the first other line)
+/// or through the `csv` crate alone, in blocks of 7 rows.
+fn read_csv_with(p: &std::path::Path, crate_only: bool) -> Result<Vec<Vec<u64>>, String> {
+    use signals::BlockSource;
+    let mut r = if crate_only { csvfile::CsvReader::open_crate_only(p) } else { csvfile::CsvReader::open(p) }.map_err(|e| e.to_string())?;
+    let nc = r.channels().len();
+    let mut data = vec![Vec::new(); nc];
+    let mut block = vec![Vec::new(); nc];
+    // NaN payloads and signs are not kept apart by the format: compare every NaN as one.
+    let bits = |v: f64| if v.is_nan() { u64::MAX } else { v.to_bits() };
+    while r.read_block(&mut block, 7).map_err(|e| e.to_string())? > 0 {
+        for (d, b) in data.iter_mut().zip(&block) {
+            d.extend(b.iter().map(|&v| bits(v)));
+        }
+    }
+    Ok(data)
+}
+
+/// Cells the plain-line reader must take exactly as `str::parse::<f64>` does, or leave to the
+/// `csv` crate: numbers in every spelling, words, quotes, blanks, comments, CR.
+fn cell() -> impl Strategy<Value = String> {
+    prop_oneof![
+        4 => (-1e6f64..1e6).prop_map(|v| v.to_string()),
+        2 => any::<f64>().prop_map(|v| format!("{v:e}")),
+        3 => prop::sample::select(vec![
+            "", "NaN", "nan", "inf", "-inf", "+infinity", "-NaN", "1.", ".5", "-.5e-3", "+1E+05", "1e", "1e+", ".", "-", "+", "1.e5",
+            ".e5", "0x10", "1_0", " 3 ", "\t4", "\"5\"", "\"6,7\"", "8 9", "1e400", "-1e-400", "4.9e-324", "00012", "NaNx", "#9",
+            "1\r", "2\u{a0}", "\u{b}3", "1e-07", "9007199254740993", "0.30000000000000004",
+        ])
+        .prop_map(str::to_string),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    /// Any file reads to the same values, or fails with the same message (file, line, column),
+    /// through the plain-line reader as through the `csv` crate alone.
+    #[test]
+    fn csv_plain_lines_read_like_the_csv_crate(
+        rows in prop::collection::vec(
+            (
+                prop_oneof![6 => prop::collection::vec(cell(), 2..=2), 1 => prop::collection::vec(cell(), 1..4)],
+                prop_oneof![12 => Just("\n"), 2 => Just("\r\n"), 1 => Just("\n\n"), 1 => Just("\n# note\n"), 1 => Just("\r")],
+            ),
+            0..12,
+        ),
+        last_newline in any::<bool>(),
+    ) {
+        let mut text = String::from("time [s],a [MPa],b [kN]\n0,1,2\n0.01,3,4\n");
+        for (i, (cells, end)) in rows.iter().enumerate() {
+            let t = format!("{}", (i + 2) as f64 * 0.01);
+            text.push_str(&t);
+            for c in cells {
+                text.push(',');
+                text.push_str(c);
+            }
+            if i + 1 < rows.len() || last_newline {
+                text.push_str(end);
+            }
+        }
+        let p = tmp("diff.csv");
+        std::fs::write(&p, &text).unwrap();
+        prop_assert_eq!(read_csv_with(&p, false), read_csv_with(&p, true), "{:?}", text);
+    }
+}

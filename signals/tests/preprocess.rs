@@ -4,7 +4,7 @@
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use signals::preprocess::{self, Dezero, InvalidRule, Pipeline, Steps};
-use signals::{ChannelInfo, FileError, Source, TimeHistory};
+use signals::{ChannelInfo, FileError, BlockSource, TimeHistory};
 use std::f64::consts::TAU;
 
 fn two_channels(n: usize) -> TimeHistory {
@@ -43,7 +43,7 @@ struct Chunked<'a> {
     max_chunk: usize,
 }
 
-impl Source for Chunked<'_> {
+impl BlockSource for Chunked<'_> {
     fn channels(&self) -> &[ChannelInfo] {
         &self.th.channels
     }
@@ -72,7 +72,7 @@ fn stream(th: &TimeHistory, steps: &Steps, seed: u64, max_chunk: usize) -> Vec<(
     let mut passes = Vec::new();
     for pass in 0..3 {
         let s0: u64 = rng.random();
-        let mut open = || -> Result<Box<dyn Source + '_>, FileError> {
+        let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> {
             Ok(Box::new(Chunked { th, pos: 0, rng: StdRng::seed_from_u64(s0), max_chunk }))
         };
         let mut s = p.open(&mut open).unwrap();

@@ -1,7 +1,7 @@
 //! RPC III: the real nCode file against its stored statistics, byte-exact round trips, and clear
 //! errors for broken files.
 use signals::rpc3::{self, DataType, Endian, Padding, WriteOptions};
-use signals::{ChannelInfo, FileError, Source, TimeHistory};
+use signals::{ChannelInfo, FileError, BlockSource, TimeHistory};
 use std::path::{Path, PathBuf};
 
 fn fixture() -> PathBuf {

@@ -1,15 +1,14 @@
 //! `railrig compress FILE`: synchronous multichannel compression (signals::compress) with
 //! per-channel gates from the command line or a TOML case file; writes the compressed record
 //! (`--out`), reports damage retention, extremes, RMS, durations and rig test time, and prints a
-//! threshold sweep in the layout of the paper's Table 2 (`--sweep`). Also holds the helpers the
-//! rainflow and damage subcommands share: progress-reporting sources, channel selection and
-//! the case file.
+//! threshold sweep in the layout of the paper's Table 2 (`--sweep`). Also holds what the rainflow
+//! and damage subcommands share: the progress bar and the case file's tables.
 use anyhow::{anyhow, bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use signals::compress::{self, ChannelGate, Options, Threshold};
-use signals::sn::SnCurve;
-use signals::{ChannelInfo, FileError, Source};
-use std::collections::BTreeMap;
+use signals::compress::{self, ChannelGate, Options};
+use signals::case::{ChannelTables, Resolved};
+use signals::history::{Progress, ProgressSource};
+use signals::{BlockSource, FileError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -62,38 +61,10 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Counts samples through a progress bar (stderr; hidden when not a TTY or with --json).
-pub struct Progress {
-    inner: Box<dyn Source>,
-    bar: ProgressBar,
-}
-
-impl Source for Progress {
-    fn channels(&self) -> &[ChannelInfo] {
-        self.inner.channels()
-    }
-    fn dt(&self) -> f64 {
-        self.inner.dt()
-    }
-    fn len_hint(&self) -> Option<u64> {
-        self.inner.len_hint()
-    }
-    fn want_only(&mut self, ranges: &[(u64, u64)]) {
-        self.inner.want_only(ranges)
-    }
-    fn read_block(&mut self, out: &mut [Vec<f64>], max: usize) -> Result<usize, FileError> {
-        let n = self.inner.read_block(out, max)?;
-        self.bar.inc(n as u64);
-        if n == 0 {
-            self.bar.finish_and_clear();
-        }
-        Ok(n)
-    }
-}
-
-/// Opens a time-history file as a stream with a progress bar labelled `what`.
-pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dyn Source>> {
-    let inner = signals::history::open(path)?;
+/// Opens a time-history file as a stream with a progress bar labelled `what` (stderr; hidden
+/// when not a TTY or with --json).
+pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dyn BlockSource>, FileError> {
+    let inner = signals::file::open(path)?;
     let bar = if quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
@@ -106,42 +77,29 @@ pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dy
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(what.to_string());
-    Ok(Box::new(Progress { inner, bar }))
+    Ok(Box::new(ProgressSource::new(inner, move |p: Progress| {
+        bar.set_position(p.samples);
+        if p.done {
+            bar.finish_and_clear();
+        }
+    })))
 }
 
-/// Indices of the named channels (all when `names` is empty).
-pub fn select_channels(ch: &[ChannelInfo], names: &[String], file: &Path) -> Result<Vec<usize>> {
-    if names.is_empty() {
-        return Ok((0..ch.len()).collect());
-    }
-    names
-        .iter()
-        .map(|n| {
-            ch.iter().position(|c| &c.name == n).ok_or_else(|| {
-                anyhow!(
-                    "{}: no channel named '{n}' (channels: {})",
-                    file.display(),
-                    ch.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
-                )
-            })
-        })
-        .collect()
-}
+pub use railrig::case::CompressCase;
 
-/// Stress channels are recognised by unit.
-pub fn is_stress_unit(u: &str) -> bool {
-    matches!(u.trim(), "MPa" | "N/mm^2" | "N/mm2" | "N/mm²")
+/// The case file's channel table as `signals::case` resolves it.
+fn channel_case(c: railrig::case::ChannelCase) -> signals::case::ChannelCase {
+    let railrig::case::ChannelCase { sn, gate, compressive_gate, other_gate, pseudo_m, stress } = c;
+    signals::case::ChannelCase { sn, gate, compressive_gate, other_gate, pseudo_m, stress }
 }
-
-pub use railrig::case::{ChannelCase, CompressCase};
 
 /// The tables of the case file that compress and damage read (the schema is railrig::case;
 /// docs/case.md).
 #[derive(Debug, Default)]
 pub struct Case {
     pub compress: CompressCase,
-    pub defaults: ChannelCase,
-    pub channels: BTreeMap<String, ChannelCase>,
+    /// `[defaults]` and `[channels.NAME]`.
+    pub tables: ChannelTables,
     /// Preprocessing steps (signals::preprocess::Steps).
     pub preprocess: signals::preprocess::Steps,
 }
@@ -151,89 +109,13 @@ impl Case {
         let c = railrig::case::CaseFile::read(path).map_err(anyhow::Error::msg)?;
         Ok(Case {
             compress: c.compress.unwrap_or_default(),
-            defaults: c.defaults.unwrap_or_default(),
-            channels: c.channels,
+            tables: ChannelTables {
+                path: path.display().to_string(),
+                defaults: c.defaults.map(channel_case).unwrap_or_default(),
+                channels: c.channels.into_iter().map(|(k, v)| (k, channel_case(v))).collect(),
+            },
             preprocess: c.preprocess.unwrap_or_default(),
         })
-    }
-
-    /// Checks that every `[channels.NAME]` names a channel of the record.
-    pub fn check_channels(&self, path: &Path, ch: &[ChannelInfo]) -> Result<()> {
-        for k in self.channels.keys() {
-            if !ch.iter().any(|c| &c.name == k) {
-                bail!("case file {}: [channels.{k}]: the record has no channel named '{k}'", path.display());
-            }
-        }
-        Ok(())
-    }
-}
-
-/// One channel's curve (if stress) and gate from the case file and the command line.
-pub struct Resolved {
-    pub curve: Option<(String, SnCurve)>,
-    pub gate: ChannelGate,
-}
-
-pub fn resolve_channel(
-    c: &ChannelInfo,
-    case: Option<(&Case, &Path)>,
-    sn: Option<&str>,
-    threshold: Option<f64>,
-    other_gate: &str,
-) -> Result<Resolved> {
-    let empty = ChannelCase::default();
-    let (def, own, cpath) = match case {
-        Some((k, p)) => (&k.defaults, k.channels.get(&c.name).unwrap_or(&empty), p.display().to_string()),
-        None => (&empty, &empty, String::new()),
-    };
-    let key = |field: &str, own_has: bool| {
-        if own_has { format!("case file {cpath}: channels.{}.{field}", c.name) } else { format!("case file {cpath}: defaults.{field}") }
-    };
-    let stress = own.stress.or(def.stress).unwrap_or_else(|| is_stress_unit(&c.unit));
-    let pseudo_m = own.pseudo_m.or(def.pseudo_m).unwrap_or(if stress { 3.0 } else { 5.0 });
-    if !(pseudo_m > 0.0 && pseudo_m.is_finite()) {
-        bail!("{}: pseudo_m = {pseudo_m} must be positive", key("pseudo_m", own.pseudo_m.is_some()));
-    }
-    let parse_gate = |s: &str, field: &str, own_has: bool| -> Result<Threshold> {
-        Threshold::parse(s).map_err(|e| if case.is_some() { anyhow!("{}: {e}", key(field, own_has)) } else { anyhow!("{e}") })
-    };
-    if stress {
-        let spec = own.sn.clone().or_else(|| sn.map(str::to_string)).or_else(|| def.sn.clone());
-        let curve = match &spec {
-            Some(s) => Some((
-                s.clone(),
-                SnCurve::parse(s).map_err(|e| if own.sn.is_some() { anyhow!("{}: {e}", key("sn", true)) } else { anyhow!("{e}") })?,
-            )),
-            None => None,
-        };
-        let tensile = match (threshold, own.gate.as_deref().or(def.gate.as_deref())) {
-            (Some(t), _) => Threshold::Range(t),
-            (None, Some(g)) => parse_gate(g, "gate", own.gate.is_some())?,
-            (None, None) if curve.is_some() => Threshold::Cutoff,
-            (None, None) => bail!("stress channel {}: give --threshold, --sn or a case file gate", c.name),
-        };
-        if tensile == Threshold::Cutoff && curve.as_ref().is_none_or(|(_, k)| k.cutoff.is_none()) {
-            bail!("stress channel {}: gate 'cutoff' needs an S-N curve with a cut-off (e.g. en1993:71)", c.name);
-        }
-        let compressive = match own.compressive_gate.as_deref().or(def.compressive_gate.as_deref()) {
-            Some(g) => Some(parse_gate(g, "compressive_gate", own.compressive_gate.is_some())?),
-            None => None,
-        };
-        Ok(Resolved {
-            gate: ChannelGate { tensile, compressive, curve: curve.as_ref().map(|(_, k)| k.clone()), pseudo_m },
-            curve,
-        })
-    } else {
-        let g = own.gate.as_deref().or(def.other_gate.as_deref()).unwrap_or(other_gate);
-        let tensile = parse_gate(g, if own.gate.is_some() { "gate" } else { "other_gate" }, own.gate.is_some())?;
-        if tensile == Threshold::Cutoff {
-            bail!("channel {} [{}] has no S-N curve: gate 'cutoff' applies to stress channels only", c.name, c.unit);
-        }
-        let compressive = match own.compressive_gate.as_deref() {
-            Some(g) => Some(parse_gate(g, "compressive_gate", true)?),
-            None => None,
-        };
-        Ok(Resolved { gate: ChannelGate { tensile, compressive, curve: None, pseudo_m }, curve: None })
     }
 }
 
@@ -258,12 +140,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Some(p) => Some(Case::read(p)?),
         None => None,
     };
-    let probe = signals::history::open(&a.file)?;
+    let probe = signals::file::open(&a.file)?;
     let chans = probe.channels().to_vec();
     let dt = probe.dt();
     drop(probe);
-    if let (Some(k), Some(p)) = (&case, &a.case) {
-        k.check_channels(p, &chans)?;
+    if let Some(k) = &case {
+        k.tables.check_channels(&chans).map_err(anyhow::Error::msg)?;
     }
     if let Some(t) = a.threshold {
         if !(t >= 0.0 && t.is_finite()) {
@@ -272,8 +154,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let resolved: Vec<Resolved> = chans
         .iter()
-        .map(|c| resolve_channel(c, case.as_ref().zip(a.case.as_deref()), a.sn.as_deref(), a.threshold, &a.other_gate))
-        .collect::<Result<_>>()?;
+        .map(|c| signals::case::resolve_gate(c, case.as_ref().map(|k| &k.tables), a.sn.as_deref(), a.threshold, &a.other_gate))
+        .collect::<Result<_, String>>()
+        .map_err(anyhow::Error::msg)?;
     let gates: Vec<ChannelGate> = resolved.iter().map(|r| r.gate.clone()).collect();
     let cc = case.as_ref().map(|k| &k.compress);
     let d = Options::default();
@@ -326,13 +209,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let dt = pipeline.as_ref().map_or(dt, |p| p.dt_out());
     let mut out = match &a.out {
         None => Out::None,
-        Some(p) => match signals::history::Format::of(p)? {
-            signals::history::Format::Csv => Out::Csv(signals::csvfile::CsvWriter::create(p, &chans, dt)?),
-            signals::history::Format::Rpc3 => {
+        Some(p) => match signals::file::Format::of(p)? {
+            signals::file::Format::Csv => Out::Csv(signals::csvfile::CsvWriter::create(p, &chans, dt)?),
+            signals::file::Format::Rpc3 => {
                 // From RPC III keep the input's header (extra keys, scales, data type): the
                 // extremes are kept, so the int16 scales still fit.
-                let (opts, template) = match signals::history::Format::of(&a.file)? {
-                    signals::history::Format::Rpc3 => {
+                let (opts, template) = match signals::file::Format::of(&a.file)? {
+                    signals::file::Format::Rpc3 => {
                         let r = signals::rpc3::Rpc3Reader::open(&a.file)?;
                         let o = signals::rpc3::WriteOptions {
                             data_type: r.layout.data_type,
@@ -343,22 +226,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
                         };
                         (o, Some(r.header.clone()))
                     }
-                    signals::history::Format::Csv => (signals::rpc3::WriteOptions::float32(), None),
+                    signals::file::Format::Csv => (signals::rpc3::WriteOptions::float32(), None),
                 };
                 Out::Rpc(signals::rpc3::Rpc3Writer::create(p, &chans, dt, opts, template.as_ref())?)
             }
         },
     };
     let mut pass = 0;
-    let mut raw = || -> Result<Box<dyn Source>, FileError> {
+    let mut raw = || -> Result<Box<dyn BlockSource>, FileError> {
         pass += 1;
-        let label = format!("compress pass {pass}");
-        open_with_progress(&file, &label, quiet).map_err(|e| match e.downcast::<FileError>() {
-            Ok(f) => f,
-            Err(e) => FileError::Invalid { path: file.display().to_string(), msg: e.to_string() },
-        })
+        open_with_progress(&file, &format!("compress pass {pass}"), quiet)
     };
-    let mut open = || -> Result<Box<dyn Source>, FileError> {
+    let mut open = || -> Result<Box<dyn BlockSource>, FileError> {
         match &pipeline {
             Some(p) => p.open(&mut raw),
             None => raw(),

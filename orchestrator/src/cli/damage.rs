@@ -1,8 +1,11 @@
 //! `railrig damage FILE --sn SPEC`: Miner damage per channel (rainflow, S-N curve, Miner rule,
-//! optional Goodman correction), equivalent constant-amplitude range and pseudo-damage.
+//! optional Goodman correction), equivalent constant-amplitude range and pseudo-damage. The
+//! counting and sums are `signals::fatigue::damage`; this file parses the arguments and prints.
 use anyhow::{bail, Result};
-use signals::rainflow::{Counter, Residue};
-use signals::sn::{Damage, Goodman, MinerRule, SnCurve};
+use signals::fatigue::{CurveDamage, DamageOptions};
+use signals::rainflow::Residue;
+use signals::sn::{Goodman, MinerRule};
+use signals::{BlockSource, FileError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -58,72 +61,37 @@ pub fn run(a: Args) -> Result<ExitCode> {
         Some(p) => Some(super::compress::Case::read(p)?),
         None => None,
     };
-    let mut src = super::compress::open_with_progress(&a.file, "damage", a.json)?;
-    let chans = src.channels().to_vec();
-    if let (Some(k), Some(p)) = (&case, &a.case) {
-        k.check_channels(p, &chans)?;
+    let probe = signals::file::open(&a.file)?;
+    let chans = probe.channels().to_vec();
+    drop(probe);
+    if let Some(k) = &case {
+        k.tables.check_channels(&chans).map_err(anyhow::Error::msg)?;
     }
-    let sel = super::compress::select_channels(&chans, &a.channel, &a.file)?;
+    let sel = signals::history::select_channels(&chans, &a.channel, &a.file.display().to_string())?;
     let goodman = a.goodman.map(|su| Goodman { su, compressive: a.goodman_compressive });
     // Curve per channel: the case file's own, else --sn, else the case defaults.
-    let mut specs: Vec<(String, SnCurve)> = Vec::new();
-    for &c in &sel {
-        let own = case.as_ref().and_then(|k| k.channels.get(&chans[c].name)).and_then(|x| x.sn.clone());
-        let spec = own
-            .or_else(|| a.sn.clone())
-            .or_else(|| case.as_ref().and_then(|k| k.defaults.sn.clone()))
-            .ok_or_else(|| anyhow::anyhow!("channel {}: no S-N curve (--sn or case file)", chans[c].name))?;
-        let curve = SnCurve::parse(&spec).map_err(|e| anyhow::anyhow!("channel {}: {e}", chans[c].name))?;
-        specs.push((spec, curve.with_rule(a.rule)));
-    }
-    let mut sinks: Vec<(Damage, Damage, Damage)> = specs
+    let curves: Vec<Vec<CurveDamage>> = sel
         .iter()
-        .map(|(_, c)| {
-            (
-                Damage::new(c.clone(), goodman),
-                Damage::new(c.with_rule(MinerRule::Elementary), goodman),
-                Damage::new(SnCurve::basquin(1.0, 1.0, a.pseudo_m), None),
-            )
+        .map(|&c| {
+            let (spec, curve) = signals::case::damage_curve(&chans[c], case.as_ref().map(|k| &k.tables), a.sn.as_deref()).map_err(anyhow::Error::msg)?;
+            Ok(vec![CurveDamage::new(spec, &curve, a.rule, goodman, a.pseudo_m)])
         })
-        .collect();
-    struct Three<'a>(&'a mut (Damage, Damage, Damage));
-    impl signals::rainflow::CycleSink for Three<'_> {
-        fn cycle(&mut self, c: signals::rainflow::Cycle) {
-            self.0 .0.cycle(c);
-            self.0 .1.cycle(c);
-            self.0 .2.cycle(c);
-        }
-    }
-    let mut ctr: Vec<Counter> = sel.iter().map(|_| Counter::new(0.0)).collect();
-    let mut block = vec![Vec::new(); chans.len()];
-    let mut n = 0u64;
-    loop {
-        let got = src.read_block(&mut block, 1 << 16)?;
-        if got == 0 {
-            break;
-        }
-        n += got as u64;
-        for (k, &c) in sel.iter().enumerate() {
-            ctr[k].push(&block[c], &mut Three(&mut sinks[k]));
-        }
-    }
-    for (c, s) in ctr.into_iter().zip(sinks.iter_mut()) {
-        c.finish(a.residue, &mut Three(s));
-    }
-    let dt = src.dt();
+        .collect::<Result<_>>()?;
+    let mut open = || -> Result<Box<dyn BlockSource>, FileError> { super::compress::open_with_progress(&a.file, "damage", a.json) };
+    let res = signals::fatigue::damage(&mut open, &sel, curves, &DamageOptions { residue: a.residue })?;
+    let (n, dt) = (res.samples, res.dt);
     let rows: Vec<serde_json::Value> = sel
         .iter()
-        .zip(&sinks)
-        .zip(&specs)
-        .map(|((&c, (d, d1, p)), (spec, curve))| {
-            let dmg = d.total();
+        .zip(&res.curves)
+        .map(|(&c, d)| {
+            let d = &d[0];
             serde_json::json!({
-                "name": chans[c].name, "unit": chans[c].unit, "sn": spec,
-                "cycles": d.cycles,
-                "damage": dmg,
-                "damage_single_slope": d1.total(),
-                "equivalent_range": signals::sn::equivalent_range(dmg, curve, a.nref),
-                "pseudo_damage": p.total(),
+                "name": chans[c].name, "unit": chans[c].unit, "sn": d.spec,
+                "cycles": d.damage.cycles,
+                "damage": d.damage.total(),
+                "damage_single_slope": d.single_slope.total(),
+                "equivalent_range": d.equivalent_range(a.nref),
+                "pseudo_damage": d.pseudo.total(),
             })
         })
         .collect();

@@ -137,7 +137,7 @@ pub(crate) struct FirStage {
     seen: u64,
     /// Output samples handed out.
     emitted: u64,
-    /// Output ranges wanted (Source::want_only); blocks outside them are zeros, not filtered.
+    /// Output ranges wanted (BlockSource::want_only); blocks outside them are zeros, not filtered.
     want: Option<Vec<(u64, u64)>>,
     wi: usize,
 }

@@ -27,7 +27,7 @@ pub use resample::{ratio as resample_ratio, MAX_FACTOR as RESAMPLE_MAX_FACTOR};
 pub use spectral::{resample, BandPass};
 
 use crate::error::FileError;
-use crate::history::{ChannelInfo, MemorySource, Source, TimeHistory};
+use crate::history::{ChannelInfo, MemorySource, BlockSource, TimeHistory};
 use std::collections::VecDeque;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, Mutex};
@@ -148,7 +148,7 @@ impl Pipeline {
 
     /// Opens the preprocessed stream of the record `open` opens. With `dezero = "mean"` the
     /// first call reads the record once more to learn the means.
-    pub fn open<'a>(&self, open: &mut dyn FnMut() -> Result<Box<dyn Source + 'a>, FileError>) -> Result<Box<dyn Source + 'a>, FileError> {
+    pub fn open<'a>(&self, open: &mut dyn FnMut() -> Result<Box<dyn BlockSource + 'a>, FileError>) -> Result<Box<dyn BlockSource + 'a>, FileError> {
         let need_mean = self.steps.dezero == Some(Dezero::Mean) && self.lock().offsets.is_none();
         if need_mean {
             let mut s = self.stream(open()?, true)?;
@@ -170,7 +170,7 @@ impl Pipeline {
 
     /// A stream through the stages; `cleaned_only`: step 1 only, summed per channel (the pass
     /// that learns the means; nothing comes out).
-    fn stream<'a>(&self, inner: Box<dyn Source + 'a>, cleaned_only: bool) -> Result<Preprocessed<'a>, FileError> {
+    fn stream<'a>(&self, inner: Box<dyn BlockSource + 'a>, cleaned_only: bool) -> Result<Preprocessed<'a>, FileError> {
         if inner.channels().len() != self.channels.len() {
             return Err(self.err(format!("the record has {} channels, the steps were planned for {}", inner.channels().len(), self.channels.len())));
         }
@@ -308,7 +308,7 @@ struct Job {
     last: bool,
     /// A used output block to fill again.
     out: Option<Vec<Vec<f64>>>,
-    /// With the first block: the output ranges wanted (Source::want_only).
+    /// With the first block: the output ranges wanted (BlockSource::want_only).
     want: Option<Vec<(u64, u64)>>,
 }
 
@@ -425,14 +425,14 @@ impl Stages {
 
 /// A preprocessed stream (from [`Pipeline::open`]).
 pub struct Preprocessed<'a> {
-    inner: Box<dyn Source + 'a>,
+    inner: Box<dyn BlockSource + 'a>,
     jobs: Option<SyncSender<Job>>,
     done: Receiver<Result<Done, String>>,
     worker: Option<JoinHandle<()>>,
     in_flight: usize,
     sent_last: bool,
     ended: bool,
-    /// Source::want_only, passed on with the first block.
+    /// BlockSource::want_only, passed on with the first block.
     want: Option<Vec<(u64, u64)>>,
     started: bool,
     spare_raw: Vec<Vec<Vec<f64>>>,
@@ -586,7 +586,7 @@ impl Preprocessed<'_> {
     }
 }
 
-impl Source for Preprocessed<'_> {
+impl BlockSource for Preprocessed<'_> {
     fn channels(&self) -> &[ChannelInfo] {
         self.inner.channels()
     }
@@ -649,7 +649,7 @@ impl Steps {
     /// Runs the steps on an in-memory history: the same stream as for a file.
     pub fn apply(&self, th: &TimeHistory) -> Result<(TimeHistory, StepsReport), String> {
         let p = Pipeline::new(self, &th.channels, th.dt, "(in memory)")?;
-        let mut open = || -> Result<Box<dyn Source + '_>, FileError> { Ok(Box::new(MemorySource::new(th))) };
+        let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(th))) };
         let mut s = p.open(&mut open).map_err(|e| e.to_string())?;
         let out = crate::history::read_all(s.as_mut()).map_err(|e| e.to_string())?;
         drop(s);
