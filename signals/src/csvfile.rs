@@ -21,10 +21,10 @@ fn split_header(cell: &str) -> ChannelInfo {
 /// Streaming CSV reader: rows are parsed as they are requested. The header and the first two
 /// rows go through the `csv` crate; the data rows after them are read in large blocks and parsed
 /// in place (`Plain`), as long as each line is plain: numbers, `NaN` or empty cells, separated by
-/// commas, with spaces or tabs around them. At the first other line (a quote, a comment, a blank
-/// line, another field count, a cell that is not such a number, any other byte) the `csv` crate
-/// takes over from that line on, positioned there, so every file reads to the same values or the
-/// same error as through the crate alone.
+/// commas, with spaces or tabs around them (blank lines skipped). At the first other line (a
+/// quote, a comment, another field count, a cell that is not such a number, any other byte) the
+/// `csv` crate takes over from that line on, positioned there, so every file reads to the same
+/// values or the same error as through the crate alone.
 pub struct CsvReader {
     path: String,
     rdr: csv::Reader<std::io::BufReader<File>>,
