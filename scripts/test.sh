@@ -8,6 +8,10 @@ if ! bash scripts/has-libclang.sh; then
     echo "libclang missing: installing libclang-dev (apt)" >&2
     apt-get update -qq && apt-get install -y -qq libclang-dev
 fi
+# The HTML report is rendered in headless Chromium (orchestrator/tests/report_render.rs).
+if ! command -v chromium >/dev/null 2>&1; then
+    apt-get update -qq && apt-get install -y -qq chromium
+fi
 # A cold debug build of the workspace needs about 10 GB; say so before the linker dies of a full disk.
 target_dir="${CARGO_TARGET_DIR:-target}"
 mkdir -p "$target_dir"

@@ -9,13 +9,14 @@
 //! | `[preprocess]` | compress | `signals::preprocess::Steps` |
 //! | `[noise]`, `[limits]` | noise, identify, iterate | [`crate::twr::case::NoiseCase`], [`crate::twr::case::LimitsCase`] |
 //! | `[rig]` | rig | [`crate::rig::RigCase`] |
+//! | `[fatigue]` | fatigue | [`crate::fatigue::case::FatigueCase`] |
 use crate::twr::case::{LimitsCase, NoiseCase};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The top-level tables, in the order docs/case.md lists them.
-pub const TABLES: [&str; 7] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig"];
+pub const TABLES: [&str; 8] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue"];
 
 /// Splice and playback settings of `railrig compress`.
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]
@@ -58,6 +59,7 @@ pub struct CaseFile {
     pub noise: Option<NoiseCase>,
     pub limits: Option<LimitsCase>,
     pub rig: Option<crate::rig::RigCase>,
+    pub fatigue: Option<crate::fatigue::case::FatigueCase>,
 }
 
 /// Edit distance (for "did you mean").
@@ -122,6 +124,7 @@ impl CaseFile {
             noise: table(&v, "noise")?,
             limits: table(&v, "limits")?,
             rig: table(&v, "rig")?,
+            fatigue: table(&v, "fatigue")?,
         })
     }
 

@@ -17,3 +17,7 @@ pub mod twr;
 pub mod case;
 // The assembled virtual rig: car body, bolsters, actuators, at rest, with the drive inputs (docs/rig.md).
 pub mod rig;
+// Fatigue test evaluation (equivalent mileage, test time, life, alarms) and target/response comparison (docs/fatigue.md).
+pub mod fatigue;
+// Self-contained HTML reports with inline SVG plots (docs/report.md).
+pub mod report;

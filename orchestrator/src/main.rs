@@ -35,6 +35,10 @@ enum Command {
     Iterate(cli::iterate::Args),
     /// Write the assembled virtual rig (car body, bolsters, actuators at rest, drive inputs u1..u7) as an .ssp.
     Rig(cli::rig::Args),
+    /// Fatigue test evaluation: damage per gauge, equivalent mileage, test time, life, alarms.
+    Fatigue(cli::fatigue::Args),
+    /// Compare a response with its target: RMS error (full and control band), damage ratio, PSD/time overlays.
+    Compare(cli::compare::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +55,8 @@ fn main() -> ExitCode {
         Command::Identify(a) => cli::identify::run(a),
         Command::Iterate(a) => cli::iterate::run(a),
         Command::Rig(a) => cli::rig::run(a),
+        Command::Fatigue(a) => cli::fatigue::run(a),
+        Command::Compare(a) => cli::compare::run(a),
     };
     match result {
         Ok(code) => code,

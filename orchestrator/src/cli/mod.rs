@@ -10,3 +10,5 @@ pub mod noise;
 pub mod identify;
 pub mod iterate;
 pub mod rig;
+pub mod fatigue;
+pub mod compare;
