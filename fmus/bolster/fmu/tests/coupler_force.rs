@@ -2,10 +2,11 @@
 //! its draft gear; the B-end load bar (1e9 N/m) holds it, so the body at the bolster moves by F/k_bar: ±1.5 mm
 //! for a 0.5 Hz ±1.5 MN coupler force. The body's motion is prescribed here at the plate and side bearings; the
 //! bolster's two longitudinal actuators are the real actuator model (the `actuator` library stepped as
-//! rr_actuator steps it, stiffness-augmented coupling at 0.25 ms, Jacobi), with the longitudinal preset
-//! (displacement control holding the bolster at x = 0). The actuators must stay within ±80 kN each, without
-//! alarm: the plate slides at μ·N and then closes its 1 mm clearance against the rim, so each carries half of
-//! μ·N plus the rim's share of what the body moves beyond the clearance, not the coupler force.
+//! rr_actuator steps it, stiffness-augmented coupling at 0.25 ms, Jacobi). With the longitudinal preset —
+//! force control, cmd = the brake force share, 0 — the bolster rides with the body on the plate friction and
+//! each actuator stays far inside ±80 kN, without alarm. Holding the bolster at x = 0 in displacement control
+//! instead (the preset before) makes the plate slide at μ·N and close its clearance, loading each actuator
+//! with half of μ·N plus the rim's share.
 mod common;
 use actuator::{Actuator, Class, Mode, State, StepInputs};
 use common::*;
@@ -82,12 +83,15 @@ fn run(mode: Mode, params: &[(&str, f64)]) -> (f64, bool, f64) {
 #[test]
 fn coupler_force_leaves_each_longitudinal_actuator_within_80_kn() {
     let class = Class::Longitudinal.params();
+    assert_eq!(class.control, Mode::Force);
     let (peak, alarm, offset) = run(class.control, &[]);
-    let (mu, n) = (0.15, 415_801.96 - 2.0 * 4500.0 * 4.448_221_615);
-    println!("longitudinal preset ({:?}): peak |F| {peak:.0} N per actuator, alarm {alarm}, body–bolster x up to {offset:.3e} m", class.control);
+    println!("longitudinal preset (force control, 0 N): peak |F| {peak:.0} N per actuator, alarm {alarm}, body–bolster x up to {offset:.3e} m");
     assert!(peak < 80e3 && !alarm, "longitudinal actuator at {peak} N (alarm {alarm})");
-    // the plate slid (the offset beyond the pre-sliding deflection μ·N/k_t = 69 µm) and the actuators carry at
-    // least their half of μ·N: the plate, not a stuck bolster, limits what reaches them
-    assert!(offset > 1e-3, "the plate did not slide: offset {offset}");
-    assert!(peak > 0.5 * mu * n, "peak {peak} below half of μ·N");
+    // the plate sticks: the bolster follows the body within the pre-sliding deflection μ·N/k_t = 69 µm
+    assert!(offset < 69e-6, "bolster left behind by {offset} m");
+    let (peak_d, alarm_d, offset_d) = run(Mode::Displacement, &[]);
+    println!("displacement control (hold x = 0): peak |F| {peak_d:.0} N per actuator, alarm {alarm_d}, body–bolster x up to {offset_d:.3e} m");
+    // held, the bolster makes the plate slide across its 1 mm clearance, and the actuators carry at least half of
+    // μ·N = 56.4 kN each
+    assert!(offset_d > 1e-3 && peak_d > 0.5 * 56.4e3, "held bolster: offset {offset_d}, peak {peak_d}");
 }
