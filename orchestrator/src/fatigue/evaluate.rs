@@ -185,9 +185,12 @@ pub fn evaluate(
         Distance::None => None,
     };
     let chosen: Vec<ChannelInfo> = if s.channels.is_empty() {
+        let limit = |n: &str| s.alarms.limits.iter().any(|(c, _)| c == n);
         let skipped: Vec<&str> = rch
             .iter()
-            .filter(|c| !lch.iter().any(|l| l.name == c.name) && !record::is_alarm(&s.alarms, &c.name))
+            .filter(|c| {
+                !lch.iter().any(|l| l.name == c.name) && !record::is_alarm(&s.alarms, &c.name) && !limit(&c.name)
+            })
             .map(|c| c.name.as_str())
             .collect();
         if !skipped.is_empty() {

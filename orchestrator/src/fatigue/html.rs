@@ -77,12 +77,21 @@ pub fn compare_report(
     r
 }
 
+/// Whole passes without decimals.
+fn passes(n: f64) -> String {
+    if n.fract() == 0.0 && n.abs() < 1e15 {
+        format!("{n:.0}")
+    } else {
+        num(n, 6)
+    }
+}
+
 /// The fatigue evaluation page: mileage and test time, equivalent mileage per point, damage per
 /// gauge, the blocks and the alarms.
 pub fn fatigue_report(title: &str, e: &Evaluation) -> Report {
     let summary = Table::new(&["quantity", "value"])
         .row(&["target mileage [km]", &num(e.target_km, 4)])
-        .row(&["passes", &num(e.passes, 6)])
+        .row(&["passes", &passes(e.passes)])
         .row(&["nominal mileage [km]", &num(e.nominal_km, 4)])
         .row(&["test time [h]", &num(e.test_time_h, 4)])
         .row(&["playback speed", &num(e.speed, 3)])
@@ -132,7 +141,7 @@ pub fn fatigue_report(title: &str, e: &Evaluation) -> Report {
                 b.name,
                 num(b.km_per_pass, 5),
                 b.km_from,
-                num(b.passes, 6),
+                passes(b.passes),
                 num(b.pass_time_s, 5)
             ));
         for c in &b.channels {
