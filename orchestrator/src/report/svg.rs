@@ -169,7 +169,7 @@ impl Map {
         let (a, b, v) = match self.scale {
             Scale::Linear => (self.lo, self.hi, v),
             Scale::Log => {
-                if !(v > 0.0) {
+                if v.is_nan() || v <= 0.0 {
                     return None;
                 }
                 (self.lo.log10(), self.hi.log10(), v.log10())
@@ -563,7 +563,7 @@ impl Figure for BarPlot {
         if self.y.scale == Scale::Linear
             && self.y.range.is_none()
             && ylo < 0.0
-            && self.groups.iter().all(|(_, v)| v.iter().all(|x| !(*x < 0.0)))
+            && self.groups.iter().all(|(_, v)| v.iter().all(|x| x.is_nan() || *x >= 0.0))
         {
             ylo = 0.0; // bars of non-negative values start at zero
         }
