@@ -1,17 +1,7 @@
-//! RailRig orchestrator library.
+//! RailRig: the virtual fatigue test rig on the `cosim` co-simulation master.
+// Builds the FMU crates and writes .fmu archives.
 pub mod package;
-// The co-simulation master (issue 5): import → system → execution(algorithm, coupling) → observers.
-pub mod algorithm;
-pub mod coupling;
-pub mod error;
-pub mod execution;
-pub mod import;
-pub mod observer;
-pub mod slave;
-pub mod ssp;
-pub mod system;
-pub mod time;
-// TWR on a co-simulated system (issue 9): noise → FRF → drive iteration through the master.
+// TWR on a co-simulated system: noise → FRF → drive iteration through the master.
 pub mod twr;
 // The one case-file schema (every command's tables).
 pub mod case;

@@ -7,11 +7,11 @@
 mod fmi_common;
 use fmi_common::extract;
 use modeldesc::{DependencyKind, ModelDescription};
-use railrig::coupling::InputApprox;
-use railrig::error::MasterError;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::system::SystemStructure;
-use railrig::time::{Duration, Time};
+use cosim::coupling::InputApprox;
+use cosim::error::MasterError;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;

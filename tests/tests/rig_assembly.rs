@@ -1,9 +1,9 @@
 //! The assembled virtual rig (`railrig::rig`, docs/rig.md) through the real master and the packaged FMUs:
 //! rest state and static balance, the stable communication steps, a vertical step and a lateral sine.
-use railrig::coupling::{Drive, InputApprox};
-use railrig::execution::{AlgorithmChoice, Execution, Options};
+use cosim::coupling::{Drive, InputApprox};
+use cosim::execution::{AlgorithmChoice, Execution, Options};
 use railrig::rig::{self, Fmus, Rig, RigSettings};
-use railrig::time::{Duration, Time};
+use cosim::time::{Duration, Time};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 

@@ -107,7 +107,7 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
     // ecos (ecospy), asked for the writer's parameter set (docs/master.md: ecos applies bindings only as a named
     // set): same steps, same bound
     let script = railrig_tests::workspace_root().join("tests/python/master_ecos.py");
-    let mut args = vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), railrig::ssp::PARAMETER_SET.to_string()];
+    let mut args = vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), cosim::ssp::PARAMETER_SET.to_string()];
     args.extend(VARS.iter().map(|s| s.to_string()));
     let out = Command::new(railrig_tests::require_python()).args(&args).output().unwrap();
     assert!(out.status.success(), "ecospy: {}", String::from_utf8_lossy(&out.stderr));

@@ -5,10 +5,10 @@
 //! algebraic loop: a 2 mm displacement command is tracked and stable through the real master and the packaged
 //! shared libraries, with Gauss-Seidel and with Jacobi.
 use modeldesc::ModelDescription;
-use railrig::coupling::InputApprox;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::system::SystemStructure;
-use railrig::time::{Duration, Time};
+use cosim::coupling::InputApprox;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;

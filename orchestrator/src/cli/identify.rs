@@ -2,8 +2,8 @@
 //! system whose drive inputs are open and estimates the MIMO FRF (Welch H1/H2/Hv, docs/twr.md); or, with
 //! `--drive D --response R` and no system, estimates it from a physical rig's measured records.
 use anyhow::{bail, Context, Result};
-use railrig::coupling::InputApprox;
-use railrig::execution::AlgorithmChoice;
+use cosim::coupling::InputApprox;
+use cosim::execution::AlgorithmChoice;
 use railrig::twr::case::TwrCase;
 use railrig::twr::identify::{band_summary, identify_records, identify_system, welch_for, BandSummary};
 use railrig::twr::{RigOptions, SystemRig};

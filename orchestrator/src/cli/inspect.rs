@@ -1,8 +1,8 @@
 //! `railrig inspect FILE [--json] [--strict]`: an .fmu or a modelDescription.xml → variables (causality, unit,
 //! start), capabilities, archive entries and the rule checker's verdict, each problem with its severity
-//! (`railrig::import::rules`). Exit code 0: usable (minor rules broken at most, printed as warnings), 1: a
+//! (`cosim::import::rules`). Exit code 0: usable (minor rules broken at most, printed as warnings), 1: a
 //! problem the importer refuses (with `--strict`: any problem), 2: it could not be read.
-use railrig::import::rules::{severity_of_line, Severity};
+use cosim::import::rules::{severity_of_line, Severity};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]

@@ -1,7 +1,7 @@
 //! `railrig rig [--case CASE] --out RIG.ssp`: write the assembled virtual rig (docs/rig.md) as an SSP archive
 //! that `railrig simulate RIG.ssp --drive D.drv` runs.
 use anyhow::{anyhow, Context, Result};
-use railrig::execution::AlgorithmChoice;
+use cosim::execution::AlgorithmChoice;
 use railrig::package;
 use railrig::rig::{self, Fmus, LoadCase, RigSettings};
 use std::path::{Path, PathBuf};
@@ -52,8 +52,8 @@ fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
 
 fn algorithm_flag(a: AlgorithmChoice) -> String {
     match a {
-        AlgorithmChoice::Jacobi(i) => format!("--algorithm jacobi --inputs {}", if i == railrig::coupling::InputApprox::Linear { "linear" } else { "hold" }),
-        AlgorithmChoice::GaussSeidel(i) => format!("--algorithm gauss-seidel --inputs {}", if i == railrig::coupling::InputApprox::Linear { "linear" } else { "hold" }),
+        AlgorithmChoice::Jacobi(i) => format!("--algorithm jacobi --inputs {}", if i == cosim::coupling::InputApprox::Linear { "linear" } else { "hold" }),
+        AlgorithmChoice::GaussSeidel(i) => format!("--algorithm gauss-seidel --inputs {}", if i == cosim::coupling::InputApprox::Linear { "linear" } else { "hold" }),
         AlgorithmChoice::Variable(_) => "--algorithm variable".into(),
     }
 }
@@ -86,7 +86,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     })?;
     let system = if a.no_drive_inputs { r.without_drive_inputs() } else { r.system.clone() };
-    railrig::ssp::write_ssp(&system, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    cosim::ssp::write_ssp(&system, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
     if a.json {
         let v = serde_json::json!({
             "out": a.out.display().to_string(),

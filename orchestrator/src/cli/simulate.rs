@@ -1,10 +1,10 @@
 //! `railrig simulate SYSTEM`: run an `.ssp`, an `.ssd` or a single `.fmu` with the chosen master algorithm.
 use anyhow::{bail, Context, Result};
-use railrig::coupling::{Drive, InputApprox};
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::observer::{CsvObserver, Observer, PowerBond, PowerBondObserver, Rpc3Observer, Selection};
-use railrig::system::SystemStructure;
-use railrig::time::{Duration, Time};
+use cosim::coupling::{Drive, InputApprox};
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::observer::{CsvObserver, Observer, PowerBond, PowerBondObserver, Rpc3Observer, Selection};
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -106,13 +106,13 @@ struct Report {
     rows: Option<u64>,
     wall_seconds: f64,
     final_values: serde_json::Map<String, serde_json::Value>,
-    power_bonds: Vec<railrig::observer::PowerBondReport>,
+    power_bonds: Vec<cosim::observer::PowerBondReport>,
     /// Minor FMI rule violations accepted (without --strict).
     warnings: Vec<String>,
 }
 
 /// Loads the system; the returned guard keeps an extracted `.ssp` alive.
-fn load(path: &Path) -> Result<(SystemStructure, Option<railrig::ssp::LoadedSystem>)> {
+fn load(path: &Path) -> Result<(SystemStructure, Option<cosim::ssp::LoadedSystem>)> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     match ext.as_str() {
         "fmu" => {
@@ -120,7 +120,7 @@ fn load(path: &Path) -> Result<(SystemStructure, Option<railrig::ssp::LoadedSyst
             Ok((SystemStructure::single_fmu(path.to_path_buf(), &stem), None))
         }
         "ssp" | "ssd" => {
-            let l = railrig::ssp::read(path)?;
+            let l = cosim::ssp::read(path)?;
             Ok((l.structure.clone(), Some(l)))
         }
         _ => bail!("{}: expected an .ssp, .ssd or .fmu file", path.display()),
@@ -132,7 +132,7 @@ fn default_experiment(sys: &SystemStructure) -> (Option<f64>, Option<f64>, Optio
         return (None, None, None);
     }
     // a single FMU: its own DefaultExperiment
-    match railrig::import::Fmu::open(&sys.components[0].source) {
+    match cosim::import::Fmu::open(&sys.components[0].source) {
         Ok(f) => match &f.md.default_experiment {
             Some(d) => (d.start_time, d.stop_time, d.step_size),
             None => (None, None, None),
@@ -169,7 +169,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let algorithm = match a.algorithm {
         Algo::Jacobi => AlgorithmChoice::Jacobi(approx),
         Algo::GaussSeidel => AlgorithmChoice::GaussSeidel(approx),
-        Algo::Variable => AlgorithmChoice::Variable(railrig::algorithm::VariableStepOptions {
+        Algo::Variable => AlgorithmChoice::Variable(cosim::algorithm::VariableStepOptions {
             rtol: a.rtol,
             atol: a.atol,
             min_step: Duration::from_secs("--min-step", a.min_step.unwrap_or(step / 1000.0).max(1e-9))?,

@@ -1,7 +1,7 @@
 //! The `[rig]` table of a case file (docs/case.md), read through the one case-file schema (`crate::case`).
 use super::{LoadCase, RigSettings};
-use crate::coupling::InputApprox;
-use crate::execution::AlgorithmChoice;
+use cosim::coupling::InputApprox;
+use cosim::execution::AlgorithmChoice;
 use serde::Deserialize;
 
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]

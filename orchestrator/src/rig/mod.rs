@@ -3,7 +3,7 @@
 //! parameter bindings that put the whole rig in static equilibrium at t = 0, and seven open drive inputs
 //! `u1..u7` (the TWR drives in DESIGN.md's channel order, then the coupler force).
 //!
-//! Format-neutral: [`build`] returns a [`SystemStructure`]; `ssp::write_ssp` writes it, [`crate::execution`]
+//! Format-neutral: [`build`] returns a [`SystemStructure`]; `ssp::write_ssp` writes it, [`cosim::execution`]
 //! runs it. The equilibrium is solved with the FMUs' own model libraries and checked by an initial exchange of
 //! the assembled FMUs ([`rest`]).
 mod case;
@@ -12,9 +12,9 @@ mod rest;
 pub use case::RigCase;
 pub use rest::{RestState, REST_TOLERANCE};
 
-use crate::coupling::InputApprox;
-use crate::execution::AlgorithmChoice;
-use crate::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, Value};
+use cosim::coupling::InputApprox;
+use cosim::execution::AlgorithmChoice;
+use cosim::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, Value};
 use actuator::Class;
 use std::path::{Path, PathBuf};
 
@@ -244,7 +244,7 @@ pub enum RigError {
     #[error("{0}")]
     Setup(String),
     #[error(transparent)]
-    Master(#[from] crate::error::MasterError),
+    Master(#[from] cosim::error::MasterError),
     #[error("the rig's rest state did not converge: {0}")]
     Rest(String),
 }

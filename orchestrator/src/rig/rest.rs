@@ -15,10 +15,10 @@
 //! FMUs run). The result becomes start values of every connected input, and one initial exchange of the
 //! assembled FMUs through the master checks it (it then converges in two rounds).
 use super::{assemble, Fmus, Heights, RigError, RigSettings, BODY_FORCES, BODY_MOTION, BOLSTERS, CARBODY, VERTICAL_FORCES};
-use crate::coupling::InputApprox;
-use crate::execution::{AlgorithmChoice, Execution, Options};
-use crate::system::SystemStructure;
-use crate::time::{Duration, Time};
+use cosim::coupling::InputApprox;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 
 /// Relative residual of each end's vertical force balance at which the rest state is accepted. The master's
 /// exchange converges to 1e-12·(1 + |v|) per input (≈ 1e-7 N on 1e5 N rim forces, 3e-13 of a 4e5 N weight

@@ -32,7 +32,7 @@ pub use rig::{RigOptions, SystemRig};
 #[derive(Debug, thiserror::Error)]
 pub enum TwrRunError {
     #[error(transparent)]
-    Master(#[from] crate::error::MasterError),
+    Master(#[from] cosim::error::MasterError),
     #[error(transparent)]
     Twr(#[from] ::twr::TwrError),
     #[error("{0}")]

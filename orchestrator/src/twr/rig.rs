@@ -1,5 +1,5 @@
 //! A system with open drive inputs as a TWR rig: one drive (all channels, one rate) is played through the
-//! master's drive-input mechanism ([`crate::coupling::Drive`]) from a fresh instantiation, so every pass starts
+//! master's drive-input mechanism ([`cosim::coupling::Drive`]) from a fresh instantiation, so every pass starts
 //! from the FMUs' initial equilibrium, and the response channels are recorded by an observer.
 //!
 //! Sample alignment: drive sample `k` is the input held (or interpolated) over `[t_k, t_{k+1})`; response
@@ -7,12 +7,12 @@
 //! FMU can only show its response to an input at the end of the step that received it, so a pure
 //! feedthrough `y = g·u` gives `H = g` with no delay.
 use super::TwrRunError;
-use crate::coupling::{Drive, InputApprox};
-use crate::error::MasterError;
-use crate::execution::{AlgorithmChoice, Execution, Options, Probe};
-use crate::observer::Observer;
-use crate::system::SystemStructure;
-use crate::time::{Duration, Time};
+use cosim::coupling::{Drive, InputApprox};
+use cosim::error::MasterError;
+use cosim::execution::{AlgorithmChoice, Execution, Options, Probe};
+use cosim::observer::Observer;
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use ::twr::DriveLimits;
 use std::path::Path;
 
@@ -46,11 +46,11 @@ pub struct SystemRig {
     /// Drives played so far (passes, noise runs).
     pub runs: usize,
     /// Keeps an extracted `.ssp` alive while the rig runs.
-    _loaded: Option<crate::ssp::LoadedSystem>,
+    _loaded: Option<cosim::ssp::LoadedSystem>,
 }
 
 /// Reads a system file: an `.ssp`, an `.ssd` (FMUs relative to it) or a single `.fmu` (every input open).
-pub fn load_system(path: &Path) -> Result<(SystemStructure, Option<crate::ssp::LoadedSystem>), TwrRunError> {
+pub fn load_system(path: &Path) -> Result<(SystemStructure, Option<cosim::ssp::LoadedSystem>), TwrRunError> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     match ext.as_str() {
         "fmu" => {
@@ -58,7 +58,7 @@ pub fn load_system(path: &Path) -> Result<(SystemStructure, Option<crate::ssp::L
             Ok((SystemStructure::single_fmu(path.to_path_buf(), &stem), None))
         }
         "ssp" | "ssd" => {
-            let l = crate::ssp::read(path).map_err(MasterError::from)?;
+            let l = cosim::ssp::read(path).map_err(MasterError::from)?;
             Ok((l.structure.clone(), Some(l)))
         }
         _ => Err(TwrRunError::Input(format!("{}: expected an .ssp, .ssd or .fmu system", path.display()))),
@@ -188,20 +188,20 @@ impl ResponseRecorder {
 }
 
 impl Observer for ResponseRecorder {
-    fn start(&mut self, ex: &Execution) -> crate::error::Result<()> {
+    fn start(&mut self, ex: &Execution) -> cosim::error::Result<()> {
         self.probes = if self.names.is_empty() {
             ex.probes().to_vec()
         } else {
             self.names
                 .iter()
                 .map(|n| ex.probe(n).cloned().ok_or_else(|| MasterError::Structure(format!("response channel '{n}' is not a Real variable of the system (write it as component.variable)"))))
-                .collect::<crate::error::Result<_>>()?
+                .collect::<cosim::error::Result<_>>()?
         };
         self.data = vec![Vec::with_capacity(self.len); self.probes.len()];
         Ok(())
     }
 
-    fn record(&mut self, ex: &Execution) -> crate::error::Result<()> {
+    fn record(&mut self, ex: &Execution) -> cosim::error::Result<()> {
         let k = self.count;
         self.count += 1;
         if k == 0 || k % self.per != 0 {
@@ -215,7 +215,7 @@ impl Observer for ResponseRecorder {
         Ok(())
     }
 
-    fn finish(&mut self) -> crate::error::Result<()> {
+    fn finish(&mut self) -> cosim::error::Result<()> {
         Ok(())
     }
 }

@@ -1,35 +1,16 @@
 //! String connections end to end with the `rr_switch` test FMU (`y = s·k·u`, the sign `s` from the String
 //! input `mode`, the String output `sign` of y): `a.y → b.u` and `a.sign → b.mode` make `b.y = k_b·|a.y|`
 //! when both come from the same communication point (Jacobi), and show the discrete link's one-step delay
-//! where the Real value is fresh (Gauss-Seidel). Through the library, through `railrig simulate` on a written
-//! `.ssp` (String connectors and a String binding), through fmpy's own binding (validate clean), and the
-//! refusal of String ↔ Real connections by name.
+//! where the Real value is fresh (Gauss-Seidel). Through the library, through fmpy's own binding (validate clean),
+//! and the refusal of String ↔ Real connections by name (`railrig simulate` on a written `.ssp`:
+//! orchestrator/tests/simulate_cli.rs).
 mod support;
-use railrig::coupling::{Drive, InputApprox};
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::system::{ConnectorKind, SystemConnector, SystemStructure, Value};
-use railrig::time::{Duration, Time};
+use cosim::coupling::{Drive, InputApprox};
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::system::{SystemStructure, Value};
+use cosim::time::{Duration, Time};
+use support::switches::{drive_samples, sign_changes, system, H_NS, STEPS};
 use support::{require_python, switch_fmu};
-
-const H_NS: i64 = 1_000_000;
-const STEPS: usize = 500;
-
-/// d(t) = sin(2π·5·t), sampled at the step: 2.5 periods over the run, 4 sign changes inside it.
-fn drive_samples() -> Vec<f64> {
-    (0..=STEPS).map(|i| (2.0 * std::f64::consts::PI * 5.0 * i as f64 * H_NS as f64 * 1e-9).sin()).collect()
-}
-
-fn system() -> SystemStructure {
-    let f = switch_fmu();
-    let mut s = SystemStructure { name: "switches".into(), ..Default::default() };
-    s.add_component("a", f).real("k", 1.0);
-    s.add_component("b", f).real("k", 2.0);
-    s.connectors.push(SystemConnector { name: "drive".into(), kind: ConnectorKind::Input });
-    s.connect("drive", "a.u");
-    s.connect("a.y", "b.u");
-    s.connect("a.sign", "b.mode");
-    s
-}
 
 /// a.y and b.y after initialization and after each step.
 fn run(sys: &SystemStructure, algorithm: AlgorithmChoice) -> (Vec<f64>, Vec<f64>) {
@@ -45,10 +26,6 @@ fn run(sys: &SystemStructure, algorithm: AlgorithmChoice) -> (Vec<f64>, Vec<f64>
         b.push(ex.value(&pb));
     }
     (a, b)
-}
-
-fn sign_changes(a: &[f64]) -> usize {
-    a.windows(2).filter(|w| (w[0] >= 0.0) != (w[1] >= 0.0)).count()
 }
 
 #[test]
@@ -78,52 +55,6 @@ fn gauss_seidel_string_link_lags_the_fresh_real_value_by_one_step() {
 }
 
 #[test]
-fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_binding() {
-    let dir = std::env::temp_dir().join(format!("railrig-string-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut sys = system();
-    // a inverts: a.y = −d; its sign output still steers b, so b.y = 2·|a.y| stays
-    sys.component_mut("a").unwrap().set("mode", Value::String("-".into()));
-    sys.start_time = Some(0.0);
-    sys.stop_time = Some(H_NS as f64 * 1e-9 * STEPS as f64);
-    sys.step_size = Some(H_NS as f64 * 1e-9);
-    let ssp = dir.join("switches.ssp");
-    railrig::ssp::write_ssp(&sys, &ssp).unwrap();
-    let back = railrig::ssp::read(&ssp).unwrap();
-    let s = &back.structure;
-    assert!(s.declared.iter().any(|d| d.component == "b" && d.name == "mode" && d.kind == "input" && d.type_name.as_deref() == Some("String")));
-    assert!(s.declared.iter().any(|d| d.component == "a" && d.name == "sign" && d.kind == "output" && d.type_name.as_deref() == Some("String")));
-    assert!(s.components[0].parameters.contains(&("mode".to_string(), Value::String("-".into()))));
-
-    let d = drive_samples();
-    let mut csv = String::from("time,drive\n");
-    for (i, x) in d.iter().enumerate() {
-        csv.push_str(&format!("{},{x:?}\n", i as f64 * H_NS as f64 * 1e-9));
-    }
-    std::fs::write(dir.join("drive.csv"), csv).unwrap();
-    let out = dir.join("r.csv");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"))
-        .args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--drive", dir.join("drive.csv").to_str().unwrap()])
-        .args(["--var", "a.y", "--var", "b.y", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "railrig simulate failed: {}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(&out).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("time,a.y,b.y"));
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-    assert_eq!(rows.len(), STEPS + 1);
-    for n in 0..STEPS {
-        // a.u held at d(t_n) over the step (Jacobi, hold), inverted by a's bound mode; the drive file is
-        // interpolated at t_n = n·h, which can land an ulp beside sample n
-        assert!((rows[n + 1][1] + d[n]).abs() <= 1e-12, "a.y step {}: {} vs {}", n + 1, rows[n + 1][1], -d[n]);
-        assert_eq!(rows[n + 1][2], 2.0 * rows[n][1].abs(), "b.y step {}", n + 1);
-    }
-    // rows 0 and 1 hold −d(0) = −0.0 ("+"); from row 2 on a.y = −d follows the drive's 4 crossings
-    assert_eq!(sign_changes(&rows[2..].iter().map(|r| r[1]).collect::<Vec<_>>()), 4);
-}
-
-#[test]
 fn string_to_real_and_real_to_string_connections_are_refused_by_name() {
     let f = switch_fmu();
     let mut s = SystemStructure { name: "bad".into(), ..Default::default() };
@@ -140,7 +71,7 @@ fn string_to_real_and_real_to_string_connections_are_refused_by_name() {
     // a LinearTransformation on a String link
     s.connections.clear();
     s.connect("a.sign", "b.mode");
-    s.connections[0].transform = Some(railrig::system::Linear { factor: 2.0, offset: 0.0 });
+    s.connections[0].transform = Some(cosim::system::Linear { factor: 2.0, offset: 0.0 });
     let msg = Execution::new(&s, opts()).err().expect("a transformed String link must be refused").to_string();
     assert!(msg.contains("a LinearTransformation needs Real connectors, these are String"), "{msg}");
 }

@@ -11,16 +11,16 @@
 //!
 //! At the end the ratios to railrig are printed from criterion's estimates of this run.
 //!
-//! Run: `cargo bench -p railrig --bench master_overhead -- --warm-up-time 1 --measurement-time 3`
+//! Run: `cargo bench -p cosim --bench master_overhead -- --warm-up-time 1 --measurement-time 3`
 #[path = "../tests/support/mod.rs"]
 mod support;
 
 use criterion::{criterion_group, Criterion, SamplingMode, Throughput};
-use railrig::coupling::InputApprox;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::slave::Slave;
-use railrig::system::SystemStructure;
-use railrig::time::{Duration, Time};
+use cosim::coupling::InputApprox;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::slave::Slave;
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -115,7 +115,7 @@ fn bench(c: &mut Criterion) {
     let dir = std::env::temp_dir().join(format!("railrig-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ssp = dir.join("ring.ssp");
-    railrig::ssp::write_ssp(&sys, &ssp).unwrap();
+    cosim::ssp::write_ssp(&sys, &ssp).unwrap();
 
     let mut g = c.benchmark_group(GROUP);
     g.throughput(Throughput::Elements(N as u64));
@@ -130,7 +130,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| ex.step().unwrap())
     });
 
-    let fmu = railrig::import::Fmu::open(&support::test_fmus().gain).unwrap();
+    let fmu = cosim::import::Fmu::open(&support::test_fmus().gain).unwrap();
     let mut slaves: Vec<_> = (0..N).map(|i| fmu.instantiate(&format!("g{i}")).unwrap()).collect();
     for s in &mut slaves {
         s.set_real(&[rr_gain_vr::K], &[0.5]).unwrap();

@@ -1,13 +1,19 @@
-//! Support for the master's tests (`orchestrator/tests/master_*.rs`): the master test FMUs (`fmus/testkit`),
-//! built and packaged once per test process with the project's packager, the two-mass stiff-spring system, and
-//! the project venv's python (for the libcosimpy / fmpy comparisons).
+//! Support for the master's tests (`orchestrator/master/tests/master_*.rs`, and the CLI's runs of the same
+//! systems in `orchestrator/tests/simulate_cli.rs`): the master test FMUs (`fmus/testkit`), built and packaged
+//! once per test process with the project's packager, the test systems, and the project venv's python (for the
+//! libcosimpy / fmpy comparisons).
 #![allow(dead_code)]
-use railrig::system::SystemStructure;
+pub mod nested;
+pub mod patch;
+pub mod probe_system;
+pub mod switches;
+
+use cosim::system::SystemStructure;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("orchestrator/ has a parent").to_path_buf()
+    railrig::package::find_workspace_root(Path::new(env!("CARGO_MANIFEST_DIR"))).expect("the tests run inside the workspace")
 }
 
 /// The project venv's python (`scripts/setup-venv.sh` creates it); tests needing it fail with this hint.

@@ -1,9 +1,9 @@
 //! The master's algorithms on the two-mass stiff-spring system split across two FMUs (rr_mass + rr_coupler):
 //! measured stability limits against the linear analysis of the cosim notes (§7.2 table), and convergence
 //! order against the exact solution of the coupled linear system.
-use railrig::coupling::InputApprox;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::time::{Duration, Time};
+use cosim::coupling::InputApprox;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::time::{Duration, Time};
 mod support;
 use support::{test_fmus, two_mass};
 
@@ -287,7 +287,7 @@ fn gauss_seidel_orders_the_loop_from_the_fmus_declared_dependencies() {
     // fresh displacement. No patching of the packaged XML: this is what the FMUs say.
     let f = test_fmus();
     for (fmu, out, inp, dep) in [(&f.mass, "x", "F", false), (&f.mass, "v", "F", false), (&f.mass, "a", "F", true), (&f.coupler, "F", "x1", true), (&f.coupler, "F", "v1", true), (&f.coupler, "x", "x1", false)] {
-        let fmu = railrig::import::Fmu::open(fmu).unwrap();
+        let fmu = cosim::import::Fmu::open(fmu).unwrap();
         assert_eq!(fmu.output_depends_on(out, inp), dep, "{}: {out} ← {inp}", fmu.identifier());
     }
     let (sys, _) = two_mass(f, 1e4, 0.0, 0.01);

@@ -1,11 +1,11 @@
 //! Abuse of the importer and the system checks: each failure is a clear error naming its culprit, and nothing
 //! is written outside the extraction folder.
 mod support;
-use railrig::error::MasterError;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::import::{Fmu, ImportError, Limits, UnzipError};
-use railrig::system::SystemStructure;
-use railrig::time::{Duration, Time};
+use cosim::error::MasterError;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::import::{Fmu, ImportError, Limits, UnzipError};
+use cosim::system::SystemStructure;
+use cosim::time::{Duration, Time};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use support::test_fmus;
@@ -159,20 +159,20 @@ fn incompatible_connections_are_named() {
     s.add_component("a", &f.mass);
     s.add_component("b", &f.coupler);
     s.connect("a.x", "b.F");
-    let msg = sys_err(&s, AlgorithmChoice::Jacobi(railrig::coupling::InputApprox::Hold)).to_string();
+    let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("connection a.x → b.F") && msg.contains("must end at an input"), "{msg}");
     s.connections.clear();
     s.connect("a.F", "b.x1");
-    let msg = sys_err(&s, AlgorithmChoice::Jacobi(railrig::coupling::InputApprox::Hold)).to_string();
+    let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("connection a.F → b.x1") && msg.contains("causality input, a connection must start at an output"), "{msg}");
     s.connections.clear();
     s.connect("a.nothing", "b.x1");
-    let msg = sys_err(&s, AlgorithmChoice::Jacobi(railrig::coupling::InputApprox::Hold)).to_string();
+    let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("component a") && msg.contains("no variable 'nothing'"), "{msg}");
     // a declared connector whose type disagrees with the FMU
     s.connections.clear();
-    s.declared.push(railrig::system::DeclaredConnector { component: "b".into(), name: "x1".into(), kind: "input".into(), type_name: Some("Integer".into()) });
-    let msg = sys_err(&s, AlgorithmChoice::Jacobi(railrig::coupling::InputApprox::Hold)).to_string();
+    s.declared.push(cosim::system::DeclaredConnector { component: "b".into(), name: "x1".into(), kind: "input".into(), type_name: Some("Integer".into()) });
+    let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("connector b.x1 is declared Integer but the FMU's variable is Real"), "{msg}");
 }
 
@@ -188,7 +188,7 @@ fn gain_ring(k: f64) -> SystemStructure {
 
 #[test]
 fn algebraic_loops_are_reported_with_the_cycle() {
-    use railrig::coupling::InputApprox::*;
+    use cosim::coupling::InputApprox::*;
     // gain 2 around the loop: the initial-value exchange diverges
     let e = sys_err(&gain_ring(2.0), AlgorithmChoice::Jacobi(Hold));
     let msg = e.to_string();
@@ -217,7 +217,7 @@ fn variable_step_is_refused_without_state_support() {
     let mut s = SystemStructure::default();
     s.add_component("stateless", d.join("n.fmu"));
     s.add_component("ok", &test_fmus().gain);
-    let v = railrig::algorithm::VariableStepOptions { rtol: 1e-4, atol: 1e-8, min_step: Duration(1000), max_step: Duration(10_000_000) };
+    let v = cosim::algorithm::VariableStepOptions { rtol: 1e-4, atol: 1e-8, min_step: Duration(1000), max_step: Duration(10_000_000) };
     let msg = sys_err(&s, AlgorithmChoice::Variable(v)).to_string();
     assert!(msg.contains("cannot get and set their state") && msg.contains("stateless") && !msg.contains("ok"), "{msg}");
 }

@@ -1,64 +1,14 @@
-//! SSP round trip and cross-master agreement: the same `.ssp` in libcosimpy (fixed-step Jacobi), in ecospy
-//! (asked for the writer's parameter set) and in `railrig` Jacobi agree to 1e-9 relative (1e-12 absolute near
-//! zero); fmpy's `simulate_ssp`, with its documented differences matched (connections start at 0.0 without an
+//! SSP round trip and cross-master agreement: the same `.ssp` in libcosimpy (fixed-step Jacobi) and in the
+//! master's Jacobi agree to 1e-9 relative (1e-12 absolute near zero); fmpy's `simulate_ssp`, with its documented differences matched (connections start at 0.0 without an
 //! initial exchange, SSD bindings ignored — passed as its parameter_set instead —, LinearTransformation
 //! ignored, rows stamped with the step start), agrees to 1e-9.
 mod support;
-use railrig::coupling::InputApprox;
-use railrig::execution::{AlgorithmChoice, Execution, Options};
-use railrig::system::{Linear, SystemStructure, Value};
-use railrig::time::{Duration, Time};
-use support::{require_python, test_fmus, two_mass};
-
-const STEP_NS: i64 = 100_000;
-const STEPS: usize = 2000;
-const VARS: [&str; 5] = ["mass.x", "mass.v", "spring.F", "spring.x", "probe.y"];
-
-fn system() -> SystemStructure {
-    let f = test_fmus();
-    let (mut sys, _) = two_mass(f, 1e4, 0.1, 0.01);
-    // a transformed connection: probe.u = 1000·mass.x + 1 (m → mm, offset), probe.y = 2·probe.u
-    sys.add_component("probe", &f.gain).real("k", 2.0);
-    sys.connections.push(railrig::system::Connection {
-        start: railrig::system::Endpoint::new("mass", "x"),
-        end: railrig::system::Endpoint::new("probe", "u"),
-        transform: Some(Linear { factor: 1000.0, offset: 1.0 }),
-    });
-    sys.start_time = Some(0.0);
-    sys.stop_time = Some(STEP_NS as f64 * 1e-9 * STEPS as f64);
-    sys.step_size = Some(STEP_NS as f64 * 1e-9);
-    sys
-}
-
-fn ours(sys: &SystemStructure, zero_init: bool, vars: &[&str]) -> Vec<Vec<f64>> {
-    let mut opts = Options::new(Time(0), Time(STEP_NS * STEPS as i64), Duration(STEP_NS), AlgorithmChoice::Jacobi(InputApprox::Hold));
-    opts.zero_initial_connections = zero_init;
-    opts.observe = vars.iter().map(|v| v.to_string()).collect();
-    let mut ex = Execution::new(sys, opts).unwrap();
-    ex.initialize().unwrap();
-    let probes: Vec<_> = vars.iter().map(|v| ex.probe(v).unwrap_or_else(|| panic!("{v}")).clone()).collect();
-    let mut rows = vec![Vec::new(); vars.len()];
-    for _ in 0..STEPS {
-        ex.step().unwrap();
-        for (r, p) in rows.iter_mut().zip(&probes) {
-            r.push(ex.value(p));
-        }
-    }
-    rows
-}
-
-fn agree(label: &str, a: &[f64], b: &[f64]) {
-    assert_eq!(a.len(), b.len(), "{label}: lengths");
-    let mut worst = 0.0f64;
-    for (i, (&x, &y)) in a.iter().zip(b).enumerate() {
-        let d = (x - y).abs();
-        assert!(d <= 1e-12 || d <= 1e-9 * x.abs().max(y.abs()), "{label} step {}: railrig {x} vs {y} (diff {d:e})", i + 1);
-        worst = worst.max(d / x.abs().max(y.abs()).max(1e-300));
-    }
-    let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    assert!(peak > 1e-6, "{label}: the signal is trivially zero (peak {peak})");
-    eprintln!("{label}: {} steps agree, worst relative difference {worst:.2e}", a.len());
-}
+use cosim::coupling::InputApprox;
+use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::system::Value;
+use cosim::time::{Duration, Time};
+use support::probe_system::{agree, ours, system, STEPS, STEP_NS, VARS};
+use support::{require_python, test_fmus};
 
 #[test]
 fn ssp_round_trip_keeps_the_system() {
@@ -66,8 +16,8 @@ fn ssp_round_trip_keeps_the_system() {
     let dir = std::env::temp_dir().join(format!("railrig-ssp-rt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("two_mass.ssp");
-    railrig::ssp::write_ssp(&sys, &path).unwrap();
-    let back = railrig::ssp::read(&path).unwrap();
+    cosim::ssp::write_ssp(&sys, &path).unwrap();
+    let back = cosim::ssp::read(&path).unwrap();
     let s = &back.structure;
     assert_eq!(s.components.len(), 3);
     assert_eq!(s.connections, sys.connections);
@@ -92,7 +42,7 @@ fn libcosim_and_fmpy_agree_with_railrig_jacobi() {
     let dir = std::env::temp_dir().join(format!("railrig-ssp-x-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("two_mass.ssp");
-    railrig::ssp::write_ssp(&sys, &path).unwrap();
+    cosim::ssp::write_ssp(&sys, &path).unwrap();
     let mut params = serde_json::Map::new();
     for c in &sys.components {
         for (k, v) in &c.parameters {
@@ -180,86 +130,24 @@ fn ssd_with_ssv_bindings_system_connectors_and_errors() {
   <ssd:DefaultExperiment startTime="0" stopTime="0.1"/>
 </ssd:SystemStructureDescription>"#;
     std::fs::write(dir.join("s.ssd"), ssd).unwrap();
-    let l = railrig::ssp::read(&dir.join("s.ssd")).unwrap();
+    let l = cosim::ssp::read(&dir.join("s.ssd")).unwrap();
     let s = &l.structure;
     assert_eq!(s.components[0].parameters, vec![("k".to_string(), Value::Real(4.0))]);
     assert_eq!(s.components[1].parameters, vec![("b".to_string(), Value::Real(0.5))]);
     assert_eq!(s.stop_time, Some(0.1));
     // drive 1.5 → g.u = 3 → g.y = 12 → h.y = 12.5 (after the one-step Jacobi delay)
     let mut opts = Options::new(Time(0), Time(100_000_000), Duration(10_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
-    opts.drive = Some(railrig::coupling::Drive { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
+    opts.drive = Some(cosim::coupling::Drive { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
     let mut ex = Execution::new(s, opts).unwrap();
     ex.run(&mut [], |_| {}).unwrap();
     assert_eq!(ex.value(&ex.probe("g.y").unwrap().clone()), 12.0);
     assert_eq!(ex.value(&ex.probe("h.y").unwrap().clone()), 12.5);
     // errors name file and line
     std::fs::write(dir.join("bad.ssd"), ssd.replace("<ssd:Component name=\"h\" source=\"resources/gain.fmu\"/>", "<ssd:SignalDictionaryReference name=\"d\" dictionary=\"x\"/>")).unwrap();
-    let msg = railrig::ssp::read(&dir.join("bad.ssd")).unwrap_err().to_string();
+    let msg = cosim::ssp::read(&dir.join("bad.ssd")).unwrap_err().to_string();
     assert!(msg.contains("bad.ssd line 11") && msg.contains("signal dictionaries are not supported"), "{msg}");
     std::fs::write(dir.join("trunc.ssd"), &ssd[..300]).unwrap();
-    let msg = railrig::ssp::read(&dir.join("trunc.ssd")).unwrap_err().to_string();
+    let msg = cosim::ssp::read(&dir.join("trunc.ssd")).unwrap_err().to_string();
     assert!(msg.contains("trunc.ssd line") && msg.contains("malformed XML"), "{msg}");
 }
 
-/// `railrig simulate SSP --algorithm jacobi` (the CLI, CSV output): rows after each step, per variable.
-fn cli_jacobi(ssp: &std::path::Path, out: &std::path::Path, vars: &[&str]) -> Vec<Vec<f64>> {
-    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"));
-    cmd.args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--out", out.to_str().unwrap()]);
-    for v in vars {
-        cmd.args(["--var", v]);
-    }
-    let o = cmd.output().unwrap();
-    assert!(o.status.success(), "railrig simulate failed: {}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(out).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-    assert_eq!(rows.len(), STEPS + 1, "start row + one per step");
-    vars.iter()
-        .map(|v| {
-            let c = header.iter().position(|h| h == v).unwrap_or_else(|| panic!("{v} not in {header:?}"));
-            rows[1..].iter().map(|r| r[c]).collect()
-        })
-        .collect()
-}
-
-/// ecos applies an SSD's parameter bindings only as a named set the caller asks for (`init(parameter_set=)`;
-/// ecos's `ssp_loader` + `simulation::init`), so: with the writer's one set name every binding applies and
-/// ecos agrees with railrig like libcosim; with a plain `init()` (what the ecos CLI does) none applies — the
-/// cause of the earlier `mass.x = 0` — and the run is the unbound system's rest at 0.
-#[test]
-fn ecos_agrees_with_railrig_simulate_when_asked_for_the_parameter_set() {
-    let sys = system();
-    let dir = std::env::temp_dir().join(format!("railrig-ssp-ecos-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("two_mass.ssp");
-    railrig::ssp::write_ssp(&sys, &path).unwrap();
-    // the .ssp carries start, stop and step: the CLI runs it with no further options
-    let cli = cli_jacobi(&path, &dir.join("r.csv"), &VARS);
-    // the CLI and the library run the same steps, bit for bit
-    assert_eq!(cli, ours(&sys, false, &VARS), "railrig simulate vs Execution");
-
-    let script = support::workspace_root().join("tests/python/master_ecos.py");
-    let mut args = vec![path.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), railrig::ssp::PARAMETER_SET.to_string()];
-    args.extend(VARS.iter().map(|s| s.to_string()));
-    let out = std::process::Command::new(require_python()).arg(&script).args(&args).output().unwrap();
-    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
-    let v: serde_json::Value = serde_json::from_str(line).unwrap();
-    assert!(v["ecos_error"].is_null(), "ecospy could not run the .ssp: {}", v["ecos_error"]);
-    let t = v["ecos_time"].as_f64().unwrap();
-    assert!((t - STEPS as f64 * STEP_NS as f64 * 1e-9).abs() < 1e-9, "ecos ended at {t}");
-    let col = |run: &str, name: &str| -> Vec<f64> { v[run][name].as_array().unwrap_or_else(|| panic!("{run} lacks {name}")).iter().map(|x| x.as_f64().unwrap()).collect() };
-    for (k, name) in VARS.iter().enumerate() {
-        agree(&format!("ecos {name}"), &cli[k], &col("ecos", name));
-    }
-    // plain init(): x0 = 0.01 is not applied, nothing moves; probe.y = 2·(1000·0 + 1) shows the
-    // LinearTransformation is applied but the binding k = 2 is not (rr_gain's default k = 1 → y = 1)
-    for x in col("ecos_plain", "mass.x") {
-        assert_eq!(x, 0.0);
-    }
-    for y in col("ecos_plain", "probe.y") {
-        assert_eq!(y, 1.0);
-    }
-}
