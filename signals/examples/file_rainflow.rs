@@ -5,6 +5,8 @@
 //!     file_rainflow write DIR N        # N samples of white noise as DIR/white.rsp and DIR/white.csv
 //!     file_rainflow FILE [REPEATS]     # rainflow statistics of FILE (default bin, 20 largest)
 //!     file_rainflow memory N [REPEATS] # the same statistics of the same signal in memory
+//!     file_rainflow compare DIR N REPS # CPU time of the in-memory kernel and of DIR/white.rsp and
+//!                                      # DIR/white.csv to the statistics, in one run, as ratios
 use signals::fatigue::{rainflow, Bin, RainflowOptions};
 use signals::history::MemorySource;
 use signals::rainflow::{NoSink, Residue};
@@ -30,6 +32,29 @@ fn main() {
             let th = white(args[3].parse().unwrap());
             th.write(&dir.join("white.rsp")).unwrap();
             th.write(&dir.join("white.csv")).unwrap();
+        }
+        Some("compare") => {
+            let dir = Path::new(&args[2]);
+            let th = white(args[3].parse().unwrap());
+            let reps: usize = args[4].parse().unwrap();
+            let rate = |f: &mut dyn FnMut()| {
+                let t0 = cpu_ns();
+                for _ in 0..reps {
+                    f();
+                }
+                th.len() as f64 / ((cpu_ns() - t0) as f64 / reps as f64) * 1e3
+            };
+            let kernel = rate(&mut || {
+                std::hint::black_box(signals::rainflow::count(&th.data[0], 0.0, Residue::Half).len());
+            });
+            for name in ["white.rsp", "white.csv"] {
+                let p = dir.join(name);
+                let file = rate(&mut || {
+                    let mut open = || signals::file::open(&p);
+                    std::hint::black_box(rainflow(&mut open, &[0], &opts, &mut [NoSink]).unwrap());
+                });
+                eprintln!("{name}: {file:.1} M samples/s CPU, {:.2}x the in-memory kernel ({kernel:.1} M samples/s, cycles to a Vec)", file / kernel);
+            }
         }
         Some("kernel") => {
             let th = white(args[2].parse().unwrap());
