@@ -1,0 +1,133 @@
+//! Records: levels on FRA class 4 at 80–100 km/h, compression at the 29 MPa cut-off of EN 1993-1-9
+//! detail 71, reproducibility (same seed → same bytes; another seed → the same statistics), distance =
+//! ∫ speed.
+mod common;
+use line::LineSettings;
+use signals::compress::{compress, ChannelGate, Options, Threshold};
+use signals::sn::SnCurve;
+use signals::{ChannelInfo, TimeHistory};
+
+fn service() -> LineSettings {
+    let mut s = LineSettings::default();
+    s.route.line_speed_kmh = [80.0, 100.0];
+    s.route.restricted_share = 0.0;
+    // Sections of 2 km on average: a 30 min record holds ≈ 22 of them, so its mean speed (which the levels
+    // follow) varies by ≈ 1 % between seeds instead of ≈ 6 % with the default 20 km sections.
+    s.route.section_mean_m = 2000.0;
+    s
+}
+
+/// Compression at the detail-71 cut-off (ΔσL = 28.7 MPa) for the stress channels, the `railrig compress`
+/// default gate (20 % of the largest range) for the others; speed and distance are not compressed.
+fn compressed(names: &[String], data: &[Vec<f64>], units: &[String], dt: f64) -> signals::compress::Report {
+    let keep: Vec<usize> = (0..names.len()).filter(|&i| names[i] != "speed" && names[i] != "distance").collect();
+    let chans = keep.iter().map(|&i| ChannelInfo::new(names[i].clone(), units[i].clone())).collect();
+    let th = TimeHistory::new(dt, chans, keep.iter().map(|&i| data[i].clone()).collect()).expect("history");
+    let gates: Vec<ChannelGate> = keep
+        .iter()
+        .map(|&i| if units[i] == "MPa" { ChannelGate::stress(SnCurve::en1993(71.0)) } else { ChannelGate::other(Threshold::Fraction(0.2), 5.0) })
+        .collect();
+    compress(&th, &gates, &Options::default()).expect("compress").1
+}
+
+fn units(sum: &line::Summary) -> Vec<String> {
+    sum.channels.iter().map(|c| c.unit.clone()).collect()
+}
+
+const LEVEL_S: f64 = 1800.0;
+
+#[test]
+fn levels_and_compression_on_class_4_track() {
+    let s = service();
+    let (names, data, sum) = common::record(&s, LEVEL_S);
+    assert!((80.0..=100.0).contains(&sum.mean_speed_kmh), "{}", sum.mean_speed_kmh);
+    for ch in ["AZN11", "AZN12", "AZN21", "AZN22", "AYN1", "AYN2"] {
+        println!("{ch}: {:.3} m/s² RMS (0.5–30 Hz)", common::band_rms(common::channel(&names, &data, ch), s.dt, 0.5, 30.0));
+    }
+    for ch in ["AZN11", "AZN12", "AZN21", "AZN22"] {
+        let r = common::band_rms(common::channel(&names, &data, ch), s.dt, 0.5, 30.0);
+        assert!((0.3..=1.5).contains(&r), "{ch}: {r:.3} m/s² RMS (0.5–30 Hz)");
+    }
+    for ch in ["AYN1", "AYN2"] {
+        let r = common::band_rms(common::channel(&names, &data, ch), s.dt, 0.5, 30.0);
+        assert!((0.2..=1.0).contains(&r), "{ch}: {r:.3} m/s² RMS (0.5–30 Hz)");
+    }
+    let rep = compressed(&names, &data, &units(&sum), s.dt);
+    println!("compression at 29 MPa keeps {:.4} of the duration", rep.ratio);
+    for c in &rep.channels {
+        println!("{}: damage {:?}", c.name, c.damage_before);
+    }
+    assert!((0.003..=0.05).contains(&rep.ratio), "compression at 29 MPa keeps {:.4} of the duration", rep.ratio);
+}
+
+#[test]
+fn another_seed_gives_the_same_statistics() {
+    let mut s = service();
+    let (n1, d1, s1) = common::record(&s, LEVEL_S);
+    s.seed = 2;
+    let (_, d2, s2) = common::record(&s, LEVEL_S);
+    let r1 = compressed(&n1, &d1, &units(&s1), s.dt);
+    let r2 = compressed(&n1, &d2, &units(&s2), s.dt);
+    let mut bad = Vec::new();
+    for (i, name) in n1.iter().enumerate() {
+        if name == "speed" || name == "distance" {
+            continue;
+        }
+        let (a, b) = (common::band_rms(&d1[i], s.dt, 0.5, 30.0), common::band_rms(&d2[i], s.dt, 0.5, 30.0));
+        println!("{name}: RMS {a:.4} vs {b:.4} ({:+.2} %)", 100.0 * (a / b - 1.0));
+        if (a / b - 1.0).abs() >= 0.05 {
+            bad.push(format!("{name}: RMS {a:.4} vs {b:.4}"));
+        }
+    }
+    for (c1, c2) in r1.channels.iter().zip(&r2.channels) {
+        if let (Some(a), Some(b)) = (c1.damage_before, c2.damage_before) {
+            println!("{}: damage {a:.4e} vs {b:.4e} ({:+.2} %)", c1.name, 100.0 * (a / b - 1.0));
+            if (a / b - 1.0).abs() >= 0.05 {
+                bad.push(format!("{}: damage {a:.4e} vs {b:.4e}", c1.name));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:?}");
+}
+
+fn write(s: &LineSettings, seconds: f64, path: &std::path::Path) {
+    let n = (seconds / s.dt) as u64;
+    let mut w: Option<signals::rpc3::Rpc3Writer> = None;
+    let mut sink = |ch: &[ChannelInfo], b: &[&[f64]]| {
+        if w.is_none() {
+            w = Some(signals::rpc3::Rpc3Writer::create(path, ch, s.dt, signals::rpc3::WriteOptions::float32(), None).map_err(|e| e.to_string())?);
+        }
+        w.as_mut().expect("writer").write_block(b).map_err(|e| e.to_string())
+    };
+    line::generate(s, n, &mut sink, &mut |_| {}).expect("generate");
+    w.expect("writer").finish().expect("finish");
+}
+
+#[test]
+fn same_seed_same_bytes_and_distance_is_the_integral_of_speed() {
+    let dir = std::env::temp_dir().join(format!("line-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let mut s = LineSettings::default();
+    // Short sections so the record holds speed changes.
+    s.route.section_mean_m = 500.0;
+    s.route.restricted_share = 0.5;
+    let (a, b) = (dir.join("a.rsp"), dir.join("b.rsp"));
+    write(&s, 60.0, &a);
+    write(&s, 60.0, &b);
+    let (ba, bb) = (std::fs::read(&a).expect("a"), std::fs::read(&b).expect("b"));
+    assert!(ba == bb, "same seed, different bytes");
+    let (th, _) = signals::rpc3::read(&a).expect("read");
+    let v = &th.data[th.channel_index("speed").expect("speed")];
+    let x = &th.data[th.channel_index("distance").expect("distance")];
+    let vmin = v.iter().cloned().fold(f64::INFINITY, f64::min);
+    let vmax = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    assert!(vmax - vmin > 1.0, "the record should change speed ({vmin}..{vmax})");
+    let mut integral = 0.0;
+    for i in 1..v.len() {
+        integral += 0.5 * (v[i - 1] + v[i]) * th.dt;
+        // File resolution: float32 of the distance, plus the float32 rounding of the speeds summed so far.
+        let tol = 2.0 * (x[i] as f32).abs().max(1.0) as f64 * f32::EPSILON as f64 + i as f64 * th.dt * vmax * f32::EPSILON as f64;
+        assert!((integral - x[i]).abs() <= tol, "sample {i}: ∫v = {integral} vs distance {}", x[i]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,124 @@
+//! The generated irregularity has the documented spectrum: one-sided Welch PSD (≥ 20 averages), mean of
+//! 5 seeds, integrated over each octave band of wavelength 2–50 m, within 10 % of the target's integral.
+mod common;
+use line::spectra::Spectrum;
+use line::track::{Irregularity, TrackSettings};
+use std::f64::consts::PI;
+
+fn check(spectrum: Spectrum) {
+    let s = TrackSettings::default();
+    let dx = s.dx_m;
+    // 48 km per seed: three synthesis segments, so the joints between segments are in the estimate.
+    let n = 192_000;
+    let seg = 4096; // 1024 m: resolves the 50 m end with 20 bins per octave there
+    let bands = [(2.0, 4.0), (4.0, 8.0), (8.0, 16.0), (16.0, 32.0), (32.0, 50.0)];
+    for comp in 0..4 {
+        let mut mean_psd: Vec<f64> = Vec::new();
+        let mut freqs = Vec::new();
+        for seed in 1..=5u64 {
+            let mut g = Irregularity::new(spectrum, comp, seed, &s);
+            let mut x = Vec::with_capacity(n);
+            g.produce(n, &mut x);
+            let (f, p, avg) = common::welch(&x, dx, seg);
+            assert!(avg >= 20, "{avg} Welch averages");
+            if mean_psd.is_empty() {
+                mean_psd = vec![0.0; p.len()];
+                freqs = f;
+            }
+            mean_psd.iter_mut().zip(&p).for_each(|(m, v)| *m += v / 5.0);
+        }
+        let c = spectrum.components()[comp];
+        for (l_lo, l_hi) in bands {
+            let (f_lo, f_hi) = (1.0 / l_hi, 1.0 / l_lo);
+            let df = freqs[1];
+            // Estimate: PSD per cycle/m summed over the bins in the band; target: S(Ω) integrated over Ω at
+            // the same bins (S_f = 2π S_Ω, dΩ = 2π df).
+            let (mut est, mut tgt) = (0.0, 0.0);
+            for (k, &f) in freqs.iter().enumerate() {
+                if f >= f_lo && f < f_hi {
+                    est += mean_psd[k] * df;
+                    tgt += spectrum.psd(c, 2.0 * PI * f) * 2.0 * PI * df;
+                }
+            }
+            let ratio = est / tgt;
+            assert!((ratio - 1.0).abs() < 0.10, "{spectrum:?} {c:?} band {l_lo}–{l_hi} m: estimate / target = {ratio:.4}");
+        }
+    }
+}
+
+#[test]
+fn fra_class_4_spectrum() {
+    check(Spectrum::Fra4);
+}
+
+/// Each rail z = v ± c/2 has the FRA profile spectrum S_v.
+fn check_rail(spectrum: Spectrum) {
+    let s = TrackSettings::default();
+    let n = 192_000;
+    let seg = 4096;
+    let mut mean_psd: Vec<f64> = Vec::new();
+    let mut freqs = Vec::new();
+    for seed in 11..=15u64 {
+        let (mut v, mut c) = (Vec::new(), Vec::new());
+        Irregularity::new(spectrum, 0, seed, &s).produce(n, &mut v);
+        Irregularity::new(spectrum, 2, seed, &s).produce(n, &mut c);
+        for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let rail: Vec<f64> = v.iter().zip(&c).map(|(a, b)| a + sign * 0.5 * b).collect();
+            let (f, p, _) = common::welch(&rail, s.dx_m, seg);
+            if mean_psd.is_empty() {
+                mean_psd = vec![0.0; p.len()];
+                freqs = f;
+            }
+            let _ = side;
+            mean_psd.iter_mut().zip(&p).for_each(|(m, x)| *m += x / 10.0);
+        }
+    }
+    for (l_lo, l_hi) in [(2.0, 4.0), (4.0, 8.0), (8.0, 16.0), (16.0, 32.0), (32.0, 50.0)] {
+        let (mut est, mut tgt) = (0.0, 0.0);
+        for (k, &f) in freqs.iter().enumerate() {
+            if f >= 1.0 / l_hi && f < 1.0 / l_lo {
+                est += mean_psd[k] * freqs[1];
+                tgt += spectrum.psd(line::spectra::Component::RailVertical, 2.0 * PI * f) * 2.0 * PI * freqs[1];
+            }
+        }
+        assert!((est / tgt - 1.0).abs() < 0.10, "{spectrum:?} rail profile band {l_lo}–{l_hi} m: {:.4}", est / tgt);
+    }
+}
+
+#[test]
+fn fra_rails_have_the_profile_spectrum() {
+    check_rail(Spectrum::Fra4);
+    check_rail(Spectrum::Fra5);
+}
+
+#[test]
+fn fra_class_5_spectrum() {
+    check(Spectrum::Fra5);
+}
+
+#[test]
+fn published_chinese_fit_is_refused_where_it_is_negative() {
+    let s = TrackSettings { spectrum: "china".into(), ..TrackSettings::default() };
+    let e = s.check().expect_err("the published fit is negative over part of 1–150 m");
+    assert!(e.contains("not a PSD"), "{e}");
+    // Its value at 40 m (inside the positive part) is a plausible rail-level spectrum.
+    let v = Spectrum::China.psd(line::spectra::Component::LeftVertical, 2.0 * PI / 40.0);
+    assert!(v > 0.0);
+}
+
+#[test]
+fn fra_class_4_rms_over_the_band_matches_the_integral() {
+    // σ² = ∫ S dΩ over the generated band, for the synthesised vertical profile (deterministic amplitudes:
+    // the segment variance equals the sum of A_k²/2 exactly, away from the joints).
+    let s = TrackSettings::default();
+    let mut g = Irregularity::new(Spectrum::Fra4, 0, 7, &s);
+    let mut x = Vec::new();
+    g.produce(s.segment_points - s.overlap_points, &mut x);
+    let var = x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
+    let n = s.segment_points;
+    let dw = 2.0 * PI / (n as f64 * s.dx_m);
+    let (lo, hi) = (2.0 * PI / s.wavelength_max_m, 2.0 * PI / s.wavelength_min_m);
+    let target: f64 = (1..n / 2).map(|k| k as f64 * dw).filter(|w| *w >= lo && *w <= hi).map(|w| Spectrum::Fra4.psd(line::spectra::Component::Vertical, w) * dw).sum();
+    // The part of one segment's record is not a whole period: allow the leakage of the longest waves.
+    assert!((var / target - 1.0).abs() < 0.05, "variance {var:.4e} vs {target:.4e}");
+}
