@@ -91,7 +91,7 @@ fn the_packaged_test_fmus_carry_their_true_dependencies_and_pass_both_checkers()
     }
 }
 
-// The two-mass system of the master's tests (cosim notes §7.2): body 1 = rr_mass (force in, x/v out), body 2 =
+// The two-mass system of the master's stability tests (docs/master.md): body 1 = rr_mass (force in, x/v out), body 2 =
 // rr_coupler (x1/v1 in, spring force out). m1 = m2 = 1 kg, coupling k_c, ground springs 0.01·k_c.
 const KC: f64 = 1e3;
 const DC: f64 = 2.0;

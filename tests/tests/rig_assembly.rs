@@ -130,7 +130,7 @@ fn zero_drives_keep_the_rig_at_rest() {
     let _ = n_acc;
 }
 
-/// DESIGN.md §4: the stable communication-step range on the assembled rig (docs/rig.md has the full table).
+/// The stable communication-step range on the assembled rig (docs/rig.md has the full table).
 /// Jacobi with held inputs: the body–bolster rims (4 × 2.5e8 N/m on the 2.5 t bolster, ω ≈ 630 rad/s) are a
 /// plain force/displacement link, stable only for H·ω ≲ 0.057 (docs/master.md) → 0.0625 ms (H·ω = 0.04) at
 /// rest, 0.25 ms diverges. Gauss-Seidel at 0.25 ms stays bounded but the coupler link (force only: the car body

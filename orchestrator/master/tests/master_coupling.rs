@@ -1,5 +1,5 @@
 //! The master's algorithms on the two-mass stiff-spring system split across two FMUs (rr_mass + rr_coupler):
-//! measured stability limits against the linear analysis of the cosim notes (§7.2 table), and convergence
+//! measured stability limits against the linear analysis (instantaneous and FMI exchange, docs/master.md), and convergence
 //! order against the exact solution of the coupled linear system.
 use cosim::coupling::InputApprox;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
@@ -91,8 +91,8 @@ fn check(label: &str, measured: f64, reference: f64, what: &str) {
     assert!(rel <= 0.10, "{label}: measured limit {measured:.4} differs from {what} {reference:.4} by {:.1} % (> 10 %)", rel * 100.0);
 }
 
-/// The linear analysis (tests/python/master_stability.py): limits for each ζ under the notes' exchange model
-/// and under the FMI one (see the script). Returns (notes, fmi) as {"hold": [...], "linear": [...]}.
+/// The linear analysis (tests/python/master_stability.py): limits for each ζ under the instantaneous exchange
+/// model and under the FMI one (see the script). Returns (notes, fmi) as {"hold": [...], "linear": [...]}.
 fn analysis(zetas: &[f64]) -> (serde_json::Value, serde_json::Value) {
     let script = support::workspace_root().join("tests/python/master_stability.py");
     let out = std::process::Command::new(support::require_python()).arg(script).args(zetas.iter().map(|z| z.to_string())).output().unwrap();
@@ -106,13 +106,13 @@ fn analysis(zetas: &[f64]) -> (serde_json::Value, serde_json::Value) {
 use AlgorithmChoice::{GaussSeidel as GS, Jacobi as J};
 use InputApprox::{Hold, Linear};
 
-/// The cosim notes' §7.2 table (Jacobi rows, ζ_c = 0, 0.02, 0.1).
+/// The instantaneous-exchange analysis, rounded as docs/master.md quotes it (Jacobi rows, ζ_c = 0, 0.02, 0.1).
 const NOTES_HOLD: [f64; 3] = [0.018, 0.125, 0.552];
 const NOTES_LINEAR: [f64; 3] = [0.30, 0.58, 1.00];
 
 #[test]
 fn the_analysis_reproduces_the_notes_table() {
-    // the same analysis with the notes' exchange model gives the notes' numbers: it is their analysis
+    // the script's instantaneous-exchange model gives the quoted numbers
     let (notes, _) = analysis(&[0.0, 0.02, 0.1]);
     for k in 0..3 {
         let (h, l) = (notes["hold"][k].as_f64().unwrap(), notes["linear"][k].as_f64().unwrap());
@@ -122,8 +122,8 @@ fn the_analysis_reproduces_the_notes_table() {
 }
 
 /// Jacobi with FMI semantics: the coupler's force at a communication point was computed at the end of its
-/// step from the displacement it held (or extrapolated) over that step, a half-step more delay than the notes'
-/// analysis assumes. The measured limits match the analysis of that exchange, and are below the notes' table.
+/// step from the displacement it held (or extrapolated) over that step, a half-step more delay than the instantaneous
+/// exchange assumes. The measured limits match the analysis of that exchange, and are below the instantaneous one.
 #[test]
 fn stability_jacobi_hold_matches_linear_analysis() {
     let (_, fmi) = analysis(&[0.0, 0.02]);
@@ -133,7 +133,7 @@ fn stability_jacobi_hold_matches_linear_analysis() {
     check("jacobi/hold ζ=0", m0, a0, "analysis (FMI exchange)");
     let m2 = stability_limit(0.02, J(Hold), 0.02, 0.2);
     check("jacobi/hold ζ=0.02", m2, a2, "analysis (FMI exchange)");
-    eprintln!("  the notes' table (exchange without the FMU's output delay) says {} and {}", NOTES_HOLD[0], NOTES_HOLD[1]);
+    eprintln!("  the instantaneous exchange (without the FMU's output delay) says {} and {}", NOTES_HOLD[0], NOTES_HOLD[1]);
     assert!(m0 < NOTES_HOLD[0] && m2 < NOTES_HOLD[1]);
 }
 
@@ -150,12 +150,12 @@ fn stability_jacobi_extrapolated_matches_and_beats_hold() {
 
 #[test]
 fn stability_gauss_seidel_interpolated_beats_jacobi_and_held_gs_does_not() {
-    // Gauss-Seidel sees the fresh displacement, so the notes' table applies as it stands
+    // Gauss-Seidel sees the fresh displacement, so the instantaneous-exchange analysis applies as it stands
     let interp = stability_limit(0.0, GS(Linear), 0.15, 0.7);
-    check("gauss-seidel/interpolated ζ=0", interp, 0.35, "cosim notes");
+    check("gauss-seidel/interpolated ζ=0", interp, 0.35, "instantaneous-exchange analysis");
     let held = stability_limit(0.02, GS(Hold), 0.02, 0.12);
-    check("gauss-seidel/held ζ=0.02", held, 0.056, "cosim notes");
-    // holding the fresh value is worse than Jacobi at ζ = 0.02 in the notes' analysis (0.056 < 0.125);
+    check("gauss-seidel/held ζ=0.02", held, 0.056, "instantaneous-exchange analysis");
+    // holding the fresh value is worse than Jacobi at ζ = 0.02 in that analysis (0.056 < 0.125);
     // interpolating beats Jacobi with and without extrapolation
     assert!(held < 0.125 && interp > 0.30);
 }

@@ -46,7 +46,7 @@ pub fn test_fmus() -> &'static TestFmus {
     })
 }
 
-/// The two-mass system of the cosim notes §7.2: m1 = m2 = 1 kg, coupling spring `kc` with damping ratio
+/// The two-mass system of docs/master.md (stability): m1 = m2 = 1 kg, coupling spring `kc` with damping ratio
 /// `zeta_c` (of the coupling mode, d_c = 2·ζ_c·√(k_c·m_eff), m_eff = m1·m2/(m1+m2)), ground springs
 /// c_g = 0.01·k_c with ζ_g = 0.05 on each mass. Body 1 (`mass`) takes the force, body 2 (`coupler`) owns the
 /// spring and takes body 1's displacement and velocity. Returns the system and ω_c = √(k_c(1/m1+1/m2)).
