@@ -1,7 +1,7 @@
-//! The assembled virtual rig (DESIGN.md §2, docs/rig.md): the flexible car body, the two dummy bolsters with
+//! The assembled virtual rig (docs/rig.md): the flexible car body, the two dummy bolsters with
 //! five actuators each and the coupler actuator, connected as the FMUs' port contracts say (docs/ports.md), with
 //! parameter bindings that put the whole rig in static equilibrium at t = 0, and seven open drive inputs
-//! `u1..u7` (the TWR drives in DESIGN.md's channel order, then the coupler force).
+//! `u1..u7` (the drive channels of docs/design.md: the TWR drives, then the coupler force).
 //!
 //! Format-neutral: [`build`] returns a [`SystemStructure`]; `ssp::write_ssp` writes it, [`cosim::execution`]
 //! runs it. The equilibrium is solved with the FMUs' own model libraries and checked by an initial exchange of
@@ -25,8 +25,8 @@ pub const COUPLER: &str = "cpl";
 /// The five actuator slots of a bolster (docs/ports.md rr_bolster), with their class.
 pub const SLOTS: [(&str, Class); 5] =
     [("zl", Class::Vertical), ("zr", Class::Vertical), ("y", Class::Lateral), ("xl", Class::Longitudinal), ("xr", Class::Longitudinal)];
-/// The drive inputs in DESIGN.md §2 order: A-left vertical, A-right vertical, A lateral, B-left vertical,
-/// B-right vertical, B lateral, then the coupler force (channel 7). (system connector, actuator component)
+/// The drive inputs in the channel order of docs/design.md, "Drive channels" (system connector, actuator
+/// component).
 pub const DRIVES: [(&str, &str); 7] =
     [("u1", "a_zl"), ("u2", "a_zr"), ("u3", "a_y"), ("u4", "b_zl"), ("u5", "b_zr"), ("u6", "b_y"), ("u7", COUPLER)];
 

@@ -3,7 +3,7 @@
 //! step. With [`InputApprox::Linear`] (the default) and an FMU that can interpolate inputs, that fresh value is
 //! *interpolated* over the step (value at the start + slope to the fresh end value), sources not yet stepped
 //! are extrapolated. Holding the fresh value constant is offered too ([`InputApprox::Hold`]) but is less stable
-//! than Jacobi for stiff couplings (cosim notes §7.2).
+//! than Jacobi for stiff couplings (docs/master.md, "Stability on the two-mass stiff-spring system").
 //!
 //! Order: topological over "A feeds B"; a cycle is opened at a member whose connected outputs do not depend
 //! directly on its connected inputs (ModelStructure), which steps first with extrapolated inputs. A cycle in
