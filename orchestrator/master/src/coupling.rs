@@ -48,6 +48,9 @@ pub struct Member {
     pub in_vr: Vec<u32>,
     pub in_names: Vec<String>,
     pub in_src: Vec<Source>,
+    /// Direct dependencies (exposed output index, input index) between connected outputs and inputs fed by
+    /// members, from the FMU's ModelStructure: what a sequential algorithm orders by.
+    pub feedthrough: Vec<(usize, usize)>,
     in_val: Vec<f64>,
     in_der: Vec<f64>,
     /// Some input comes from the drive file (its slope is sent even when holding).
@@ -79,6 +82,7 @@ impl Member {
             in_vr: Vec::new(),
             in_names: Vec::new(),
             in_src: Vec::new(),
+            feedthrough: Vec::new(),
             in_val: Vec::new(),
             in_der: Vec::new(),
             has_drive: false,

@@ -17,7 +17,7 @@ pub enum MasterError {
     /// The chosen algorithm cannot run this system.
     #[error("{0}")]
     Unsupported(String),
-    #[error("algebraic loop with no delay: {cycle} (every FMU in it feeds its input straight through to the output; Gauss-Seidel needs one FMU in the loop whose outputs do not depend directly on its inputs — use --algorithm jacobi, which delays every connection by one step)")]
+    #[error("algebraic loop with no delay: {cycle} (every FMU in it feeds its input straight through to the output; Gauss-Seidel needs one FMU in the loop whose outputs do not depend directly on its inputs — use the Jacobi algorithm, which delays every connection by one step)")]
     AlgebraicLoop { cycle: String },
     #[error("initialization did not converge after {iterations} exchanges of initial values; the loop: {cycle} (largest change in the last exchange: {change:e} at {culprit})")]
     InitLoop { iterations: usize, cycle: String, change: f64, culprit: String },

@@ -18,12 +18,23 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// Which algorithm, with its settings.
+/// One of the master's own algorithms, with its settings; [`Execution::with_algorithm`] takes any other.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AlgorithmChoice {
     Jacobi(InputApprox),
     GaussSeidel(InputApprox),
     Variable(VariableStepOptions),
+}
+
+impl AlgorithmChoice {
+    /// The algorithm, starting from the communication step `step` (the variable step's first try).
+    pub fn build(self, step: Duration) -> Box<dyn Algorithm> {
+        match self {
+            AlgorithmChoice::Jacobi(a) => Box::new(Jacobi::new(a)),
+            AlgorithmChoice::GaussSeidel(a) => Box::new(GaussSeidel::new(a)),
+            AlgorithmChoice::Variable(v) => Box::new(VariableStep::new(v, step)),
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -93,8 +104,6 @@ pub struct Execution {
     probes: Vec<Probe>,
     /// Per member: component's parameters (name, vr, value) to apply at init.
     bindings: Vec<Vec<(ScalarVariable, Value)>>,
-    /// Initial-value dependencies: (member, output exposed index) depends directly on member's input k.
-    feedthrough_edges: Vec<Vec<(usize, usize)>>,
     /// Per member: how many exposed outputs feed connections (they come first and are always read).
     connected_outputs: Vec<usize>,
     /// Minor FMI rule violations of the FMUs, accepted: `component: [rule] ...`.
@@ -119,8 +128,16 @@ fn variable<'a>(fmu: &'a Fmu, comp: &str, name: &str) -> Result<&'a ScalarVariab
 }
 
 impl Execution {
-    /// Loads and instantiates every component, resolves and checks every connection and binding.
+    /// Loads and instantiates every component, resolves and checks every connection and binding; steps with
+    /// the algorithm `opts.algorithm` names.
     pub fn new(sys: &SystemStructure, opts: Options) -> Result<Execution> {
+        let algorithm = opts.algorithm.build(opts.step);
+        Execution::with_algorithm(sys, opts, algorithm)
+    }
+
+    /// As [`Execution::new`], stepped by `algorithm` (`opts.algorithm` is not used): an algorithm from outside
+    /// the crate works on the same [`Coupling`] as the master's own.
+    pub fn with_algorithm(sys: &SystemStructure, opts: Options, mut algorithm: Box<dyn Algorithm>) -> Result<Execution> {
         if opts.step.0 <= 0 {
             return structure(format!("step size must be positive, got {} s", opts.step.secs()));
         }
@@ -308,22 +325,16 @@ impl Execution {
                 probes.push(Probe { name: format!("{}.{n}", m.name), member: j, index: k });
             }
         }
-        let mut feedthrough_edges = vec![Vec::new(); members.len()];
         for (j, o, i) in &feedthrough_pairs {
             let oi = members[*j].out_names.iter().position(|n| n == o).unwrap();
             let ii = members[*j].in_names.iter().position(|n| n == i).unwrap();
-            feedthrough_edges[*j].push((oi, ii));
+            members[*j].feedthrough.push((oi, ii));
         }
 
         let coupling = Coupling::new(members, drive, opts.start, opts.step);
-        let mut algorithm: Box<dyn Algorithm> = match opts.algorithm {
-            AlgorithmChoice::Jacobi(a) => Box::new(Jacobi::new(a)),
-            AlgorithmChoice::GaussSeidel(a) => Box::new(GaussSeidel::new(a, feedthrough_edges.clone())),
-            AlgorithmChoice::Variable(v) => Box::new(VariableStep::new(v, opts.step)),
-        };
         algorithm.setup(&coupling)?;
         let time = opts.start;
-        Ok(Execution { coupling, algorithm, opts, probes, bindings, feedthrough_edges, connected_outputs, warnings, time, macro_steps: 0, initialized: false, terminated: false })
+        Ok(Execution { coupling, algorithm, opts, probes, bindings, connected_outputs, warnings, time, macro_steps: 0, initialized: false, terminated: false })
     }
 
     /// Minor FMI rule violations found in the FMUs and accepted (empty under `strict`, which refuses them).
@@ -453,7 +464,7 @@ impl Execution {
         for (j, m) in self.coupling.members.iter().enumerate() {
             for (k, s) in m.in_src.iter().enumerate() {
                 if let Source::Output { member, index, .. } = *s {
-                    for &(o2, ki) in &self.feedthrough_edges[j] {
+                    for &(o2, ki) in &m.feedthrough {
                         if ki == k {
                             edges.entry((member, index)).or_default().push((j, o2, k));
                         }

@@ -22,15 +22,12 @@ use crate::time::Time;
 
 pub struct GaussSeidel {
     pub approx: InputApprox,
-    /// For each member: its direct dependencies (exposed output index, input index) between connected
-    /// outputs and inputs fed by members (ModelStructure). Set by the execution.
-    pub feedthrough: Vec<Vec<(usize, usize)>>,
     order: Vec<usize>,
 }
 
 impl GaussSeidel {
-    pub fn new(approx: InputApprox, feedthrough: Vec<Vec<(usize, usize)>>) -> GaussSeidel {
-        GaussSeidel { approx, feedthrough, order: Vec::new() }
+    pub fn new(approx: InputApprox) -> GaussSeidel {
+        GaussSeidel { approx, order: Vec::new() }
     }
     /// The stepping order found by `setup` (member indices).
     pub fn order(&self) -> &[usize] {
@@ -48,7 +45,7 @@ impl GaussSeidel {
             rest.iter().any(|&k| c.members[k].in_src.iter().any(|s| matches!(*s, Source::Output { member, index, .. } if member == j && index == o)))
         };
         let in_from_rest = |i: usize| matches!(c.members[j].in_src[i], Source::Output { member, .. } if rest.contains(&member));
-        self.feedthrough[j].iter().any(|&(o, i)| in_from_rest(i) && out_feeds_rest(o))
+        c.members[j].feedthrough.iter().any(|&(o, i)| in_from_rest(i) && out_feeds_rest(o))
     }
 }
 
