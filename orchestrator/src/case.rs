@@ -32,22 +32,9 @@ pub struct CompressCase {
     pub sweep: Vec<f64>,
 }
 
-/// One channel's curve and gate (`[channels.NAME]`), or the defaults (`[defaults]`).
-#[derive(Debug, Default, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ChannelCase {
-    /// S-N spec (stress channels).
-    pub sn: Option<String>,
-    /// Gate spec: cutoff, range:X, fraction:F, pseudo:F.
-    pub gate: Option<String>,
-    /// Gate of cycles with compressive mean.
-    pub compressive_gate: Option<String>,
-    /// Gate of non-stress channels (in [defaults]).
-    pub other_gate: Option<String>,
-    pub pseudo_m: Option<f64>,
-    /// Force stress / non-stress instead of deciding by unit.
-    pub stress: Option<bool>,
-}
+/// One channel's curve and gate (`[channels.NAME]`), or the defaults (`[defaults]`); resolved
+/// against a record by `signals::case`.
+pub use signals::case::ChannelCase;
 
 /// A whole case file; every table optional.
 #[derive(Debug, Default, Clone)]

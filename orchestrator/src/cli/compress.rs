@@ -87,12 +87,6 @@ pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dy
 
 pub use railrig::case::CompressCase;
 
-/// The case file's channel table as `signals::case` resolves it.
-fn channel_case(c: railrig::case::ChannelCase) -> signals::case::ChannelCase {
-    let railrig::case::ChannelCase { sn, gate, compressive_gate, other_gate, pseudo_m, stress } = c;
-    signals::case::ChannelCase { sn, gate, compressive_gate, other_gate, pseudo_m, stress }
-}
-
 /// The tables of the case file that compress and damage read (the schema is railrig::case;
 /// docs/case.md).
 #[derive(Debug, Default)]
@@ -109,11 +103,7 @@ impl Case {
         let c = railrig::case::CaseFile::read(path).map_err(anyhow::Error::msg)?;
         Ok(Case {
             compress: c.compress.unwrap_or_default(),
-            tables: ChannelTables {
-                path: path.display().to_string(),
-                defaults: c.defaults.map(channel_case).unwrap_or_default(),
-                channels: c.channels.into_iter().map(|(k, v)| (k, channel_case(v))).collect(),
-            },
+            tables: ChannelTables { path: path.display().to_string(), defaults: c.defaults.unwrap_or_default(), channels: c.channels },
             preprocess: c.preprocess.unwrap_or_default(),
         })
     }
