@@ -1,4 +1,4 @@
-"""Linear stability analysis of the master's two-mass test system (orchestrator/tests/master_coupling.rs):
+"""Linear stability analysis of the master's two-mass test system (orchestrator/master/tests/master_coupling.rs):
 spectral radius of the macro-step map, both bodies integrated exactly (matrix exponential), Jacobi exchange.
 Two models of the force output at a communication point:
   notes: F(t_n) = k_c(x2(t_n) - x1(t_n)) + d_c(...)  -- the force sees the partner's displacement at the
