@@ -8,8 +8,8 @@
 //!   cycles go to the residue instead, so the residue (diverging part + remaining stack) is the
 //!   same sequence as the 4-point method's, and can be
 //!   - counted as half cycles (`Residue::Half`, equals the `rainflow` package),
-//!   - closed by repetition (`Residue::Repeat`, fatpack's `concatenate_reversals(res, res)` plus a
-//!     second 4-point pass: right for a drive file played N times), or
+//!   - closed by repetition (`Residue::Repeat`, `close_by_repetition`: the cycles one pass adds
+//!     to the record played again and again, right for a drive file played N times), or
 //!   - discarded (`Residue::Discard`).
 //! * Streaming: a `Counter` carries its state between chunks, so any chunking gives the same
 //!   cycles; two counters of adjacent stretches merge exactly (`Counter::merge`), because the
@@ -18,7 +18,8 @@
 //! Memory is O(residue) (a few dozen points for stationary data); cycles go to a `CycleSink`.
 
 /// One counted cycle. `count` is 1.0 (full) or 0.5 (half). `i_start < i_end` are the sample
-/// indices of its two turning points (global, counted from the first sample of the record).
+/// indices of its two turning points (global, counted from the first sample of the record; for a
+/// cycle closed across the joint by `close_by_repetition`, `i_end` lies in the next pass).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Cycle {
     pub range: f64,
@@ -394,30 +395,46 @@ impl Counter {
     }
 }
 
-/// fatpack's repeated-residue rule: join the residue to itself keeping the peak/valley property
-/// at the joint (`concatenate_reversals`), then a 4-point pass; its closed cycles are added.
+/// The cycles one pass adds when the record is played again and again without end: per pass, the
+/// limit of ASTM E1049 rainflow counting of the record repeated K times (exact for gate 0). `res`
+/// is the pass's residue (`Counter::finish` returns it; the closed cycles are counted already).
+///
+/// * The 3-point counter leaves equal ranges at the start of a record in its residue (ASTM counts
+///   them as half cycles there), so in a repetition they would be counted again in every copy: the
+///   residue is first reduced by the 4-point rule, whose closed cycles are added.
+/// * The reduced residue is joined to a copy of itself and counted by the 4-point rule again; the
+///   cycles that close are the pass's share of the joints. At the joint a point stays only where
+///   the direction reverses; equal end and start values are one point (the copy's, as plateaus
+///   keep their last sample). fatpack's `concatenate_reversals` exchanges the two cases where the
+///   record ends and starts in opposite directions and so drops a true peak or valley at the joint
+///   (`concatenate_reversals([0, 10], [20, 5])` gives `[0, 10, 5]`, not `[0, 20, 5]`), which is
+///   why the rule is written out here.
+///
+/// A cycle closed across the joint has its second turning point in the copy: its `i_end` is that
+/// point's index within the pass and can be below `i_start`.
 pub fn close_by_repetition<S: CycleSink>(res: &[Pt], sink: &mut S) {
-    if res.len() < 2 {
+    let mut st: Vec<Pt> = Vec::with_capacity(2 * res.len());
+    four_point(res.iter().copied(), &mut st, sink);
+    let reduced = st.clone();
+    let n = reduced.len();
+    if n < 2 {
         return;
     }
-    let n = res.len();
-    let d_start = res[1].v - res[0].v;
-    let d_end = res[n - 1].v - res[n - 2].v;
-    let d_join = res[0].v - res[n - 1].v;
-    let (t1, t2) = (d_end * d_start, d_end * d_join);
-    let (a, b): (&[Pt], &[Pt]) = if t1 > 0.0 && t2 < 0.0 {
-        (res, res)
-    } else if t1 > 0.0 {
-        (&res[..n - 1], &res[1..])
-    } else if t1 < 0.0 && t2 >= 0.0 {
-        (res, &res[1..])
-    } else if t1 < 0.0 {
-        (&res[..n - 1], res)
-    } else {
-        return; // repeated values at the ends: not a reversal sequence (cannot happen here)
-    };
-    let mut st: Vec<Pt> = Vec::with_capacity(2 * n);
-    for &p in a.iter().chain(b) {
+    let d_end = reduced[n - 1].v - reduced[n - 2].v;
+    let d_start = reduced[1].v - reduced[0].v;
+    let d_join = reduced[0].v - reduced[n - 1].v;
+    let (keep_end, keep_start) =
+        if d_join == 0.0 { (false, d_end * d_start < 0.0) } else { (d_end * d_join < 0.0, d_join * d_start < 0.0) };
+    let first = if keep_end { &reduced[..] } else { &reduced[..n - 1] };
+    let second = if keep_start { &reduced[..] } else { &reduced[1..] };
+    four_point(first.iter().chain(second).copied(), &mut st, sink);
+}
+
+/// The 4-point rule over the turning points `pts`: closed cycles go to `sink`, the rest is left
+/// in `st` (cleared first).
+fn four_point<S: CycleSink>(pts: impl Iterator<Item = Pt>, st: &mut Vec<Pt>, sink: &mut S) {
+    st.clear();
+    for p in pts {
         st.push(p);
         while st.len() >= 4 {
             let k = st.len();
