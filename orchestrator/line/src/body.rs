@@ -216,7 +216,9 @@ impl Body {
                             .cg_height); set the shift to 0 for this modal file"
                     .into());
             };
-            let (r0, r1) = ([0.0, 0.0, h_c], [0.0, 0.0, h_c + dz]);
+            // The CG height is above the floor; the floor sits `frame.contact_depth` above the contact plane.
+            let floor = file.provenance.parameters.get("frame").and_then(|f| f.get("contact_depth")).and_then(|v| v.as_f64()).unwrap_or(0.0);
+            let (r0, r1) = ([0.0, 0.0, floor + h_c], [0.0, 0.0, floor + h_c + dz]);
             for i in 0..6 {
                 for j in 0..6 {
                     let (a0, b0, a1, b1) = (at(r0, i), at(r0, j), at(r1, i), at(r1, j));
