@@ -128,6 +128,27 @@ pub enum InputApprox {
     Linear,
 }
 
+impl InputApprox {
+    /// The name files and command lines use: `hold` or `linear`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            InputApprox::Hold => "hold",
+            InputApprox::Linear => "linear",
+        }
+    }
+}
+
+impl std::str::FromStr for InputApprox {
+    type Err = String;
+    fn from_str(s: &str) -> Result<InputApprox, String> {
+        match s {
+            "hold" => Ok(InputApprox::Hold),
+            "linear" => Ok(InputApprox::Linear),
+            _ => Err(format!("input approximation '{s}': must be \"hold\" or \"linear\"")),
+        }
+    }
+}
+
 /// A drive file as a function of time: linear interpolation between samples, held beyond the ends.
 #[derive(Debug, Clone)]
 pub struct Drive {

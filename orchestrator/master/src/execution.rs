@@ -26,7 +26,73 @@ pub enum AlgorithmChoice {
     Variable(VariableStepOptions),
 }
 
+/// The master's algorithms by the names files and command lines use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlgorithmName {
+    Jacobi,
+    GaussSeidel,
+    Variable,
+}
+
+impl AlgorithmName {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AlgorithmName::Jacobi => "jacobi",
+            AlgorithmName::GaussSeidel => "gauss-seidel",
+            AlgorithmName::Variable => "variable",
+        }
+    }
+
+    /// The input approximation unless told otherwise: held for Jacobi, the fresh values interpolated for
+    /// Gauss-Seidel (the stable pairing on stiff couplings, docs/master.md); the variable step always
+    /// extrapolates.
+    pub fn default_inputs(self) -> InputApprox {
+        match self {
+            AlgorithmName::GaussSeidel | AlgorithmName::Variable => InputApprox::Linear,
+            AlgorithmName::Jacobi => InputApprox::Hold,
+        }
+    }
+}
+
+impl std::str::FromStr for AlgorithmName {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<AlgorithmName, String> {
+        match s {
+            "jacobi" => Ok(AlgorithmName::Jacobi),
+            "gauss-seidel" => Ok(AlgorithmName::GaussSeidel),
+            "variable" => Ok(AlgorithmName::Variable),
+            _ => Err(format!("algorithm '{s}': must be \"jacobi\", \"gauss-seidel\" or \"variable\"")),
+        }
+    }
+}
+
 impl AlgorithmChoice {
+    /// A fixed-step algorithm by name, with `inputs` or the name's default; the variable step needs its
+    /// tolerances ([`AlgorithmChoice::Variable`]).
+    pub fn fixed_step(name: AlgorithmName, inputs: Option<InputApprox>) -> std::result::Result<AlgorithmChoice, String> {
+        let inputs = inputs.unwrap_or(name.default_inputs());
+        match name {
+            AlgorithmName::Jacobi => Ok(AlgorithmChoice::Jacobi(inputs)),
+            AlgorithmName::GaussSeidel => Ok(AlgorithmChoice::GaussSeidel(inputs)),
+            AlgorithmName::Variable => Err("the variable step is not a fixed-step algorithm".into()),
+        }
+    }
+
+    pub fn name(&self) -> AlgorithmName {
+        match self {
+            AlgorithmChoice::Jacobi(_) => AlgorithmName::Jacobi,
+            AlgorithmChoice::GaussSeidel(_) => AlgorithmName::GaussSeidel,
+            AlgorithmChoice::Variable(_) => AlgorithmName::Variable,
+        }
+    }
+
+    pub fn inputs(&self) -> InputApprox {
+        match self {
+            AlgorithmChoice::Jacobi(i) | AlgorithmChoice::GaussSeidel(i) => *i,
+            AlgorithmChoice::Variable(_) => InputApprox::Linear,
+        }
+    }
+
     /// The algorithm, starting from the communication step `step` (the variable step's first try).
     pub fn build(self, step: Duration) -> Box<dyn Algorithm> {
         match self {

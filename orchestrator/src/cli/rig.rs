@@ -52,9 +52,8 @@ fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
 
 fn algorithm_flag(a: AlgorithmChoice) -> String {
     match a {
-        AlgorithmChoice::Jacobi(i) => format!("--algorithm jacobi --inputs {}", if i == cosim::coupling::InputApprox::Linear { "linear" } else { "hold" }),
-        AlgorithmChoice::GaussSeidel(i) => format!("--algorithm gauss-seidel --inputs {}", if i == cosim::coupling::InputApprox::Linear { "linear" } else { "hold" }),
         AlgorithmChoice::Variable(_) => "--algorithm variable".into(),
+        fixed => format!("--algorithm {} --inputs {}", fixed.name().as_str(), fixed.inputs().as_str()),
     }
 }
 

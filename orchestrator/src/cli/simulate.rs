@@ -1,7 +1,8 @@
 //! `railrig simulate SYSTEM`: run an `.ssp`, an `.ssd` or a single `.fmu` with the chosen master algorithm.
 use anyhow::{bail, Context, Result};
 use cosim::coupling::{Drive, InputApprox};
-use cosim::execution::{AlgorithmChoice, Execution, Options};
+use cosim::error::MasterError;
+use cosim::execution::{AlgorithmChoice, AlgorithmName, Execution, Options};
 use cosim::observer::{CsvObserver, Observer, PowerBond, PowerBondObserver, Rpc3Observer, Selection};
 use cosim::system::SystemStructure;
 use cosim::time::{Duration, Time};
@@ -22,13 +23,14 @@ pub struct Args {
     /// stop/1000). With --algorithm variable: the initial step.
     #[arg(long)]
     pub step: Option<f64>,
-    #[arg(long, value_enum, default_value_t = Algo::Jacobi)]
-    pub algorithm: Algo,
+    /// jacobi, gauss-seidel or variable.
+    #[arg(long, default_value = "jacobi")]
+    pub algorithm: AlgorithmName,
     /// Input approximation over a step: hold (zero-order) or linear (extrapolation / interpolation through
     /// fmi2SetRealInputDerivatives, for FMUs with canInterpolateInputs). Default: hold for jacobi, linear for
     /// gauss-seidel.
-    #[arg(long, value_enum)]
-    pub inputs: Option<Approx>,
+    #[arg(long)]
+    pub inputs: Option<InputApprox>,
     /// Variable step: relative and absolute tolerance of the coupling error, minimum and maximum step [s].
     #[arg(long, default_value_t = 1e-4)]
     pub rtol: f64,
@@ -72,19 +74,6 @@ pub struct Args {
     /// Print the run summary as JSON (docs/json.md).
     #[arg(long)]
     pub json: bool,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Algo {
-    Jacobi,
-    GaussSeidel,
-    Variable,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Approx {
-    Hold,
-    Linear,
 }
 
 /// What the JSON output says (docs/json.md, "simulate").
@@ -159,22 +148,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let x: f64 = v.parse().with_context(|| format!("--set '{s}': '{v}' is not a number"))?;
         sys.component_mut(&c).with_context(|| format!("--set '{s}': no component named '{c}'"))?.real(&ep.variable, x);
     }
-    let approx = match (a.inputs, a.algorithm) {
-        (Some(Approx::Hold), _) => InputApprox::Hold,
-        (Some(Approx::Linear), _) => InputApprox::Linear,
-        (None, Algo::GaussSeidel) => InputApprox::Linear,
-        (None, _) => InputApprox::Hold,
-    };
     let h = Duration::from_secs("--step", step)?;
     let algorithm = match a.algorithm {
-        Algo::Jacobi => AlgorithmChoice::Jacobi(approx),
-        Algo::GaussSeidel => AlgorithmChoice::GaussSeidel(approx),
-        Algo::Variable => AlgorithmChoice::Variable(cosim::algorithm::VariableStepOptions {
+        AlgorithmName::Variable => AlgorithmChoice::Variable(cosim::algorithm::VariableStepOptions {
             rtol: a.rtol,
             atol: a.atol,
             min_step: Duration::from_secs("--min-step", a.min_step.unwrap_or(step / 1000.0).max(1e-9))?,
             max_step: Duration::from_secs("--max-step", a.max_step.unwrap_or((stop - start).max(step)))?,
         }),
+        fixed => AlgorithmChoice::fixed_step(fixed, a.inputs).map_err(anyhow::Error::msg)?,
     };
     let mut opts = Options::new(Time::from_secs("--start", start)?, Time::from_secs("--stop", stop)?, h, algorithm);
     opts.strict = a.strict;
@@ -215,7 +197,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("results.csv"));
     let is_csv = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let wall = std::time::Instant::now();
-    let mut ex = Execution::new(&sys, opts.clone())?;
+    let mut ex = Execution::new(&sys, opts.clone()).map_err(|e| match e {
+        MasterError::AlgebraicLoop { .. } => anyhow::anyhow!("{e} [--algorithm jacobi]"),
+        e => e.into(),
+    })?;
     if !a.json {
         for w in ex.import_warnings() {
             eprintln!("warning: {w} (accepted; --strict refuses it)");
@@ -258,7 +243,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let report = Report {
         system: a.system.display().to_string(),
         algorithm: ex.algorithm_name(),
-        inputs: if approx == InputApprox::Linear { "linear" } else { "hold" },
+        inputs: opts.algorithm.inputs().as_str(),
         start,
         stop,
         step,

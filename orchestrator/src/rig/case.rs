@@ -1,7 +1,7 @@
 //! The `[rig]` table of a case file (docs/case.md), read through the one case-file schema (`crate::case`).
 use super::{LoadCase, RigSettings};
 use cosim::coupling::InputApprox;
-use cosim::execution::AlgorithmChoice;
+use cosim::execution::{AlgorithmChoice, AlgorithmName};
 use serde::Deserialize;
 
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]
@@ -35,20 +35,16 @@ impl RigCase {
             None => d.load,
             Some(s) => LoadCase::parse(s).map_err(|e| format!("[rig] {e}"))?,
         };
-        let inputs = match self.inputs.as_deref() {
-            None => None,
-            Some("hold") => Some(InputApprox::Hold),
-            Some("linear") => Some(InputApprox::Linear),
-            Some(x) => return Err(format!("[rig] inputs = '{x}': must be \"hold\" or \"linear\"")),
-        };
+        let inputs = self.inputs.as_deref().map(str::parse::<InputApprox>).transpose().map_err(|e| format!("[rig] inputs: {e}"))?;
         let algorithm = match self.algorithm.as_deref() {
             None => match inputs {
                 None => d.algorithm,
                 Some(i) => AlgorithmChoice::GaussSeidel(i),
             },
-            Some("jacobi") => AlgorithmChoice::Jacobi(inputs.unwrap_or(InputApprox::Hold)),
-            Some("gauss-seidel") => AlgorithmChoice::GaussSeidel(inputs.unwrap_or(InputApprox::Linear)),
-            Some(x) => return Err(format!("[rig] algorithm = '{x}': must be \"jacobi\" or \"gauss-seidel\" (fixed step)")),
+            Some(name) => {
+                let name = name.parse::<AlgorithmName>().map_err(|e| format!("[rig] {e}"))?;
+                AlgorithmChoice::fixed_step(name, inputs).map_err(|e| format!("[rig] algorithm: {e} (the rig runs at a fixed step)"))?
+            }
         };
         Ok(RigSettings { gap, load, step, algorithm })
     }
