@@ -231,11 +231,29 @@ fn reachable_target_below_one_percent_in_four_passes() {
     let yt = linplant().simulate(&u_ref);
     let target = dir.join("target.rsp");
     write_target(&target, &sys.inst(), yt.clone(), DT);
-    let r = iterate(&dir, &sys, &frf, &target, 4, &["--beta", "1.0", "--reg", "tikhonov:1e-4", "--ramp", "2"]);
+    let hist = dir.join("history");
+    let _ = std::fs::remove_dir_all(&hist);
+    let r = iterate(&dir, &sys, &frf, &target, 4, &["--beta", "1.0", "--reg", "tikhonov:1e-4", "--ramp", "2", "--history", s(&hist)]);
     eprintln!("worst RMS error per pass: {:?}", worst_series(&r));
     assert_eq!(r["stop"], "Converged");
     let passes = r["passes"].as_array().unwrap();
     assert!(passes.len() <= 4);
+    // the history directory: every pass's drive and response, the errors the report gave, the FRF used
+    let m = railrig::twr::history::read_manifest(&hist).unwrap();
+    assert_eq!((m.passes.len(), m.stop.map(|s| format!("{s:?}")), m.best_pass), (passes.len(), Some("Converged".to_string()), r["best_pass"].as_u64().map(|b| b as usize)));
+    for (e, p) in m.passes.iter().zip(passes) {
+        assert_eq!(e.worst_rms_error, p["worst_rms_error"].as_f64());
+        let d = TimeHistory::read(&hist.join(&e.dir).join("drive.csv")).unwrap();
+        let y = TimeHistory::read(&hist.join(&e.dir).join("response.csv")).unwrap();
+        assert_eq!((d.data.len(), d.len(), y.data.len(), y.len()), (6, n, 12, n));
+        // the response file is the plant's response to the drive file (CSV round trip)
+        let yn = linplant().simulate(&d.data);
+        let dev = yn.iter().zip(&y.data).flat_map(|(a, b)| a.iter().zip(b).map(|(x, z)| (x - z).abs())).fold(0.0, f64::max);
+        assert!(dev < 1e-6 * yn.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs())), "pass {}: response file off by {dev}", e.pass);
+    }
+    let used = twr::files::read_frf(&hist.join("frf.frf")).unwrap();
+    assert_eq!((used.n_in, used.n_out, used.nfft), (6, 12, twr::files::read_frf(&frf).unwrap().nfft));
+    assert!(railrig::twr::history::HistoryDir::create(&hist, "x", ("x", 1.0), &used, "x", &[], "x", &Default::default(), &Default::default()).is_err(), "an existing history is never overwritten");
     for (c, m) in r["best"].as_array().unwrap().iter().enumerate() {
         assert!(m["rms_error"].as_f64().unwrap() < 0.01, "channel {c}: {m}");
     }
@@ -280,7 +298,9 @@ fn clearance_fixed_gain_diverges_backoff_converges() {
     let n = (300.0 / DT) as usize;
     let target = dir.join("target.rsp");
     write_target(&target, &sys.inst(), clearance_simulate(2e-4, &band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 9)), DT);
-    let common = ["--beta", "1.0", "--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2"];
+    // the paper's laws: one gain, judged by the worst channel (per-channel gains keep the fixed-gain run from
+    // diverging here: 0.388 → 0.071 in 12 passes, docs/twr.md)
+    let common = ["--beta", "1.0", "--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2", "--worst-channel"];
     let mut fixed_args = common.to_vec();
     fixed_args.push("--no-backoff");
     let fixed = worst_series(&iterate(&dir, &sys, &frf, &target, 12, &fixed_args));
@@ -452,9 +472,10 @@ fn offline_step_is_the_library_update() {
     write_target(&target, "rr_linplant", lp.simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 31)), DT);
     let t = TimeHistory::read(&target).unwrap();
     let frf = twr::files::read_frf(&frf_path).unwrap();
-    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 40.0, taper_hz: 0.5, weights: vec![] }).unwrap();
+    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 30.0, taper_hz: 0.5, weights: vec![] }).unwrap();
     let limits = twr::DriveLimits { disp: vec![0.075; 6], vel: vec![0.4; 6], force: vec![] };
-    let st = twr::IterSettings { alpha: 0.7, beta: 0.8, passes: 2, tol: 0.0, ramp_s: 2.0, limits: Some(limits), ..Default::default() };
+    // the CLI's defaults: control band 0.5–30 Hz for the inverse and the errors, per-channel gains
+    let st = twr::IterSettings { alpha: 0.7, beta: 0.8, passes: 2, tol: 0.0, ramp_s: 2.0, limits: Some(limits), per_channel: true, ..Default::default() };
     // the "rig": pass 1 played on the plant, recorded to files
     let mut it = twr::Iteration::new(&inv, &t, st).unwrap();
     let d1 = it.drive().to_vec();

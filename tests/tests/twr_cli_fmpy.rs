@@ -88,7 +88,7 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     let r = railrig(&[
         "iterate", s(&plant_fmu), "--frf", s(&frf), "--target", s(&target), "--iterations", &passes, "--out", s(&drive), "--case", s(&case),
         "--alpha", "0.7", "--beta", "1.0", "--tol", "0.002", "--backoff-factor", "0.5", "--min-beta", "0.02", "--ramp", "2",
-        "--band", "0.5,30", "--taper", "0.5", "--reg", "tikhonov:1e-4", "--json",
+        "--band", "0.5,30", "--taper", "0.5", "--reg", "tikhonov:1e-4", "--worst-channel", "--json",
     ]);
     let cli_passes = r["passes"].as_array().unwrap();
     let cli_last: Vec<f64> = cli_passes.last().unwrap()["channels"].as_array().unwrap().iter().map(|c| c["rms_error"].as_f64().unwrap()).collect();

@@ -179,8 +179,10 @@ pub fn read_history(path: &Path) -> Result<History, TwrError> {
     }
     if let Some(ps) = v.get_mut("passes").and_then(|p| p.as_array_mut()) {
         for p in ps {
-            if p.get("worst_rms_error").is_some_and(|x| x.is_null()) {
-                p["worst_rms_error"] = serde_json::Value::from(f64::MAX);
+            for k in ["worst_rms_error", "score"] {
+                if p.get(k).is_some_and(|x| x.is_null()) {
+                    p[k] = serde_json::Value::from(f64::MAX);
+                }
             }
         }
     }
@@ -188,6 +190,9 @@ pub fn read_history(path: &Path) -> Result<History, TwrError> {
     for p in &mut h.passes {
         if p.worst_rms_error == f64::MAX {
             p.worst_rms_error = f64::INFINITY;
+        }
+        if p.score == f64::MAX {
+            p.score = f64::INFINITY;
         }
     }
     Ok(h)

@@ -129,6 +129,10 @@ pub struct PassRecord {
     pub metrics: Option<Vec<ChannelMetrics>>,
     /// Worst weighted RMS error (∞ for a failed pass).
     pub worst_rms_error: f64,
+    /// What judged the pass: the worst weighted error, or with `per_channel` the RMS over the weighted
+    /// channels' errors (∞ for a failed pass).
+    #[serde(default)]
+    pub score: f64,
     pub action: Action,
     /// β for the next drive.
     pub next_beta: f64,
@@ -456,8 +460,11 @@ impl Iteration {
         }
         let met: Option<Vec<ChannelMetrics>> = finite.then(|| self.target.iter().zip(y).map(|(t, r)| metrics::channel(t, r, self.dt, &self.s.band)).collect());
         let mut score = f64::INFINITY;
+        // convergence is every weighted channel under tol, whichever score judges the pass
+        let mut worst = f64::INFINITY;
         if let Some(m) = &met {
             let scored = m.iter().zip(&self.weights).filter(|(_, w)| **w > 0.0).map(|(c, w)| c.rms_error * w);
+            worst = scored.clone().fold(0.0, f64::max);
             score = if self.s.per_channel {
                 let (s2, k) = scored.fold((0.0, 0usize), |(a, k), e| (a + e * e, k + 1));
                 (s2 / k.max(1) as f64).sqrt()
@@ -507,7 +514,7 @@ impl Iteration {
             self.best = Some(b);
             action = Action::Improved;
         } else if self.best.is_none() {
-            self.history.push(PassRecord { pass, gain: self.gain, metrics: met, worst_rms_error: score, action: Action::Reverted, next_beta: self.beta, drive_peak: self.drive.iter().map(|d| peak(d)).collect(), notes: notes.clone(), limits });
+            self.history.push(PassRecord { pass, gain: self.gain, metrics: met, worst_rms_error: worst, score, action: Action::Reverted, next_beta: self.beta, drive_peak: self.drive.iter().map(|d| peak(d)).collect(), notes: notes.clone(), limits });
             self.notes.extend(notes);
             return Err(TwrError::NonFinite(format!("pass {pass}: the response to the first drive is unusable (NaN or a force limit); no drive to return to")));
         } else if self.s.backoff || failed {
@@ -526,7 +533,7 @@ impl Iteration {
         }
         let drive_peak = self.drive.iter().map(|d| peak(d)).collect();
         let mut stop = None;
-        if improved && score < self.s.tol {
+        if improved && worst < self.s.tol {
             stop = Some(Stop::Converged);
         } else if pass >= self.s.passes {
             stop = Some(Stop::MaxPasses);
@@ -578,7 +585,7 @@ impl Iteration {
             }
             self.gain = self.beta;
         }
-        self.history.push(PassRecord { pass, gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) }, metrics: met, worst_rms_error: score, action, next_beta: self.beta, drive_peak, notes: notes.clone(), limits });
+        self.history.push(PassRecord { pass, gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) }, metrics: met, worst_rms_error: worst, score, action, next_beta: self.beta, drive_peak, notes: notes.clone(), limits });
         self.notes.extend(notes);
         self.done = stop;
         Ok(stop)

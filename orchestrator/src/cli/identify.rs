@@ -23,12 +23,16 @@ pub struct RigArgs {
     /// measured files: channel names of the response file, default all).
     #[arg(long = "record", value_name = "NAME")]
     pub record: Vec<String>,
-    /// Communication step [s] (default: the drive's sample interval; must divide it).
+    /// Master step [s] (default: the system file's base step — 0.125 ms for `railrig rig` — else the drive's
+    /// sample interval; must divide the drive interval). Responses are recorded at it and decimated to the
+    /// drive interval through an anti-alias filter (docs/twr.md).
     #[arg(long)]
     pub step: Option<f64>,
-    /// Master algorithm (fixed step).
-    #[arg(long, value_enum, default_value_t = RigAlgo::Jacobi)]
-    pub algorithm: RigAlgo,
+    /// Master algorithm (fixed step). Default for an .ssp/.ssd: Gauss-Seidel with linear inputs (the rig's
+    /// stable choice, docs/rig.md; SSP does not carry the algorithm); for a single .fmu: Jacobi with held
+    /// inputs (one FMU has no coupling to order; the drive is held over each sample).
+    #[arg(long, value_enum)]
+    pub algorithm: Option<RigAlgo>,
     /// Parameter override `component.variable=value` (Real), repeatable.
     #[arg(long = "set")]
     pub sets: Vec<String>,
@@ -41,9 +45,11 @@ pub enum RigAlgo {
 }
 
 impl RigArgs {
-    pub fn options(&self) -> Result<RigOptions> {
+    pub fn options(&self, system: Option<&std::path::Path>) -> Result<RigOptions> {
+        let single_fmu = system.and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
+        let algo = self.algorithm.unwrap_or(if single_fmu { RigAlgo::Jacobi } else { RigAlgo::GaussSeidel });
         let mut o = RigOptions {
-            algorithm: match self.algorithm {
+            algorithm: match algo {
                 RigAlgo::Jacobi => AlgorithmChoice::Jacobi(InputApprox::Hold),
                 RigAlgo::GaussSeidel => AlgorithmChoice::GaussSeidel(InputApprox::Linear),
             },
@@ -88,8 +94,8 @@ pub struct Args {
     pub rig: RigArgs,
     #[command(flatten)]
     pub welch: WelchArgs,
-    /// Band [Hz] of the coherence / condition summary, `LO,HI`.
-    #[arg(long, default_value = "0.5,40")]
+    /// Control band [Hz] of the coherence / condition summary, `LO,HI` (the one control band, docs/twr.md).
+    #[arg(long, default_value = "0.5,30")]
     pub band: String,
     /// Print the summary as JSON (docs/json.md, TWR).
     #[arg(long)]
@@ -196,7 +202,30 @@ struct Report {
     in_names: Vec<String>,
     out_names: Vec<String>,
     band: BandSummary,
+    /// The control band split in sub-bands (0.5–2, 2–10, 10–30 Hz within it), per response channel.
+    sub_bands: Vec<BandSummary>,
+    /// Master algorithm and step the system was run with (null for measured records).
+    master: Option<Master>,
     notes: Vec<String>,
+}
+
+#[derive(serde::Serialize)]
+struct Master {
+    algorithm: String,
+    step_s: f64,
+    step_from: String,
+}
+
+/// Mean multiple coherence below which a channel is warned about, per sub-band: γ² = 0.6 leaves 40 % of the
+/// output power uncorrelated with the drives, where the linear inverse steers by noise and nonlinearity.
+const COHERENCE_WARN: f64 = 0.6;
+
+/// Sub-bands of `[lo, hi]`: split at 2 and 10 Hz where inside.
+fn sub_bands(lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    let mut edges = vec![lo];
+    edges.extend([2.0, 10.0].into_iter().filter(|&e| e > lo && e < hi));
+    edges.push(hi);
+    edges.windows(2).map(|w| (w[0], w[1])).collect()
 }
 
 fn noise_history(a: &Args) -> Result<(TimeHistory, Option<::twr::DriveLimits>)> {
@@ -232,6 +261,7 @@ fn noise_history(a: &Args) -> Result<(TimeHistory, Option<::twr::DriveLimits>)> 
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let (lo, hi) = parse_band(&a.band)?;
+    let mut master = None;
     let (frf, mut notes, source): (Frf, Vec<String>, String) = match (&a.system, &a.drive, &a.response) {
         (None, Some(d), Some(r)) => {
             let dth = TimeHistory::read(d).with_context(|| format!("measured drive {}", d.display()))?;
@@ -244,7 +274,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
         (Some(sys), None, None) => {
             let (noise, limits) = noise_history(&a)?;
             let (w, note) = a.welch.settings(noise.dt, noise.len())?;
-            let mut rig = SystemRig::open(sys, a.rig.options()?)?;
+            let mut rig = SystemRig::open(sys, a.rig.options(Some(sys))?)?;
+            let h = rig.step(noise.dt);
+            master = Some(Master { algorithm: rig.algorithm_name().into(), step_s: h, step_from: rig.step_source().into() });
+            if !a.json {
+                println!(
+                    "playing {} s of noise on {}: {}, master step {h} s (from {}), responses decimated {}× to {} s",
+                    noise.duration(),
+                    sys.display(),
+                    rig.algorithm_name(),
+                    rig.step_source(),
+                    (noise.dt / h).round(),
+                    noise.dt
+                );
+            }
             let bar = (!a.json && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
                 let b = indicatif::ProgressBar::new_spinner();
                 b.set_message(format!("playing {} s of noise on {}", noise.duration(), sys.display()));
@@ -266,6 +309,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if band.low_coherence_lines > 0 {
         notes.push(format!("{} lines in {lo}–{hi} Hz have a multiple coherence below 0.6 on some response", band.low_coherence_lines));
     }
+    let subs: Vec<BandSummary> = sub_bands(lo, hi).into_iter().map(|(l, h)| band_summary(&frf, l, h)).collect();
+    for b in &subs {
+        for (o, c) in b.coherence_mean.iter().enumerate() {
+            if b.lines > 0 && *c < COHERENCE_WARN {
+                let name = frf.out_names.get(o).cloned().unwrap_or_else(|| format!("y{}", o + 1));
+                notes.push(format!("warning: {name}: mean coherence {c:.3} in {}–{} Hz is below {COHERENCE_WARN}; the inverse there follows noise or nonlinearity (more or stronger noise, or a more linear rig)", b.f_lo, b.f_hi));
+            }
+        }
+    }
     let report = Report {
         source,
         out: a.out.display().to_string(),
@@ -285,12 +337,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         in_names: frf.in_names.clone(),
         out_names: frf.out_names.clone(),
         band,
+        sub_bands: subs,
+        master,
         notes,
     };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        eprintln!(
+        println!(
             "{}: {}×{} FRF ({:?}), nfft {} (Δf {:.4} Hz), {} averages{}, from {}",
             report.out,
             report.n_out,
@@ -302,13 +356,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
             if report.skipped > 0 { format!(" ({} skipped)", report.skipped) } else { String::new() },
             report.source
         );
-        eprintln!("{} lines in {}–{} Hz: cond max {:.3e}, median {:.3e}", report.band.lines, lo, hi, report.band.cond_max, report.band.cond_median);
-        eprintln!("{:<24} {:>9} {:>9}", "response", "γ² min", "γ² mean");
+        println!("{} lines in {}–{} Hz: cond max {:.3e}, median {:.3e}", report.band.lines, lo, hi, report.band.cond_max, report.band.cond_median);
+        let head: String = report.sub_bands.iter().map(|b| format!(" {:>11}", format!("{}–{} Hz", b.f_lo, b.f_hi))).collect();
+        println!("{:<24} {:>9} {:>9}  mean γ² per band:{head}", "response", "γ² min", "γ² mean");
         for (o, name) in report.out_names.iter().enumerate() {
-            eprintln!("{:<24} {:>9.4} {:>9.4}", name, report.band.coherence_min[o], report.band.coherence_mean[o]);
+            let per: String = report.sub_bands.iter().map(|b| format!(" {:>11.4}", b.coherence_mean[o])).collect();
+            println!("{:<24} {:>9.4} {:>9.4}                  {per}", name, report.band.coherence_min[o], report.band.coherence_mean[o]);
         }
         for n in &report.notes {
-            eprintln!("note: {n}");
+            println!("note: {n}");
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -42,7 +42,8 @@ pub struct Args {
     /// Output drive file (the best drive): .drv (RPC III) or .csv.
     #[arg(long)]
     pub out: PathBuf,
-    /// Iteration history (JSON, docs/twr.md) to write.
+    /// Iteration-history directory to write (docs/twr.md "Iteration history"): every pass's drive,
+    /// response, errors and settings and the FRF used, written as each pass ends.
     #[arg(long)]
     pub history: Option<PathBuf>,
     /// Case file: `[limits]` (drive displacement/velocity, response force limits).
@@ -67,9 +68,13 @@ pub struct Args {
     /// Ramp in/out of every drive [s].
     #[arg(long, default_value_t = 1.0)]
     pub ramp: f64,
-    /// Control band [Hz] of the inverse, `LO,HI`.
-    #[arg(long, default_value = "0.5,40")]
+    /// Control band [Hz] of the inverse and of the errors (mean removed), `LO,HI`.
+    #[arg(long, default_value = "0.5,30")]
     pub band: String,
+    /// Judge a pass by its worst channel and use one gain for all (the paper's law); default: per-channel
+    /// gains, a channel whose error grew gets its share of the update backed off (docs/twr.md).
+    #[arg(long)]
+    pub worst_channel: bool,
     /// Width of the band's cosine edges [Hz].
     #[arg(long, default_value_t = 0.5)]
     pub taper: f64,
@@ -292,6 +297,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ramp_s: a.ramp,
         weights,
         limits: limits.clone(),
+        band: ::twr::ControlBand { f_lo: lo, f_hi: hi, edge_hz: a.taper },
+        per_channel: !a.worst_channel,
     };
     if let (Some(d), Some(r)) = (&a.drive, &a.response) {
         return run_offline(&a, frf, target, inv, s, d, r);
@@ -300,7 +307,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         bail!("give a SYSTEM to iterate on, or --drive D --response R for one offline step of a physical rig");
     };
     let settings = s.clone();
-    let mut opts = a.rig.options()?;
+    let mut opts = a.rig.options(Some(&system))?;
     if opts.responses.is_empty() {
         // record exactly the FRF's responses, in its order
         opts.responses = frf.out_names.clone();
@@ -316,38 +323,67 @@ pub fn run(a: Args) -> Result<ExitCode> {
         b
     });
     let names = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+    let h = rig.step(frf.dt);
     if !quiet {
-        eprintln!("RMS error [%] per response channel and pass ({} passes at most, tol {} %):", a.iterations, 100.0 * a.tol);
+        println!(
+            "iterating on {}: {}, master step {h} s (from {}), responses decimated {}× to {} s; errors in {lo}–{hi} Hz, mean removed ({})",
+            system.display(),
+            rig.algorithm_name(),
+            rig.step_source(),
+            (frf.dt / h).round(),
+            frf.dt,
+            if a.worst_channel { "judged by the worst channel" } else { "per-channel gains" }
+        );
+        println!("RMS error [%] per response channel and pass ({} passes at most, tol {} %): {}", a.iterations, 100.0 * a.tol, names.join(" "));
     }
-    let result = iterate_system(&mut rig, &frf, &target, &inv, s, |p, _| {
+    let mut hist = match &a.history {
+        Some(d) => {
+            let (t, _) = railrig::twr::run::align_target(&frf, &target)?;
+            // the target at the FRF's rate, as the iteration sees it
+            let tt = ::twr::Iteration::new(&::twr::inverse::invert(&frf, &inv)?, &t, settings.clone())?.target().to_vec();
+            Some(railrig::twr::history::HistoryDir::create(d, &system.display().to_string(), (rig.algorithm_name(), h), &frf, &a.frf.display().to_string(), &tt, &a.target.display().to_string(), &inv, &settings)?)
+        }
+        None => None,
+    };
+    let mut hist_err = None;
+    let result = iterate_system(&mut rig, &frf, &target, &inv, s, |p, it, drive, y| {
+        if let Some(hd) = hist.as_mut() {
+            if let Err(e) = hd.pass(p, it, drive, y) {
+                hist_err.get_or_insert(e);
+            }
+        }
         let line = format!(
-            "pass {:>2}: worst {:>8} %  gain {:.3}  {:?}  [{}]",
+            "pass {:>2}: worst {:>8} %  gain {:.3}  {:?}  [{}]{}",
             p.pass,
             pct(p.worst_rms_error),
             p.gain,
             p.action,
-            p.metrics.as_ref().map_or("failed".to_string(), |m| m.iter().map(|c| pct(c.rms_error)).collect::<Vec<_>>().join(" "))
+            p.metrics.as_ref().map_or("failed".to_string(), |m| m.iter().map(|c| pct(c.rms_error)).collect::<Vec<_>>().join(" ")),
+            if it.channel_gains().iter().any(|g| *g < 1.0) { format!("  channel gains [{}]", it.channel_gains().iter().map(|g| format!("{g:.3}")).collect::<Vec<_>>().join(" ")) } else { String::new() }
         );
         match &bar {
             Some(b) => {
-                b.println(line);
+                b.println(&line);
                 b.set_position(p.pass as u64);
                 b.set_message(format!("worst {} %, β {:.3}", pct(p.worst_rms_error), p.next_beta));
             }
-            None if !quiet => eprintln!("{line}"),
+            None if !quiet => println!("{line}"),
             None => {}
         }
     });
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    if let Some(e) = hist_err {
+        return Err(e.into());
+    }
     let out = result.with_context(|| format!("iterating on {}", system.display()))?;
     let it = &out.iteration;
     let drive_names = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
     let th = TimeHistory::new(it.dt(), drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), out.drive().to_vec()).map_err(anyhow::Error::msg)?;
     th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
-    if let Some(h) = &a.history {
-        ::twr::files::write_history(h, &::twr::files::History::of(it, &settings))?;
+    if let Some(hd) = hist.as_mut() {
+        hd.finish(out.stop, out.best_pass, &out.notes)?;
     }
     let best = it.history.iter().find(|p| p.pass == out.best_pass).and_then(|p| p.metrics.clone()).unwrap_or_default();
     let report = Report {
@@ -384,13 +420,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        eprintln!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5");
+        println!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5", "full band %");
         for (n, c) in names.iter().zip(&report.best) {
-            eprintln!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5);
+            println!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4} {:>10}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5, pct(c.rms_error_full));
         }
-        eprintln!("{:?} after {} passes; best drive (pass {}, worst RMS error {} %) written to {}", report.stop, report.passes.len(), report.best_pass, pct(report.best_worst_rms_error), report.out);
+        println!("{:?} after {} passes; best drive (pass {}, worst RMS error {} %) written to {}", report.stop, report.passes.len(), report.best_pass, pct(report.best_worst_rms_error), report.out);
         for n in &report.notes {
-            eprintln!("note: {n}");
+            println!("note: {n}");
         }
     }
     Ok(ExitCode::SUCCESS)

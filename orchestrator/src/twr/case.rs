@@ -69,17 +69,21 @@ fn d_dt() -> f64 {
 fn d_duration() -> f64 {
     600.0
 }
+/// 0.5 mm RMS: the drive level of line-like targets on the rig (pillow-beam accelerations ≈ 1 m/s² vertical),
+/// so the FRF is identified where the iteration works (the rig is not linear: the center plate's clearance);
+/// 2 mm was cut to 0.7 mm by the velocity limit anyway.
 fn d_rms() -> PerDrive {
-    PerDrive::All(0.002)
+    PerDrive::All(0.0005)
 }
 fn d_flo() -> f64 {
-    0.5
+    ::twr::ControlBand::default().f_lo
 }
+/// The control band's upper edge (`twr::ControlBand`).
 fn d_fhi() -> f64 {
-    40.0
+    ::twr::ControlBand::default().f_hi
 }
 fn d_edge() -> f64 {
-    0.5
+    ::twr::ControlBand::default().edge_hz
 }
 fn d_pink() -> f64 {
     0.5

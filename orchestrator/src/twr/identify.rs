@@ -35,7 +35,14 @@ pub fn identify_system(rig: &mut SystemRig, noise: &TimeHistory, limits: Option<
         // the Welch estimator skips the frames holding the NaN tail; say why they are missing
         notes.push(format!("noise run ended early ({f}); frames after that are skipped"));
     }
-    let mut frf = ::twr::frf::estimate(&noise.data, &played.y, noise.dt, w)?;
+    let mut frf = match ::twr::frf::estimate(&noise.data, &played.y, noise.dt, w) {
+        Ok(f) => f,
+        // every frame NaN: say why (a diverged rig), not only that the frames were bad
+        Err(e) => return Err(match &played.failure {
+            Some(f) => TwrRunError::Input(format!("{f}; no FRF can be estimated ({e})")),
+            None => e.into(),
+        }),
+    };
     frf.in_names = names;
     frf.out_names = rig.response_names().to_vec();
     if frf.skipped > 0 {

@@ -6,12 +6,14 @@
 //! | module | what |
 //! |---|---|
 //! | [`rig`] | [`rig::SystemRig`]: one drive → one fresh run of the system → responses; limits checked before playing |
+//! | [`history`] | the iteration-history directory: FRF, target, every pass's drive, response and errors |
 //! | [`identify`] | noise run → FRF; or a measured drive/response pair → FRF; band summary |
 //! | [`run`] | the iteration loop over passes, failed runs handled as rejected passes |
 //! | [`case`] | the `[noise]` and `[limits]` tables of a case file |
 //!
 //! Measured figures of the CLI tests (`orchestrator/tests/twr_cli.rs`): docs/twr.md, "Status".
 pub mod case;
+pub mod history;
 pub mod identify;
 pub mod rig;
 pub mod run;

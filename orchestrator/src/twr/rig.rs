@@ -2,10 +2,17 @@
 //! master's drive-input mechanism ([`cosim::coupling::Drive`]) from a fresh instantiation, so every pass starts
 //! from the FMUs' initial equilibrium, and the response channels are recorded by an observer.
 //!
-//! Sample alignment: drive sample `k` is the input held (or interpolated) over `[t_k, t_{k+1})`; response
-//! sample `k` is the output published at `t_{k+1}`, i.e. after the FMU has seen sample `k`. A co-simulation
-//! FMU can only show its response to an input at the end of the step that received it, so a pure
-//! feedthrough `y = g·u` gives `H = g` with no delay.
+//! Sampling: the master steps at `h` (the system file's base step unless given; the rig's 0.125 ms), the
+//! drive at `dt = per·h`. The responses are recorded at every master step and decimated by `per` with an
+//! anti-alias low-pass ([`::twr::decimate`]): taking every `per`-th sample would fold the rim and bar
+//! impacts' content far above the drive band into it.
+//!
+//! Sample alignment (the one place it is applied): drive sample `k` is the input held (or interpolated)
+//! over `[t_k, t_{k+1})`; the master samples recorded are the outputs at `t_1, t_2, …` (after each step),
+//! and response sample `k` is the filtered response centred on `t_k + h`, one master step after drive
+//! sample `k` starts. A co-simulation FMU can only show its response to an input at the end of the step
+//! that received it, so with `per = 1` a pure feedthrough `y = g·u` gives `H = g` with no delay. A
+//! `railrig simulate` record has its row k at `t_k`: `h` earlier (docs/twr.md "Timeline on a system").
 use super::TwrRunError;
 use cosim::coupling::{Drive, InputApprox};
 use cosim::error::MasterError;
@@ -33,7 +40,7 @@ pub struct RigOptions {
 
 impl Default for RigOptions {
     fn default() -> Self {
-        RigOptions { algorithm: AlgorithmChoice::Jacobi(InputApprox::Hold), step: None, drive_map: Vec::new(), responses: Vec::new(), sets: Vec::new() }
+        RigOptions { algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear), step: None, drive_map: Vec::new(), responses: Vec::new(), sets: Vec::new() }
     }
 }
 
@@ -89,6 +96,33 @@ impl SystemRig {
         Ok(rig)
     }
 
+    /// The master step used for drives at `dt`: the given one, else the system file's base step (the
+    /// `.ssp` of `railrig rig` carries 0.125 ms), else `dt`.
+    pub fn step(&self, dt: f64) -> f64 {
+        self.opts.step.or(self.sys.step_size).unwrap_or(dt)
+    }
+
+    /// Where the step came from, for the report.
+    pub fn step_source(&self) -> &'static str {
+        if self.opts.step.is_some() {
+            "given"
+        } else if self.sys.step_size.is_some() {
+            "the system file"
+        } else {
+            "the drive interval"
+        }
+    }
+
+    pub fn algorithm_name(&self) -> &'static str {
+        match self.opts.algorithm {
+            AlgorithmChoice::GaussSeidel(InputApprox::Linear) => "Gauss-Seidel, linear inputs",
+            AlgorithmChoice::GaussSeidel(_) => "Gauss-Seidel, held inputs",
+            AlgorithmChoice::Jacobi(InputApprox::Linear) => "Jacobi, linear inputs",
+            AlgorithmChoice::Jacobi(_) => "Jacobi, held inputs",
+            _ => "variable step",
+        }
+    }
+
     /// Response channel names (known after the first run if none were given).
     pub fn response_names(&self) -> &[String] {
         &self.names
@@ -109,7 +143,7 @@ impl SystemRig {
         if let Some(l) = limits {
             check_limits(drive, dt, l).map_err(TwrRunError::Limit)?;
         }
-        let h = self.opts.step.unwrap_or(dt);
+        let h = self.step(dt);
         let per = (dt / h).round();
         if !(per >= 1.0 && ((per * h - dt).abs() <= 1e-9 * dt)) {
             return Err(TwrRunError::Input(format!("communication step {h} s does not divide the drive interval {dt} s")));
@@ -145,10 +179,11 @@ impl SystemRig {
             Err(e @ MasterError::Structure(_)) => return Err(e.into()),
             Err(e) => Some(format!("the run stopped at t = {reached} s: {e}")),
         };
-        let mut y = rec.data;
-        for c in &mut y {
-            c.resize(len, f64::NAN);
-        }
+        let diverged_at = (rec.finite_until < rec.pushed).then(|| start + (rec.finite_until + 1) as f64 * h);
+        let y = rec.take();
+        let failure = failure.or_else(|| {
+            diverged_at.map(|t| format!("the rig diverged: its responses turned NaN or infinite at t = {t} s (master step {h} s, {}); try a smaller --step or Gauss-Seidel", self.algorithm_name()))
+        });
         Ok(Played { y, failure })
     }
 }
@@ -171,19 +206,41 @@ pub fn check_limits(drive: &[Vec<f64>], dt: f64, l: &DriveLimits) -> Result<(), 
     Ok(())
 }
 
-/// Records the response channels every `per` macro steps, skipping the start point (see the module docs).
+/// Records the response channels at every macro step from the start point on (`per·len` samples) and
+/// decimates them by `per` with the anti-alias filter of [`::twr::decimate`], so sample k is the
+/// response at the instant of drive sample k (see the module docs).
 struct ResponseRecorder {
     names: Vec<String>,
     probes: Vec<Probe>,
     per: u64,
     count: u64,
     len: usize,
-    data: Vec<Vec<f64>>,
+    dec: Option<::twr::decimate::Decimator>,
+    row: Vec<f64>,
+    /// Recorded master samples, and how many of the first ones were all finite (a diverging rig turns
+    /// NaN before any FMU error).
+    pushed: u64,
+    finite_until: u64,
 }
 
 impl ResponseRecorder {
     fn new(names: Vec<String>, per: u64, len: usize) -> Self {
-        ResponseRecorder { names, probes: Vec::new(), per, count: 0, len, data: Vec::new() }
+        ResponseRecorder { names, probes: Vec::new(), per, count: 0, len, dec: None, row: Vec::new(), pushed: 0, finite_until: 0 }
+    }
+
+    /// The decimated record, `len` samples per channel; samples whose filter window reaches a
+    /// non-finite master sample, or past the end of the run, are NaN.
+    fn take(&mut self) -> Vec<Vec<f64>> {
+        let mut y = self.dec.as_mut().map(|d| d.finish()).unwrap_or_default();
+        let good_master = self.finite_until;
+        // output m's window reaches master sample m·per + 10·per (the filter's half length)
+        let half = if self.per > 1 { 10 * self.per } else { 0 };
+        let good = if good_master == self.per * self.len as u64 { self.len } else { (good_master.saturating_sub(half + 1) / self.per) as usize };
+        for c in &mut y {
+            c.truncate(good.min(self.len));
+            c.resize(self.len, f64::NAN);
+        }
+        y
     }
 }
 
@@ -197,20 +254,27 @@ impl Observer for ResponseRecorder {
                 .map(|n| ex.probe(n).cloned().ok_or_else(|| MasterError::Structure(format!("response channel '{n}' is not a Real variable of the system (write it as component.variable)"))))
                 .collect::<cosim::error::Result<_>>()?
         };
-        self.data = vec![Vec::with_capacity(self.len); self.probes.len()];
+        self.dec = Some(::twr::decimate::Decimator::new(self.per as usize, self.probes.len()));
+        self.row = vec![0.0; self.probes.len()];
         Ok(())
     }
 
     fn record(&mut self, ex: &Execution) -> cosim::error::Result<()> {
         let k = self.count;
         self.count += 1;
-        if k == 0 || k % self.per != 0 {
+        // the start point is the state before any drive sample; then one sample per master step
+        if k == 0 || self.pushed >= self.per * self.len as u64 {
             return Ok(());
         }
-        for (d, p) in self.data.iter_mut().zip(&self.probes) {
-            if d.len() < self.len {
-                d.push(ex.value(p));
-            }
+        for (v, p) in self.row.iter_mut().zip(&self.probes) {
+            *v = ex.value(p);
+        }
+        if self.finite_until == self.pushed && self.row.iter().all(|v| v.is_finite()) {
+            self.finite_until += 1;
+        }
+        self.pushed += 1;
+        if let Some(d) = self.dec.as_mut() {
+            d.push(&self.row);
         }
         Ok(())
     }

@@ -57,14 +57,15 @@ pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Opt
     }
 }
 
-/// Inverts the FRF and iterates the drive on the rig until the iteration stops. `progress` sees every pass.
+/// Inverts the FRF and iterates the drive on the rig until the iteration stops. `progress` sees every pass:
+/// its record, the iteration (whose drive is already the next one), the drive played and the response.
 pub fn iterate_system(
     rig: &mut SystemRig,
     frf: &Frf,
     target: &TimeHistory,
     inv: &InverseSettings,
     s: IterSettings,
-    mut progress: impl FnMut(&PassRecord, &Iteration),
+    mut progress: impl FnMut(&PassRecord, &Iteration, &[Vec<f64>], &[Vec<f64>]),
 ) -> Result<Outcome, TwrRunError> {
     let (target, note) = align_target(frf, target)?;
     let mut notes: Vec<String> = note.into_iter().collect();
@@ -75,7 +76,8 @@ pub fn iterate_system(
     it.set_force_model(frf)?;
     let names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
     let stop = loop {
-        let played = rig.play(&names, it.drive(), it.dt(), limits.as_ref())?;
+        let drive = it.drive().to_vec();
+        let played = rig.play(&names, &drive, it.dt(), limits.as_ref())?;
         if let Some(f) = &played.failure {
             notes.push(format!("pass {}: {f}; rejected", it.history.len() + 1));
         }
@@ -93,14 +95,14 @@ pub fn iterate_system(
             }
         };
         if let Some(p) = it.history.last() {
-            progress(p, &it);
+            progress(p, &it, &drive, &y);
         }
         if let Some(s) = st {
             break s;
         }
     };
     let best = it.best_score().unwrap_or(f64::INFINITY);
-    let best_pass = it.history.iter().filter(|p| p.worst_rms_error == best).map(|p| p.pass).next_back().unwrap_or(1);
+    let best_pass = it.history.iter().filter(|p| p.score == best && p.action == ::twr::iterate::Action::Improved).map(|p| p.pass).next_back().unwrap_or(1);
     notes.extend(it.notes.iter().cloned());
     Ok(Outcome { iteration: it, stop, best_pass, notes })
 }
