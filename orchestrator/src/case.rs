@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The top-level tables, in the order docs/case.md lists them.
-pub const TABLES: [&str; 8] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue"];
+pub const TABLES: [&str; 9] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue", "line"];
 
 /// Splice and playback settings of `railrig compress`.
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]

@@ -39,6 +39,8 @@ enum Command {
     Fatigue(cli::fatigue::Args),
     /// Compare a response with its target: RMS error (full and control band), damage ratio, PSD/time overlays.
     Compare(cli::compare::Args),
+    /// Synthetic revenue-service line data of a loaded C70E (vehicle on track) as RPC III or CSV.
+    Line(cli::line::Args),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Rig(a) => cli::rig::run(a),
         Command::Fatigue(a) => cli::fatigue::run(a),
         Command::Compare(a) => cli::compare::run(a),
+        Command::Line(a) => cli::line::run(a),
     };
     match result {
         Ok(code) => code,

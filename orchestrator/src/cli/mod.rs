@@ -12,3 +12,4 @@ pub mod iterate;
 pub mod rig;
 pub mod fatigue;
 pub mod compare;
+pub mod line;
