@@ -69,3 +69,92 @@ fn inspect_refuses_unreadable_files_clearly() {
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
     assert!(inspect(&truncated).is_err());
 }
+
+/// Writes a zip of `items` (name, bytes) to `path`.
+fn write_zip(path: &std::path::Path, items: &[(String, Vec<u8>)]) {
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    let o = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    for (n, b) in items {
+        z.start_file(n.as_str(), o).unwrap();
+        z.write_all(b).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+/// The malicious-archive corpus of the importer's abuse tests, judged by `inspect` and by the import that
+/// `simulate` runs: one verdict for each, under the same bounds.
+#[test]
+fn inspect_and_simulate_give_one_verdict_on_every_archive() {
+    use cosim::import::{Fmu, Limits};
+    let tmp = tempfile::tempdir().unwrap();
+    let good = fmi_common::msd_fmu();
+    let mut base: Vec<(String, Vec<u8>)> = Vec::new();
+    {
+        let mut z = zip::ZipArchive::new(std::fs::File::open(&good).unwrap()).unwrap();
+        for i in 0..z.len() {
+            let mut e = z.by_index(i).unwrap();
+            let mut b = Vec::new();
+            std::io::Read::read_to_end(&mut e, &mut b).unwrap();
+            base.push((e.name().to_string(), b));
+        }
+    }
+    let with = |extra: (&str, Vec<u8>)| {
+        let mut v = base.clone();
+        v.push((extra.0.to_string(), extra.1));
+        v
+    };
+    let victim = format!("railrig-inspect-victim-{}", std::process::id());
+    let limits = Limits { max_entries: 100, max_total_bytes: 16 << 20 };
+    let mut corpus: Vec<(&str, std::path::PathBuf, bool)> = Vec::new();
+    let mut add = |name: &'static str, items: Vec<(String, Vec<u8>)>, refused: bool| {
+        let p = tmp.path().join(format!("{name}.fmu"));
+        write_zip(&p, &items);
+        corpus.push((name, p, refused));
+    };
+    add("good", base.clone(), false);
+    add("traversal", with((&format!("../{victim}"), b"owned".to_vec())), true);
+    add("absolute", with((&format!("/tmp/{victim}-abs"), b"owned".to_vec())), true);
+    add("backslash", with(("resources\\..\\x", b"x".to_vec())), true);
+    add("nul", with(("resources/a\0b", b"x".to_vec())), true);
+    add("bomb", with(("resources/zeros.bin", vec![0u8; 64 << 20])), true);
+    add("flood", (0..150).map(|i| (format!("f{i}"), vec![])).chain(base.clone()).collect(), true);
+    let symlink = tmp.path().join("symlink.fmu");
+    {
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&symlink).unwrap());
+        for (n, b) in &base {
+            z.start_file(n.as_str(), zip::write::SimpleFileOptions::default()).unwrap();
+            z.write_all(b).unwrap();
+        }
+        z.add_symlink("resources/link", "/etc/passwd", zip::write::SimpleFileOptions::default()).unwrap();
+        z.finish().unwrap();
+    }
+    corpus.push(("symlink", symlink, true));
+    for (name, path, refused) in &corpus {
+        let by_inspect = railrig::package::inspect::inspect_with(path, limits);
+        let by_import = Fmu::open_with(path, limits);
+        assert_eq!(by_inspect.is_err(), *refused, "{name}: inspect {:?}", by_inspect.as_ref().err());
+        assert_eq!(by_import.is_err(), *refused, "{name}: import {:?}", by_import.as_ref().err().map(|e| e.to_string()));
+        if let (Err(a), Err(b)) = (&by_inspect, &by_import) {
+            // the same reason, worded once (the extraction's error)
+            let (a, b) = (format!("{a:#}"), b.to_string());
+            assert!(a.contains(&b) || b.contains(&a), "{name}: inspect says {a:?}, the import {b:?}");
+        }
+    }
+    assert!(!std::path::Path::new("/tmp").join(&victim).exists());
+}
+
+#[test]
+fn inspect_names_empty_and_non_zip_files_as_such() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (file, bytes, want) in [
+        ("empty.fmu", &b""[..], "empty file"),
+        ("empty.xml", &b""[..], "empty file"),
+        ("text.fmu", &b"hello, not a zip"[..], "not a zip archive"),
+        ("blob.bin", &b"\x7fELF\x02\x01\x01"[..], "neither a zip archive (.fmu) nor XML"),
+    ] {
+        let p = tmp.path().join(file);
+        std::fs::write(&p, bytes).unwrap();
+        let e = format!("{:#}", inspect(&p).unwrap_err());
+        assert!(e.contains(want) && e.contains(file), "{file}: {e}");
+    }
+}

@@ -1,6 +1,7 @@
 //! `railrig inspect`: what an FMU (or a bare modelDescription.xml) declares, and whether it follows the standard.
 use super::html::type_unit_start;
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
+use cosim::import::unzip::{self, ExtractDir, Limits};
 use modeldesc::ModelDescription;
 use serde::Serialize;
 use std::io::Read;
@@ -56,21 +57,38 @@ pub struct Capabilities {
     pub needs_execution_tool: bool,
 }
 
-/// Reads `path` (.fmu archive, or anything else as a modelDescription.xml) and checks it.
+/// Reads `path` (.fmu archive, or a modelDescription.xml) and checks it.
 pub fn inspect(path: &Path) -> Result<Report> {
+    inspect_with(path, Limits::default())
+}
+
+/// [`inspect`] with the archive bounds given: an archive is unpacked by the same safe extraction the master
+/// imports FMUs with (path traversal, absolute paths, symbolic links, NUL names, entry count, inflated size), so
+/// `inspect` refuses exactly the archives `simulate` refuses.
+pub fn inspect_with(path: &Path, limits: Limits) -> Result<Report> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let is_zip = bytes.starts_with(b"PK\x03\x04");
+    let is_fmu_name = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
+    if bytes.is_empty() {
+        bail!("{}: empty file (neither an FMU archive nor a modelDescription.xml)", path.display());
+    }
+    let is_zip = bytes.starts_with(b"PK\x03\x04") || bytes.starts_with(b"PK\x05\x06");
     let (xml, entries) = if is_zip {
         let mut z = zip::ZipArchive::new(std::io::Cursor::new(&bytes))
             .with_context(|| format!("{}: not a readable zip archive", path.display()))?;
         let mut names: Vec<String> = z.file_names().map(String::from).collect();
         names.sort();
+        let dir = ExtractDir::new("railrig-inspect").with_context(|| format!("{}: creating an extraction folder", path.display()))?;
+        unzip::extract(path, dir.path(), limits)?;
         let mut xml = Vec::new();
         z.by_name("modelDescription.xml")
             .map_err(|_| anyhow!("{}: no modelDescription.xml at the archive root", path.display()))?
             .read_to_end(&mut xml)
             .with_context(|| format!("{}: reading modelDescription.xml", path.display()))?;
         (xml, Some(names))
+    } else if is_fmu_name {
+        bail!("{}: not a zip archive (an .fmu is a zip file; this one starts with {:?})", path.display(), head(&bytes));
+    } else if !looks_like_xml(&bytes) {
+        bail!("{}: neither a zip archive (.fmu) nor XML (it starts with {:?})", path.display(), head(&bytes));
     } else {
         (bytes, None)
     };
@@ -83,11 +101,19 @@ pub fn inspect(path: &Path) -> Result<Report> {
                 problems.push(format!("[archive] {so} is missing"));
             }
         }
-        for n in names.iter().filter(|n| n.contains('\\')) {
-            problems.push(format!("[archive] entry {n} contains a backslash"));
-        }
     }
     Ok(report(path, &md, entries, problems))
+}
+
+/// The first bytes of a file, for an error message.
+fn head(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(&bytes[..bytes.len().min(16)]).into_owned()
+}
+
+/// XML starts with `<` after an optional byte-order mark and white space.
+fn looks_like_xml(bytes: &[u8]) -> bool {
+    let b = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    b.iter().find(|c| !c.is_ascii_whitespace()) == Some(&b'<')
 }
 
 fn report(path: &Path, md: &ModelDescription, entries: Option<Vec<String>>, problems: Vec<String>) -> Report {
