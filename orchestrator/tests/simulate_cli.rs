@@ -4,7 +4,7 @@
 //! written `.ssp`, the import severities, and String connectors in a written `.ssp`.
 #[path = "../master/tests/support/mod.rs"]
 mod support;
-use cosim::system::Value;
+use cosim::system::StartValue;
 use std::path::PathBuf;
 use std::process::Command;
 use support::{nested, patch, probe_system, require_python, switches, test_fmus};
@@ -230,7 +230,7 @@ fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_bindi
     std::fs::create_dir_all(&dir).unwrap();
     let mut sys = switches::system();
     // a inverts: a.y = −d; its sign output still steers b, so b.y = 2·|a.y| stays
-    sys.component_mut("a").unwrap().set("mode", Value::String("-".into()));
+    sys.component_mut("a").unwrap().set("mode", StartValue::String("-".into()));
     sys.start_time = Some(0.0);
     sys.stop_time = Some(switches::H_NS as f64 * 1e-9 * switches::STEPS as f64);
     sys.step_size = Some(switches::H_NS as f64 * 1e-9);
@@ -240,7 +240,7 @@ fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_bindi
     let s = &back.structure;
     assert!(s.declared.iter().any(|d| d.component == "b" && d.name == "mode" && d.kind == "input" && d.type_name.as_deref() == Some("String")));
     assert!(s.declared.iter().any(|d| d.component == "a" && d.name == "sign" && d.kind == "output" && d.type_name.as_deref() == Some("String")));
-    assert!(s.components[0].parameters.contains(&("mode".to_string(), Value::String("-".into()))));
+    assert!(s.components[0].parameters.contains(&("mode".to_string(), StartValue::String("-".into()))));
 
     let d = switches::drive_samples();
     let mut csv = String::from("time,drive\n");

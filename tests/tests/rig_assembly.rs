@@ -1,6 +1,6 @@
 //! The assembled virtual rig (`railrig::rig`, docs/rig.md) through the real master and the packaged FMUs:
 //! rest state and static balance, the stable communication steps, a vertical step and a lateral sine.
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use railrig::rig::{self, Fmus, Rig, RigSettings};
 use cosim::time::{Duration, Time};
@@ -30,7 +30,7 @@ fn rig_1mm() -> &'static Rig {
 }
 
 /// Runs the rig; returns the watched variables at t = 0 and after every step (row = time).
-fn run(r: &Rig, alg: AlgorithmChoice, step: f64, stop: f64, drive: Option<Drive>, watch: &[String]) -> Result<Vec<Vec<f64>>, String> {
+fn run(r: &Rig, alg: AlgorithmChoice, step: f64, stop: f64, drive: Option<DriveSignal>, watch: &[String]) -> Result<Vec<Vec<f64>>, String> {
     let h = Duration::from_secs("step", step).unwrap();
     let mut o = Options::new(Time(0), Time::from_secs("stop", stop).unwrap(), h, alg);
     o.drive = drive;
@@ -155,9 +155,9 @@ fn communication_step_range() {
     assert!(cpl > 2.0 * rr, "the coupler link at 0.25 ms was expected to limit-cycle (measured {cpl} N)");
 }
 
-fn drive(name: &str, h: f64, stop: f64, f: impl Fn(f64) -> f64) -> Drive {
+fn drive(name: &str, h: f64, stop: f64, f: impl Fn(f64) -> f64) -> DriveSignal {
     let n = (stop / h).round() as usize + 2;
-    Drive { t0: 0.0, dt: h, names: vec![name.into()], data: vec![(0..n).map(|k| f(k as f64 * h)).collect()] }
+    DriveSignal { t0: 0.0, dt: h, names: vec![name.into()], data: vec![(0..n).map(|k| f(k as f64 * h)).collect()] }
 }
 
 /// A 1 mm step on the A-left vertical actuator (drive u1): the bolster's left attachment follows it (the

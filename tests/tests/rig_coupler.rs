@@ -1,7 +1,7 @@
 //! The longitudinal load path of the assembled rig (docs/rig.md "Coupler and draft gear"): the coupler
 //! actuator's force reaches the car body through the draft gear and leaves it through the B-end load bar, not
 //! through the A end's longitudinal actuators; and the coupler force follows its command over 0.5–5 Hz.
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::time::{Duration, Time};
 use railrig::rig::{self, Fmus, Rig, RigSettings};
@@ -25,7 +25,7 @@ const GS: AlgorithmChoice = AlgorithmChoice::GaussSeidel(InputApprox::Linear);
 fn run(r: &Rig, stop: f64, u7: impl Fn(f64) -> f64, watch: &[&str]) -> Vec<Vec<f64>> {
     let h = r.settings.step;
     let n = (stop / h).round() as usize + 2;
-    let drive = Drive { t0: 0.0, dt: h, names: vec!["u7".into()], data: vec![(0..n).map(|k| u7(k as f64 * h)).collect()] };
+    let drive = DriveSignal { t0: 0.0, dt: h, names: vec!["u7".into()], data: vec![(0..n).map(|k| u7(k as f64 * h)).collect()] };
     let mut o = Options::new(Time(0), Time::from_secs("stop", stop).unwrap(), Duration::from_secs("step", h).unwrap(), GS);
     o.drive = Some(drive);
     let mut ex = Execution::new(&r.system, o).expect("execution");

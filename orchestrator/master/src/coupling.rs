@@ -10,7 +10,7 @@ use crate::time::{Duration, Time};
 
 /// Where a Real input takes its value from.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Source {
+pub enum InputSource {
     /// `member.out[index]`, transformed.
     Output { member: usize, index: usize, factor: f64, offset: f64 },
     /// Channel of the drive file, transformed.
@@ -47,7 +47,7 @@ pub struct Member {
     /// Real inputs set before each step.
     pub in_vr: Vec<u32>,
     pub in_names: Vec<String>,
-    pub in_src: Vec<Source>,
+    pub in_src: Vec<InputSource>,
     /// Direct dependencies (exposed output index, input index) between connected outputs and inputs fed by
     /// members, from the FMU's ModelStructure: what a sequential algorithm orders by.
     pub feedthrough: Vec<(usize, usize)>,
@@ -108,10 +108,10 @@ impl Member {
         self.out_vr.len() - 1
     }
 
-    pub fn add_input(&mut self, vr: u32, name: &str, src: Source) {
+    pub fn add_input(&mut self, vr: u32, name: &str, src: InputSource) {
         self.in_vr.push(vr);
         self.in_names.push(name.to_string());
-        self.has_drive |= matches!(src, Source::Drive { .. });
+        self.has_drive |= matches!(src, InputSource::Drive { .. });
         self.in_src.push(src);
         self.in_val.push(0.0);
         self.in_der.push(0.0);
@@ -151,14 +151,14 @@ impl std::str::FromStr for InputApprox {
 
 /// A drive file as a function of time: linear interpolation between samples, held beyond the ends.
 #[derive(Debug, Clone)]
-pub struct Drive {
+pub struct DriveSignal {
     pub t0: f64,
     pub dt: f64,
     pub names: Vec<String>,
     pub data: Vec<Vec<f64>>,
 }
 
-impl Drive {
+impl DriveSignal {
     /// Value and slope of channel `c` at `t` seconds.
     pub fn at(&self, c: usize, t: f64) -> (f64, f64) {
         let d = &self.data[c];
@@ -256,7 +256,7 @@ struct DiscreteRoutes {
 
 pub struct Coupling {
     pub members: Vec<Member>,
-    pub drive: Option<Drive>,
+    pub drive: Option<DriveSignal>,
     pub start: Time,
     /// Base communication step.
     pub step: Duration,
@@ -266,7 +266,7 @@ pub struct Coupling {
 impl Coupling {
     /// Fixes the routing of the members' connections (their inputs, exposed outputs and discrete links must be
     /// complete).
-    pub fn new(members: Vec<Member>, drive: Option<Drive>, start: Time, step: Duration) -> Coupling {
+    pub fn new(members: Vec<Member>, drive: Option<DriveSignal>, start: Time, step: Duration) -> Coupling {
         let ints = Routes::build(&members, |m| &m.int_links);
         let bools = Routes::build(&members, |m| &m.bool_links);
         let strings = Routes::build(&members, |m| &m.string_links);
@@ -296,7 +296,7 @@ impl Coupling {
         let n = self.members[j].in_src.len();
         for k in 0..n {
             let (v, d) = match self.members[j].in_src[k] {
-                Source::Output { member, index, factor, offset } => {
+                InputSource::Output { member, index, factor, offset } => {
                     let m = &self.members[member];
                     let fresh = use_fresh && m.fresh_time > m.out_time;
                     let (y, slope) = if fresh {
@@ -316,7 +316,7 @@ impl Coupling {
                     };
                     (factor * y + offset, factor * slope)
                 }
-                Source::Drive { channel, factor, offset } => {
+                InputSource::Drive { channel, factor, offset } => {
                     let drive = self.drive.as_ref().expect("drive source without a drive");
                     let (y, s) = drive.at(channel, ts);
                     // the drive's slope is exact information over the step's first sample interval

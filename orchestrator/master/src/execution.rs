@@ -6,12 +6,12 @@
 //! [`Execution::run`] → [`Execution::terminate`] (also called by `Drop`). After any error the execution can only
 //! be terminated.
 use crate::algorithm::{Algorithm, GaussSeidel, Jacobi, VariableStep, VariableStepOptions};
-use crate::coupling::{Coupling, DiscreteLink, Drive, InputApprox, Member, Source};
+use crate::coupling::{Coupling, DiscreteLink, DriveSignal, InputApprox, Member, InputSource};
 use crate::error::{MasterError, Result};
 use crate::import::{Fmu, ImportError};
 use crate::observer::Observer;
 use crate::slave::Slave;
-use crate::system::{ConnectorKind, Endpoint, SystemStructure, Value};
+use crate::system::{ConnectorKind, Endpoint, SystemStructure, StartValue};
 use crate::time::{Duration, Time};
 use modeldesc::{BaseType, Causality, ScalarVariable, Variability};
 use std::collections::HashMap;
@@ -110,7 +110,7 @@ pub struct Options {
     pub step: Duration,
     pub algorithm: AlgorithmChoice,
     /// Drive file played into system inputs or open FMU inputs.
-    pub drive: Option<Drive>,
+    pub drive: Option<DriveSignal>,
     /// Drive channel → input, by name (`channel=component.input` or `channel=systemInput`); unmapped channels
     /// go to the input with the same name, then to open inputs in order.
     pub drive_map: Vec<(String, String)>,
@@ -169,7 +169,7 @@ pub struct Execution {
     /// Every exposed Real variable, `component.variable`.
     probes: Vec<Probe>,
     /// Per member: component's parameters (name, vr, value) to apply at init.
-    bindings: Vec<Vec<(ScalarVariable, Value)>>,
+    bindings: Vec<Vec<(ScalarVariable, StartValue)>>,
     /// Per member: how many exposed outputs feed connections (they come first and are always read).
     connected_outputs: Vec<usize>,
     /// Minor FMI rule violations of the FMUs, accepted: `component: [rule] ...`.
@@ -319,7 +319,7 @@ impl Execution {
                     match sv.value.base_type() {
                         BaseType::Real => {
                             let index = members[si].expose(sv.value_reference, &sv.name);
-                            members[ej].add_input(ev.value_reference, &ev.name, Source::Output { member: si, index, factor, offset });
+                            members[ej].add_input(ev.value_reference, &ev.name, InputSource::Output { member: si, index, factor, offset });
                             link_list.push((si, sv.name.clone(), ej, ev.name.clone()));
                         }
                         other => {
@@ -515,8 +515,8 @@ impl Execution {
         m.in_src
             .iter()
             .map(|s| match *s {
-                Source::Output { member, index, factor, offset } => factor * self.coupling.members[member].out[index] + offset,
-                Source::Drive { channel, factor, offset } => {
+                InputSource::Output { member, index, factor, offset } => factor * self.coupling.members[member].out[index] + offset,
+                InputSource::Drive { channel, factor, offset } => {
                     factor * self.coupling.drive.as_ref().map_or(0.0, |d| d.at(channel, self.opts.start.secs()).0) + offset
                 }
             })
@@ -529,7 +529,7 @@ impl Execution {
         let mut edges: HashMap<(usize, usize), Vec<(usize, usize, usize)>> = HashMap::new();
         for (j, m) in self.coupling.members.iter().enumerate() {
             for (k, s) in m.in_src.iter().enumerate() {
-                if let Source::Output { member, index, .. } = *s {
+                if let InputSource::Output { member, index, .. } = *s {
                     for &(o2, ki) in &m.feedthrough {
                         if ki == k {
                             edges.entry((member, index)).or_default().push((j, o2, k));
@@ -703,14 +703,14 @@ fn type_of(v: &ScalarVariable) -> &'static str {
     v.value.base_type().as_str()
 }
 
-fn check_binding(comp: &str, v: &ScalarVariable, value: &Value) -> Result<()> {
+fn check_binding(comp: &str, v: &ScalarVariable, value: &StartValue) -> Result<()> {
     let ok = matches!(
         (v.value.base_type(), value),
-        (BaseType::Real, Value::Real(_))
-            | (BaseType::Real, Value::Integer(_))
-            | (BaseType::Integer | BaseType::Enumeration, Value::Integer(_))
-            | (BaseType::Boolean, Value::Boolean(_))
-            | (BaseType::String, Value::String(_))
+        (BaseType::Real, StartValue::Real(_))
+            | (BaseType::Real, StartValue::Integer(_))
+            | (BaseType::Integer | BaseType::Enumeration, StartValue::Integer(_))
+            | (BaseType::Boolean, StartValue::Boolean(_))
+            | (BaseType::String, StartValue::String(_))
     );
     if !ok {
         return structure(format!("binding {comp}.{} = {value:?}: the variable is {}", v.name, type_of(v)));
@@ -724,14 +724,14 @@ fn check_binding(comp: &str, v: &ScalarVariable, value: &Value) -> Result<()> {
     Ok(())
 }
 
-fn apply(s: &mut dyn Slave, v: &ScalarVariable, value: &Value) -> Result<()> {
+fn apply(s: &mut dyn Slave, v: &ScalarVariable, value: &StartValue) -> Result<()> {
     let vr = [v.value_reference];
     match value {
-        Value::Real(x) => s.set_real(&vr, &[*x])?,
-        Value::Integer(i) if v.value.base_type() == BaseType::Real => s.set_real(&vr, &[*i as f64])?,
-        Value::Integer(i) => s.set_integer(&vr, &[*i])?,
-        Value::Boolean(b) => s.set_boolean(&vr, &[*b])?,
-        Value::String(x) => s.set_string(&vr, std::slice::from_ref(x))?,
+        StartValue::Real(x) => s.set_real(&vr, &[*x])?,
+        StartValue::Integer(i) if v.value.base_type() == BaseType::Real => s.set_real(&vr, &[*i as f64])?,
+        StartValue::Integer(i) => s.set_integer(&vr, &[*i])?,
+        StartValue::Boolean(b) => s.set_boolean(&vr, &[*b])?,
+        StartValue::String(x) => s.set_string(&vr, std::slice::from_ref(x))?,
     }
     Ok(())
 }
@@ -740,7 +740,7 @@ fn apply(s: &mut dyn Slave, v: &ScalarVariable, value: &Value) -> Result<()> {
 /// same name (`component.input` or bare `input` when unique), then open inputs in order.
 #[allow(clippy::too_many_arguments)]
 fn map_drive(
-    d: &Drive,
+    d: &DriveSignal,
     map: &[(String, String)],
     sys: &SystemStructure,
     fmus: &[Arc<Fmu>],
@@ -765,7 +765,7 @@ fn map_drive(
         let name = target.unwrap_or(channel);
         if sys_inputs.contains(&name) {
             for (_, j, vr, var, f, o) in drive_targets.iter().filter(|t| t.0 == name) {
-                members[*j].add_input(*vr, var, Source::Drive { channel: c, factor: *f, offset: *o });
+                members[*j].add_input(*vr, var, InputSource::Drive { channel: c, factor: *f, offset: *o });
             }
             continue;
         }
@@ -787,7 +787,7 @@ fn map_drive(
         };
         used_open[k] = true;
         let (j, vr, var) = &open[k];
-        members[*j].add_input(*vr, var, Source::Drive { channel: c, factor: 1.0, offset: 0.0 });
+        members[*j].add_input(*vr, var, InputSource::Drive { channel: c, factor: 1.0, offset: 0.0 });
     }
     let _ = Endpoint::system;
     Ok(())

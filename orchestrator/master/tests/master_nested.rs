@@ -4,9 +4,9 @@
 //! relative to their system; the run through the library gives the chain's exact values;
 //! a dangling system connector, a mis-directed one and a bad mapping are refused naming the culprit.
 mod support;
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
-use cosim::system::{Connection, Endpoint, Linear, Value};
+use cosim::system::{Connection, Endpoint, Linear, StartValue};
 use cosim::time::{Duration, Time};
 use std::path::Path;
 use support::nested::{rig, scratch, ssd, values, write, SSM, SSV};
@@ -24,10 +24,10 @@ fn a_two_level_system_is_flattened_with_its_connectors_resolved_and_mapped_bindi
     assert_eq!(names, ["src", "outer.g", "outer.inner.g"]);
     let params = |c: usize| s.components[c].parameters.clone();
     // .ssv through the prefix, then the .ssm: gain_factor 0.5 → k = 4·0.5; b unmapped
-    assert_eq!(params(0), vec![("k".to_string(), Value::Real(2.0)), ("b".to_string(), Value::Real(0.25))]);
-    assert_eq!(params(1), vec![("k".to_string(), Value::Real(3.0))]);
+    assert_eq!(params(0), vec![("k".to_string(), StartValue::Real(2.0)), ("b".to_string(), StartValue::Real(0.25))]);
+    assert_eq!(params(1), vec![("k".to_string(), StartValue::Real(3.0))]);
     // outer's binding "inner.g.k" names outer.inner.g
-    assert_eq!(params(2), vec![("k".to_string(), Value::Real(5.0))]);
+    assert_eq!(params(2), vec![("k".to_string(), StartValue::Real(5.0))]);
     let lin = |factor, offset| Some(Linear { factor, offset });
     let want = vec![
         Connection { start: Endpoint::system("drive"), end: Endpoint::new("src", "u"), transform: None },
@@ -45,7 +45,7 @@ fn a_two_level_system_is_flattened_with_its_connectors_resolved_and_mapped_bindi
     // run: drive 1.5 → src.y = 2·1.5 + 0.25 = 3.25 → outer.g.u = 2·3.25 + 3 = 9.5 → outer.g.y = 28.5
     //      → outer.inner.g.u = 10·28.5 + 1 = 286 → outer.inner.g.y = 5·286 = 1430 (all exact in binary)
     let mut opts = Options::new(Time(0), Time(50_000_000), Duration(10_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
-    opts.drive = Some(Drive { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
+    opts.drive = Some(DriveSignal { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
     opts.observe = vec!["outer.inner.g.u".into()];
     let mut ex = Execution::new(s, opts).unwrap();
     ex.run(&mut [], |_| {}).unwrap();
@@ -105,5 +105,5 @@ fn an_inline_mapping_renames_a_system_level_binding() {
     assert!(ssd.contains("inner.g.gain"));
     let l = cosim::ssp::read(&write(&d, "inline.ssd", &ssd)).unwrap();
     let g = l.structure.components.iter().find(|c| c.name == "outer.inner.g").unwrap();
-    assert_eq!(g.parameters, vec![("k".to_string(), Value::Real(5.0))]);
+    assert_eq!(g.parameters, vec![("k".to_string(), StartValue::Real(5.0))]);
 }

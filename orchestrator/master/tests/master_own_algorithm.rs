@@ -4,7 +4,7 @@
 //! produced in the same step, one step ahead of Jacobi.
 mod support;
 use cosim::algorithm::Algorithm;
-use cosim::coupling::{Coupling, Drive, InputApprox};
+use cosim::coupling::{Coupling, DriveSignal, InputApprox};
 use cosim::error::{MasterError, Result};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::slave::StepResult;
@@ -45,8 +45,8 @@ const H_NS: i64 = 10_000_000;
 const STEPS: i64 = 20;
 
 /// d(t_n) = 0.5·n at t_n = n·h.
-fn drive() -> Drive {
-    Drive { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["u".into()], data: vec![(0..=STEPS).map(|n| 0.5 * n as f64).collect()] }
+fn drive() -> DriveSignal {
+    DriveSignal { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["u".into()], data: vec![(0..=STEPS).map(|n| 0.5 * n as f64).collect()] }
 }
 
 /// a.y and b.y after each step of the chain drive → a (k = 1) → b (k = 2).

@@ -5,7 +5,7 @@
 mod support;
 use cosim::coupling::InputApprox;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
-use cosim::system::Value;
+use cosim::system::StartValue;
 use cosim::time::{Duration, Time};
 use support::probe_system::{agree, ours, system, STEPS, STEP_NS, VARS};
 use support::{require_python, test_fmus};
@@ -46,7 +46,7 @@ fn libcosim_and_fmpy_agree_with_railrig_jacobi() {
     let mut params = serde_json::Map::new();
     for c in &sys.components {
         for (k, v) in &c.parameters {
-            if let Value::Real(x) = v {
+            if let StartValue::Real(x) = v {
                 params.insert(format!("{}.{k}", c.name), serde_json::json!(x));
             }
         }
@@ -132,12 +132,12 @@ fn ssd_with_ssv_bindings_system_connectors_and_errors() {
     std::fs::write(dir.join("s.ssd"), ssd).unwrap();
     let l = cosim::ssp::read(&dir.join("s.ssd")).unwrap();
     let s = &l.structure;
-    assert_eq!(s.components[0].parameters, vec![("k".to_string(), Value::Real(4.0))]);
-    assert_eq!(s.components[1].parameters, vec![("b".to_string(), Value::Real(0.5))]);
+    assert_eq!(s.components[0].parameters, vec![("k".to_string(), StartValue::Real(4.0))]);
+    assert_eq!(s.components[1].parameters, vec![("b".to_string(), StartValue::Real(0.5))]);
     assert_eq!(s.stop_time, Some(0.1));
     // drive 1.5 → g.u = 3 → g.y = 12 → h.y = 12.5 (after the one-step Jacobi delay)
     let mut opts = Options::new(Time(0), Time(100_000_000), Duration(10_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
-    opts.drive = Some(cosim::coupling::Drive { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
+    opts.drive = Some(cosim::coupling::DriveSignal { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
     let mut ex = Execution::new(s, opts).unwrap();
     ex.run(&mut [], |_| {}).unwrap();
     assert_eq!(ex.value(&ex.probe("g.y").unwrap().clone()), 12.0);

@@ -5,9 +5,9 @@
 //! and the refusal of String ↔ Real connections by name (`railrig simulate` on a written `.ssp`:
 //! orchestrator/tests/simulate_cli.rs).
 mod support;
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
-use cosim::system::{SystemStructure, Value};
+use cosim::system::{SystemStructure, StartValue};
 use cosim::time::{Duration, Time};
 use support::switches::{drive_samples, sign_changes, system, H_NS, STEPS};
 use support::{require_python, switch_fmu};
@@ -15,7 +15,7 @@ use support::{require_python, switch_fmu};
 /// a.y and b.y after initialization and after each step.
 fn run(sys: &SystemStructure, algorithm: AlgorithmChoice) -> (Vec<f64>, Vec<f64>) {
     let mut opts = Options::new(Time(0), Time(H_NS * STEPS as i64), Duration(H_NS), algorithm);
-    opts.drive = Some(Drive { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["drive".into()], data: vec![drive_samples()] });
+    opts.drive = Some(DriveSignal { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["drive".into()], data: vec![drive_samples()] });
     let mut ex = Execution::new(sys, opts).unwrap();
     ex.initialize().unwrap();
     let (pa, pb) = (ex.probe("a.y").unwrap().clone(), ex.probe("b.y").unwrap().clone());
@@ -79,7 +79,7 @@ fn string_to_real_and_real_to_string_connections_are_refused_by_name() {
 #[test]
 fn an_unknown_mode_bound_as_a_string_stops_initialization_with_the_fmus_message() {
     let mut s = SystemStructure { name: "m".into(), ..Default::default() };
-    s.add_component("a", switch_fmu()).set("mode", Value::String("minus".into()));
+    s.add_component("a", switch_fmu()).set("mode", StartValue::String("minus".into()));
     let mut ex = Execution::new(&s, Options::new(Time(0), Time(H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold))).unwrap();
     let msg = ex.initialize().err().expect("mode \"minus\" must fail").to_string();
     assert!(msg.contains("rr_switch: mode \"minus\" is neither \"+\" nor \"-\""), "{msg}");

@@ -1,6 +1,6 @@
 //! `railrig simulate SYSTEM`: run an `.ssp`, an `.ssd` or a single `.fmu` with the chosen master algorithm.
 use anyhow::{bail, Context, Result};
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::error::MasterError;
 use cosim::execution::{AlgorithmChoice, AlgorithmName, Execution, Options};
 use cosim::observer::{CsvObserver, Observer, PowerBond, PowerBondObserver, Rpc3Observer, Selection};
@@ -162,7 +162,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     opts.strict = a.strict;
     if let Some(d) = &a.drive {
         let th = signals::TimeHistory::read(d).with_context(|| format!("drive file {}", d.display()))?;
-        opts.drive = Some(Drive { t0: start, dt: th.dt, names: th.channels.iter().map(|c| c.name.clone()).collect(), data: th.data });
+        opts.drive = Some(DriveSignal { t0: start, dt: th.dt, names: th.channels.iter().map(|c| c.name.clone()).collect(), data: th.data });
     }
     for m in &a.map {
         let (c, t) = m.split_once('=').with_context(|| format!("--map '{m}': expected CHANNEL=INPUT"))?;

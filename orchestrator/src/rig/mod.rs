@@ -14,7 +14,7 @@ pub use rest::{RestState, REST_TOLERANCE};
 
 use cosim::coupling::InputApprox;
 use cosim::execution::AlgorithmChoice;
-use cosim::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, Value};
+use cosim::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, StartValue};
 use actuator::Class;
 use std::path::{Path, PathBuf};
 
@@ -160,7 +160,7 @@ pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64
     for e in 0..2 {
         let (ep, bn) = (end_prefix(e), BOLSTERS[e]);
         let b = sys.add_component(bn, &fmus.bolster);
-        b.set("end", Value::String(ep.to_uppercase()))
+        b.set("end", StartValue::String(ep.to_uppercase()))
             .real("load", h.load[e])
             .real("air.p", air_pressure(h.load[e], h.bolster_z[e]))
             .real("cp.clearance", s.gap);
@@ -169,7 +169,7 @@ pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64
             let c = sys.add_component(&name, &fmus.actuator);
             for (p, v) in class.values() {
                 if p == "control" {
-                    c.set(p, Value::Integer(v as i32));
+                    c.set(p, StartValue::Integer(v as i32));
                 } else {
                     c.real(p, v);
                 }
@@ -197,7 +197,7 @@ pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64
     let c = sys.add_component(COUPLER, &fmus.actuator);
     for (p, v) in Class::Coupler.values() {
         if p == "control" {
-            c.set(p, Value::Integer(v as i32));
+            c.set(p, StartValue::Integer(v as i32));
         } else {
             c.real(p, v);
         }

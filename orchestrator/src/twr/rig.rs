@@ -1,5 +1,5 @@
 //! A system with open drive inputs as a TWR rig: one drive (all channels, one rate) is played through the
-//! master's drive-input mechanism ([`cosim::coupling::Drive`]) from a fresh instantiation, so every pass starts
+//! master's drive-input mechanism ([`cosim::coupling::DriveSignal`]) from a fresh instantiation, so every pass starts
 //! from the FMUs' initial equilibrium, and the response channels are recorded by an observer.
 //!
 //! Sampling: the master steps at `h` (the system file's base step unless given; the rig's 0.125 ms), the
@@ -14,7 +14,7 @@
 //! that received it, so with `per = 1` a pure feedthrough `y = g·u` gives `H = g` with no delay. A
 //! `railrig simulate` record has its row k at `t_k`: `h` earlier (docs/twr.md "Timeline on a system").
 use super::TwrRunError;
-use cosim::coupling::{Drive, InputApprox};
+use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::error::MasterError;
 use cosim::execution::{AlgorithmChoice, Execution, Options, Probe};
 use cosim::observer::Observer;
@@ -154,7 +154,7 @@ impl SystemRig {
         let t0 = Time::from_secs("start", start).map_err(MasterError::from)?;
         let stop = t0.after(step.times(per as i64 * len as i64));
         let mut o = Options::new(t0, stop, step, self.opts.algorithm);
-        o.drive = Some(Drive { t0: start, dt, names: names.to_vec(), data: drive.to_vec() });
+        o.drive = Some(DriveSignal { t0: start, dt, names: names.to_vec(), data: drive.to_vec() });
         o.drive_map = self.opts.drive_map.clone();
         o.observe = self.names.clone();
         let mut ex = Execution::new(&self.sys, o)?;

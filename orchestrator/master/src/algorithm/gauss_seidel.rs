@@ -16,7 +16,7 @@
 //! order); a slower consumer stepping after a faster source extrapolates the line through the source's
 //! published and fresh values over its longer step.
 use super::{require_complete, Algorithm};
-use crate::coupling::{Coupling, InputApprox, Source};
+use crate::coupling::{Coupling, InputApprox, InputSource};
 use crate::error::{MasterError, Result};
 use crate::time::Time;
 
@@ -42,9 +42,9 @@ impl GaussSeidel {
     /// loop from being opened at `j`.
     fn feeds_through(&self, c: &Coupling, j: usize, rest: &[usize]) -> bool {
         let out_feeds_rest = |o: usize| {
-            rest.iter().any(|&k| c.members[k].in_src.iter().any(|s| matches!(*s, Source::Output { member, index, .. } if member == j && index == o)))
+            rest.iter().any(|&k| c.members[k].in_src.iter().any(|s| matches!(*s, InputSource::Output { member, index, .. } if member == j && index == o)))
         };
-        let in_from_rest = |i: usize| matches!(c.members[j].in_src[i], Source::Output { member, .. } if rest.contains(&member));
+        let in_from_rest = |i: usize| matches!(c.members[j].in_src[i], InputSource::Output { member, .. } if rest.contains(&member));
         c.members[j].feedthrough.iter().any(|&(o, i)| in_from_rest(i) && out_feeds_rest(o))
     }
 }
@@ -79,7 +79,7 @@ fn feeds(c: &Coupling) -> Vec<Vec<bool>> {
     let mut f = vec![vec![false; n]; n];
     for (j, m) in c.members.iter().enumerate() {
         for s in &m.in_src {
-            if let Source::Output { member, .. } = s {
+            if let InputSource::Output { member, .. } = s {
                 if *member != j {
                     f[*member][j] = true;
                 }

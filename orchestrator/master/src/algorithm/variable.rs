@@ -5,7 +5,7 @@
 //! smaller. The extrapolation error is O(h²), so the step scales with `err^(-1/2)` (safety 0.9, change limited
 //! to [0.2, 2]). Offered only when every FMU can get and set its state and handle a variable step.
 use super::{require_complete, Algorithm};
-use crate::coupling::{Coupling, InputApprox, Snapshot, Source};
+use crate::coupling::{Coupling, InputApprox, Snapshot, InputSource};
 use crate::error::{MasterError, Result};
 use crate::time::{Duration, Time};
 
@@ -40,7 +40,7 @@ impl VariableStep {
         let mut worst = (0.0f64, String::new());
         for m in &c.members {
             for (k, s) in m.in_src.iter().enumerate() {
-                let Source::Output { member, index, factor, offset } = *s else { continue };
+                let InputSource::Output { member, index, factor, offset } = *s else { continue };
                 let src = &c.members[member];
                 let y_end = factor * src.fresh[index] + offset;
                 // what the consumer was given: published value extrapolated to `end` (held if it cannot interpolate)

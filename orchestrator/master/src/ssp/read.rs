@@ -1,7 +1,7 @@
 //! SSD / SSV / SSM reader (roxmltree; errors carry file and line); nested systems are flattened ([`Flat`]).
 use super::{SspError, NS_SSD};
 use crate::import::{ExtractDir, Limits};
-use crate::system::{Component, Connection, ConnectorKind, DeclaredConnector, Endpoint, Linear, SystemConnector, SystemStructure, Value};
+use crate::system::{Component, Connection, ConnectorKind, DeclaredConnector, Endpoint, Linear, SystemConnector, SystemStructure, StartValue};
 use roxmltree::{Document, Node};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -145,7 +145,7 @@ struct Flat<'a, 'i> {
     root_connectors: Vec<SystemConnector>,
     connections: Vec<RawConnection<'a, 'i>>,
     /// Qualified parameter name (`sub.component.variable`), value, the binding it came from.
-    system_bindings: Vec<(String, Value, Node<'a, 'i>)>,
+    system_bindings: Vec<(String, StartValue, Node<'a, 'i>)>,
     /// Every qualified element name seen (components and sub-systems), for clash errors.
     elements: HashMap<String, Node<'a, 'i>>,
 }
@@ -356,7 +356,7 @@ fn resolve_source(cx: &Ctx, n: Node, source: &str) -> Result<PathBuf, SspError> 
     Ok(cx.root.join(p))
 }
 
-fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, Value)>, SspError> {
+fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, StartValue)>, SspError> {
     let mut out = Vec::new();
     for b in children(pb, "ParameterBinding") {
         let prefix = b.attribute("prefix").unwrap_or("");
@@ -377,7 +377,7 @@ fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, Value)>, SspError> {
             Some(m) => Some(parameter_mapping(cx, m)?),
             None => None,
         };
-        let set: Vec<(String, String, Value)> = set.into_iter().map(|(k, v)| (k.strip_prefix(prefix).unwrap_or(&k).to_string(), k, v)).collect();
+        let set: Vec<(String, String, StartValue)> = set.into_iter().map(|(k, v)| (k.strip_prefix(prefix).unwrap_or(&k).to_string(), k, v)).collect();
         match mapping {
             None => out.extend(set.into_iter().map(|(name, _, v)| (name, v))),
             Some(m) => {
@@ -397,7 +397,7 @@ fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, Value)>, SspError> {
                         mapped = true;
                         let value = match (e.transform, &v) {
                             (None, v) => v.clone(),
-                            (Some(l), Value::Real(x)) => Value::Real(l.factor * x + l.offset),
+                            (Some(l), StartValue::Real(x)) => StartValue::Real(l.factor * x + l.offset),
                             (Some(_), other) => {
                                 return Err(SspError::At {
                                     file: m.file.clone(),
@@ -489,7 +489,7 @@ fn mapping_entries(cx: &Ctx, pm: Node) -> Result<Vec<MappingEntry>, SspError> {
 }
 
 /// Reads an `.ssv` parameter set.
-pub fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, Value)>, SspError> {
+pub fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, StartValue)>, SspError> {
     let doc = Document::parse(text).map_err(|e| SspError::At { file: file.into(), line: e.pos().row, message: format!("malformed XML: {e}") })?;
     let cx = Ctx { file, text, root: Path::new("") };
     let top = doc.root_element();
@@ -499,7 +499,7 @@ pub fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, Value)>, SspErro
     parameter_set(&cx, top)
 }
 
-fn parameter_set(cx: &Ctx, ps: Node) -> Result<Vec<(String, Value)>, SspError> {
+fn parameter_set(cx: &Ctx, ps: Node) -> Result<Vec<(String, StartValue)>, SspError> {
     let mut out = Vec::new();
     let Some(params) = child(ps, "Parameters") else { return Ok(out) };
     for p in children(params, "Parameter") {
@@ -507,17 +507,17 @@ fn parameter_set(cx: &Ctx, ps: Node) -> Result<Vec<(String, Value)>, SspError> {
         let v = p.children().find(|n| n.is_element()).ok_or_else(|| cx.err(p, format!("parameter '{name}' has no value element")))?;
         let value = cx.attr(v, "value");
         let val = match v.tag_name().name() {
-            "Real" => Value::Real(cx.number(v, "value", value?)?),
+            "Real" => StartValue::Real(cx.number(v, "value", value?)?),
             "Integer" | "Enumeration" if v.tag_name().name() == "Integer" => {
                 let s = value?;
-                Value::Integer(s.trim().parse().map_err(|_| cx.err(v, format!("parameter '{name}': '{s}' is not an Integer")))?)
+                StartValue::Integer(s.trim().parse().map_err(|_| cx.err(v, format!("parameter '{name}': '{s}' is not an Integer")))?)
             }
             "Boolean" => match value?.trim() {
-                "true" | "1" => Value::Boolean(true),
-                "false" | "0" => Value::Boolean(false),
+                "true" | "1" => StartValue::Boolean(true),
+                "false" | "0" => StartValue::Boolean(false),
                 s => return Err(cx.err(v, format!("parameter '{name}': '{s}' is not a Boolean"))),
             },
-            "String" => Value::String(value?.to_string()),
+            "String" => StartValue::String(value?.to_string()),
             other => return Err(cx.err(v, format!("parameter '{name}': <{other}> values are not supported"))),
         };
         out.push((name, val));

@@ -2,7 +2,7 @@
 //! or bound variable with kind and type from the FMU's modelDescription; bindings are inline
 //! `ssv:ParameterSet`s, all named [`PARAMETER_SET`]; the base step goes into the OSP annotation libcosim reads.
 use super::{SspError, NS_OSP, NS_RAILRIG, NS_SSC, NS_SSD, NS_SSV};
-use crate::system::{ConnectorKind, SystemStructure, Value};
+use crate::system::{ConnectorKind, SystemStructure, StartValue};
 use modeldesc::ModelDescription;
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -29,12 +29,12 @@ fn model_description(fmu: &Path) -> Result<ModelDescription, SspError> {
     ModelDescription::parse_bytes(&bytes).map_err(|x| e(x.to_string()))
 }
 
-fn value_xml(v: &Value) -> String {
+fn value_xml(v: &StartValue) -> String {
     match v {
-        Value::Real(x) => format!("<ssv:Real value=\"{x:?}\"/>"),
-        Value::Integer(i) => format!("<ssv:Integer value=\"{i}\"/>"),
-        Value::Boolean(b) => format!("<ssv:Boolean value=\"{b}\"/>"),
-        Value::String(s) => format!("<ssv:String value=\"{}\"/>", esc(s)),
+        StartValue::Real(x) => format!("<ssv:Real value=\"{x:?}\"/>"),
+        StartValue::Integer(i) => format!("<ssv:Integer value=\"{i}\"/>"),
+        StartValue::Boolean(b) => format!("<ssv:Boolean value=\"{b}\"/>"),
+        StartValue::String(s) => format!("<ssv:String value=\"{}\"/>", esc(s)),
     }
 }
 

@@ -5,20 +5,20 @@ use std::path::PathBuf;
 
 /// A start value or parameter binding.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Value {
+pub enum StartValue {
     Real(f64),
     Integer(i32),
     Boolean(bool),
     String(String),
 }
 
-impl Value {
+impl StartValue {
     pub fn type_name(&self) -> &'static str {
         match self {
-            Value::Real(_) => "Real",
-            Value::Integer(_) => "Integer",
-            Value::Boolean(_) => "Boolean",
-            Value::String(_) => "String",
+            StartValue::Real(_) => "Real",
+            StartValue::Integer(_) => "Integer",
+            StartValue::Boolean(_) => "Boolean",
+            StartValue::String(_) => "String",
         }
     }
 }
@@ -30,7 +30,7 @@ pub struct Component {
     /// The `.fmu` file.
     pub source: PathBuf,
     /// Start values / parameter bindings by variable name, applied before initialization (later entries win).
-    pub parameters: Vec<(String, Value)>,
+    pub parameters: Vec<(String, StartValue)>,
     /// The component steps every `step_multiple` base steps (libcosim's decimation factor); 1 = every step.
     pub step_multiple: u32,
 }
@@ -167,11 +167,11 @@ pub fn parse_endpoint(s: &str) -> Endpoint {
 }
 
 impl Component {
-    pub fn set(&mut self, name: &str, v: Value) -> &mut Component {
+    pub fn set(&mut self, name: &str, v: StartValue) -> &mut Component {
         self.parameters.push((name.into(), v));
         self
     }
     pub fn real(&mut self, name: &str, v: f64) -> &mut Component {
-        self.set(name, Value::Real(v))
+        self.set(name, StartValue::Real(v))
     }
 }
