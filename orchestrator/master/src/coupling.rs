@@ -286,11 +286,11 @@ impl Coupling {
         }
     }
 
-    /// Computes and sets member `j`'s Real inputs for a step starting at `t` of length `dt`.
+    /// Computes and sets member `j`'s Real inputs for a step starting at `t`.
     /// `use_fresh` (Gauss-Seidel): a source that has stepped beyond its published point (its `fresh` values
     /// are newer than `out`) is interpolated between the two (or its fresh value held); otherwise sources are
     /// held or extrapolated from their last two published points.
-    pub fn set_inputs(&mut self, j: usize, t: Time, dt: Duration, approx: InputApprox, use_fresh: bool) -> Result<(), SlaveError> {
+    pub fn set_inputs(&mut self, j: usize, t: Time, approx: InputApprox, use_fresh: bool) -> Result<(), SlaveError> {
         let linear = approx == InputApprox::Linear && self.members[j].caps.interpolate_inputs;
         let ts = t.secs();
         let n = self.members[j].in_src.len();
@@ -327,7 +327,6 @@ impl Coupling {
             self.members[j].in_val[k] = v;
             self.members[j].in_der[k] = d;
         }
-        let _ = dt;
         let m = &mut self.members[j];
         if n > 0 {
             m.slave.set_real(&m.in_vr, &m.in_val)?;

@@ -11,7 +11,7 @@ use crate::error::{MasterError, Result};
 use crate::import::{Fmu, ImportError};
 use crate::observer::Observer;
 use crate::slave::Slave;
-use crate::system::{ConnectorKind, Endpoint, SystemStructure, StartValue};
+use crate::system::{ConnectorKind, StartValue, SystemStructure};
 use crate::time::{Duration, Time};
 use modeldesc::{BaseType, Causality, ScalarVariable, Variability};
 use std::collections::HashMap;
@@ -480,7 +480,7 @@ impl Execution {
             worst = (0.0, String::new());
             let mut changed = false;
             for j in 0..self.coupling.members.len() {
-                self.coupling.set_inputs(j, start, self.opts.step, InputApprox::Hold, false)?;
+                self.coupling.set_inputs(j, start, InputApprox::Hold, false)?;
                 let now = self.coupling_inputs(j);
                 for (k, (&a, &b)) in now.iter().zip(&last_inputs[j]).enumerate() {
                     let d = (a - b).abs();
@@ -789,6 +789,5 @@ fn map_drive(
         let (j, vr, var) = &open[k];
         members[*j].add_input(*vr, var, InputSource::Drive { channel: c, factor: 1.0, offset: 0.0 });
     }
-    let _ = Endpoint::system;
     Ok(())
 }

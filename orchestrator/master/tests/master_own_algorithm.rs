@@ -29,7 +29,7 @@ impl Algorithm for InIndexOrder {
         let dt = end.since(t);
         c.transfer_discrete()?;
         for j in 0..c.members.len() {
-            c.set_inputs(j, t, dt, InputApprox::Hold, true)?;
+            c.set_inputs(j, t, InputApprox::Hold, true)?;
             if c.step_member(j, t, dt)? == StepResult::Discarded {
                 return Err(MasterError::Unsupported(format!("{} discarded the step at t = {} s", c.members[j].name, t.secs())));
             }

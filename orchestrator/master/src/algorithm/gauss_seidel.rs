@@ -150,7 +150,7 @@ impl Algorithm for GaussSeidel {
                 continue;
             }
             let dt = t.after(h.times(multiple)).min(limit).since(t);
-            c.set_inputs(j, t, dt, self.approx, true)?;
+            c.set_inputs(j, t, self.approx, true)?;
             let r = c.step_member(j, t, dt)?;
             require_complete(c, j, t, r)?;
         }

@@ -38,7 +38,7 @@ impl Algorithm for Jacobi {
                 continue;
             }
             let dt = t.after(h.times(multiple)).min(limit).since(t);
-            c.set_inputs(j, t, dt, self.approx, false)?;
+            c.set_inputs(j, t, self.approx, false)?;
             let r = c.step_member(j, t, dt)?;
             require_complete(c, j, t, r)?;
         }

@@ -36,7 +36,7 @@ impl VariableStep {
 
 impl VariableStep {
     /// Scaled coupling error of the step just taken (fresh values vs extrapolated inputs), and where.
-    fn error(&self, c: &Coupling, t: Time, end: Time) -> (f64, String) {
+    fn error(&self, c: &Coupling, end: Time) -> (f64, String) {
         let mut worst = (0.0f64, String::new());
         for m in &c.members {
             for (k, s) in m.in_src.iter().enumerate() {
@@ -57,7 +57,6 @@ impl VariableStep {
                 }
             }
         }
-        let _ = t;
         worst
     }
 }
@@ -100,11 +99,11 @@ impl Algorithm for VariableStep {
             let end = t.after(self.h).min(limit);
             let dt = end.since(t);
             for j in 0..c.members.len() {
-                c.set_inputs(j, t, dt, InputApprox::Linear, false)?;
+                c.set_inputs(j, t, InputApprox::Linear, false)?;
                 let r = c.step_member(j, t, dt)?;
                 require_complete(c, j, t, r)?;
             }
-            let (err, culprit) = self.error(c, t, end);
+            let (err, culprit) = self.error(c, end);
             let factor = if err > 0.0 { (0.9 * err.powf(-0.5)).clamp(0.2, 2.0) } else { 2.0 };
             let scaled = |h: Duration, f: f64| Duration(((h.0 as f64) * f).round() as i64);
             if err <= 1.0 {
