@@ -9,7 +9,6 @@ pub mod kernel;
 pub mod model;
 pub mod build;
 pub mod classify;
-pub mod draft_gear;
 pub mod dynamics;
 pub mod modal_file;
 pub mod ports;
