@@ -2,8 +2,7 @@
 //! system whose drive inputs are open and estimates the MIMO FRF (Welch H1/H2/Hv, docs/twr.md); or, with
 //! `--drive D --response R` and no system, estimates it from a physical rig's measured records.
 use anyhow::{bail, Context, Result};
-use cosim::coupling::InputApprox;
-use cosim::execution::AlgorithmChoice;
+use cosim::execution::{AlgorithmChoice, AlgorithmName};
 use railrig::twr::case::TwrCase;
 use railrig::twr::identify::{band_summary, identify_records, identify_system, welch_for, BandSummary};
 use railrig::twr::{RigOptions, SystemRig};
@@ -28,31 +27,30 @@ pub struct RigArgs {
     /// drive interval through an anti-alias filter (docs/twr.md).
     #[arg(long)]
     pub step: Option<f64>,
-    /// Master algorithm (fixed step). Default for an .ssp/.ssd: Gauss-Seidel with linear inputs (the rig's
-    /// stable choice, docs/rig.md; SSP does not carry the algorithm); for a single .fmu: Jacobi with held
-    /// inputs (one FMU has no coupling to order; the drive is held over each sample).
-    #[arg(long, value_enum)]
-    pub algorithm: Option<RigAlgo>,
+    /// Master algorithm, fixed step: jacobi or gauss-seidel, each with its default inputs. Default for an
+    /// .ssp/.ssd: Gauss-Seidel with linear inputs (the rig's stable choice, docs/rig.md; SSP does not carry
+    /// the algorithm); for a single .fmu: Jacobi with held inputs (one FMU has no coupling to order; the drive
+    /// is held over each sample).
+    #[arg(long, value_parser = fixed_step_algorithm)]
+    pub algorithm: Option<AlgorithmName>,
     /// Parameter override `component.variable=value` (Real), repeatable.
     #[arg(long = "set")]
     pub sets: Vec<String>,
 }
 
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RigAlgo {
-    Jacobi,
-    GaussSeidel,
+/// `--algorithm`: the master's one name parser, refused at parse time when the name is not fixed-step (the
+/// rig plays its drive at a fixed step).
+fn fixed_step_algorithm(s: &str) -> std::result::Result<AlgorithmName, String> {
+    let name: AlgorithmName = s.parse()?;
+    AlgorithmChoice::fixed_step(name, None).map(|_| name)
 }
 
 impl RigArgs {
     pub fn options(&self, system: Option<&std::path::Path>) -> Result<RigOptions> {
         let single_fmu = system.and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
-        let algo = self.algorithm.unwrap_or(if single_fmu { RigAlgo::Jacobi } else { RigAlgo::GaussSeidel });
+        let name = self.algorithm.unwrap_or(if single_fmu { AlgorithmName::Jacobi } else { AlgorithmName::GaussSeidel });
         let mut o = RigOptions {
-            algorithm: match algo {
-                RigAlgo::Jacobi => AlgorithmChoice::Jacobi(InputApprox::Hold),
-                RigAlgo::GaussSeidel => AlgorithmChoice::GaussSeidel(InputApprox::Linear),
-            },
+            algorithm: AlgorithmChoice::fixed_step(name, None).map_err(anyhow::Error::msg)?,
             step: self.step,
             responses: self.record.clone(),
             ..RigOptions::default()
