@@ -26,7 +26,7 @@ pub struct BuildOptions {
     pub max_frequency_hz: f64,
     /// Upper end of the rig's test band, Hz.
     pub test_band_hz: f64,
-    /// Modal damping ratio of elastic modes inside the test band (no modal test data: physics-notes §2.2).
+    /// Modal damping ratio of elastic modes inside the test band (no modal test data: an assumed value).
     pub damping_in_band: f64,
     /// Modal damping ratio above the test band (paper §4.2: 1 %), also used for attachment modes.
     pub damping_above_band: f64,

@@ -4,8 +4,8 @@
 //! massless membrane strips; non-structural mass to the target body mass; cargo as rigidly attached mass
 //! elements at the cargo's centre of gravity.
 //!
-//! Frame (DESIGN.md §2): x toward the A end, y to the left looking toward A, z up, origin at the body centre
-//! on the centre-plate contact plane. Underframe member axes are placed on that plane (z = 0).
+//! Frame and signs: docs/design.md, "Frame, units and signs" (origin on the centre-plate contact plane).
+//! Underframe member axes are placed on that plane (z = 0).
 pub mod params;
 
 pub use params::{CargoParams, FrameParams, Sections};
@@ -384,7 +384,7 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
     }
     points.push(contact("coupler".into(), floor[s_end[0]][CENTER], vec![0]));
     points.push(contact("load_bar".into(), floor[s_end[1]][CENTER], vec![0]));
-    // AZN.. read vertical, AYN.. lateral acceleration (DESIGN.md §2).
+    // AZN.. read vertical, AYN.. lateral acceleration (docs/design.md, "Measuring points").
     let meas = |name: &str, node: usize| {
         let dir = if name.starts_with("AYN") { 1 } else { 2 };
         NamedPoint { name: name.into(), role: PointRole::Measuring, node, load_directions: vec![], measure_direction: Some(dir) }

@@ -1,5 +1,5 @@
 //! Parameters of the C70E frame model. Every structural number is an engineering assumption ([A] in
-//! physics-notes §1.2, §2.6): the defaults are chosen so the model lands in plausible frequency windows and
+//! docs/carbody.md): the defaults are chosen so the model lands in plausible frequency windows and
 //! the body weighs 14.8 t; every one can be changed for calibration.
 use crate::beam::{Material, Section};
 
