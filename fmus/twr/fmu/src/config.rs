@@ -86,15 +86,17 @@ pub mod alarm {
     }
 }
 
-/// Paper Table 1: the 4 vertical actuators (drives u1–u4) ±630 kN, the 2 lateral ones
-/// (u5, u6) ±400 kN, both ±75 mm; the velocity limit is the CLI's `[limits]` default (valves sized for
+/// Paper Table 1: the 4 vertical actuators ±630 kN, the 2 lateral ones ±400 kN, both ±75 mm. In the drive
+/// order (docs/design.md: A-left, A-right vertical, A lateral, B-left, B-right vertical, B lateral) the lateral
+/// drives are u3 and u6; the velocity limit is the CLI's `[limits]` default (valves sized for
 /// ≈ 0.4–0.5 m/s, docs/actuator.md `Q_rated`).
 pub mod table1 {
     pub const DISP_M: f64 = 0.075;
     pub const VEL_M_S: f64 = 0.4;
     pub const FORCE_VERTICAL_N: f64 = 630e3;
     pub const FORCE_LATERAL_N: f64 = 400e3;
-    pub const N_VERTICAL: usize = 4;
+    /// Drive indices (0-based) of the lateral actuators: u3 and u6.
+    pub const LATERAL_DRIVES: [usize; 2] = [2, 5];
 }
 
 /// Phase codes of the `phase` output.
@@ -127,7 +129,7 @@ pub fn variables() -> Vec<Var> {
     v.push(Var::string("target", vr::TARGET).parameter("").describe("Target file (.csv or RPC III), relative to resources/ or absolute"));
     v.push(Var::string("coupler_channel", vr::COUPLER_CHANNEL).parameter("FC").describe("Target channel played as u7 (not a response target); absent: u7 = 0"));
     v.push(Var::string("frf_file", vr::FRF_FILE).parameter("").describe("FRF file (.frf) to use instead of identifying; empty: identify first"));
-    v.push(Var::string("limit.force_channels", vr::LIMIT_FORCE_CHANNELS).parameter("").describe("Target channels measuring the actuator forces, comma-separated in drive order (u1-u4 vertical, u5-u6 lateral; an empty entry skips a drive); empty: no force limits"));
+    v.push(Var::string("limit.force_channels", vr::LIMIT_FORCE_CHANNELS).parameter("").describe("Target channels measuring the actuator forces, comma-separated in drive order (u3 and u6 lateral, the others vertical; an empty entry skips a drive); empty: no force limits"));
     let real = |v: &mut Vec<Var>, name: &str, r: u32, start: f64, unit: &str, d: &str| {
         let mut x = Var::real(name, r).parameter(start).describe(d);
         if !unit.is_empty() {
@@ -160,8 +162,8 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "iter.ramp", vr::ITER_RAMP, it.ramp_s, "s", "Cosine ramp in and out of every drive");
     real(&mut v, "limit.disp", vr::LIMIT_DISP, table1::DISP_M, "m", "Peak drive displacement allowed (Table 1: 75 mm)");
     real(&mut v, "limit.vel", vr::LIMIT_VEL, table1::VEL_M_S, "m/s", "Peak drive velocity allowed (valves sized for about 0.4 m/s)");
-    real(&mut v, "limit.force_vertical", vr::LIMIT_FORCE_VERTICAL, table1::FORCE_VERTICAL_N, "N", "Peak force of the vertical actuators u1-u4 (Table 1: 630 kN), on their limit.force_channels");
-    real(&mut v, "limit.force_lateral", vr::LIMIT_FORCE_LATERAL, table1::FORCE_LATERAL_N, "N", "Peak force of the lateral actuators u5-u6 (Table 1: 400 kN), on their limit.force_channels");
+    real(&mut v, "limit.force_vertical", vr::LIMIT_FORCE_VERTICAL, table1::FORCE_VERTICAL_N, "N", "Peak force of the vertical actuators u1, u2, u4, u5 (Table 1: 630 kN), on their limit.force_channels");
+    real(&mut v, "limit.force_lateral", vr::LIMIT_FORCE_LATERAL, table1::FORCE_LATERAL_N, "N", "Peak force of the lateral actuators u3, u6 (Table 1: 400 kN), on their limit.force_channels");
     v.push(Var::integer("noise.seed", vr::NOISE_SEED).parameter(1).min(0.0).describe("Seed of the noise (one stream per drive)"));
     v.push(Var::integer("frf.nfft", vr::FRF_NFFT).parameter(0).min(0.0).describe("Welch frame length; 0: from frf.zeta and frf.f_min"));
     v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(4.0).describe("1 H1, 2 H2, 3 Hv (Welch), 4 local polynomial method"));
@@ -276,7 +278,7 @@ impl Config {
                 if force.iter().any(|(x, _)| *x == c) {
                     return Err(format!("rr_twr: limit.force_channels names '{n}' twice"));
                 }
-                force.push((c, if j < table1::N_VERTICAL { self.force_vertical } else { self.force_lateral }));
+                force.push((c, if table1::LATERAL_DRIVES.contains(&j) { self.force_lateral } else { self.force_vertical }));
             }
         }
         if let Some(l) = self.iterate.limits.as_mut() {
