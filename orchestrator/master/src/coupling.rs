@@ -95,7 +95,7 @@ impl Member {
     }
 
     /// Index in `out` of an exposed variable, adding it if new.
-    pub fn expose(&mut self, vr: u32, name: &str) -> usize {
+    pub(crate) fn expose(&mut self, vr: u32, name: &str) -> usize {
         if let Some(i) = self.out_vr.iter().position(|&v| v == vr) {
             return i;
         }
@@ -108,7 +108,7 @@ impl Member {
         self.out_vr.len() - 1
     }
 
-    pub fn add_input(&mut self, vr: u32, name: &str, src: InputSource) {
+    pub(crate) fn add_input(&mut self, vr: u32, name: &str, src: InputSource) {
         self.in_vr.push(vr);
         self.in_names.push(name.to_string());
         self.has_drive |= matches!(src, InputSource::Drive { .. });

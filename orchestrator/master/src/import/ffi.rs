@@ -24,10 +24,10 @@ unsafe extern "C" {
 macro_rules! api {
     ($( $field:ident : $sym:literal => fn($($arg:ty),*) $(-> $ret:ty)? ;)*) => {
         /// Function pointers of one loaded FMU binary. Valid while the `Library` they came from is alive.
-        #[allow(clippy::type_complexity)]
+        /// Every FMI 2.0 function is resolved, so a binary lacking one is refused at load, though the master
+        /// calls only some of them.
+        #[allow(clippy::type_complexity, dead_code)]
         pub struct Api { $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )* }
-        /// Names of the symbols the master requires.
-        pub const REQUIRED: &[&str] = &[$($sym),*];
         impl Api {
             /// Resolves every function; the error names the first missing symbol.
             pub fn load(lib: &libloading::Library) -> Result<Api, &'static str> {

@@ -3,12 +3,12 @@
 //!
 //! Call order: [`Fmu::open`] → [`Fmu::instantiate`] (any number of times) → use the slaves; the `Fmu` (its
 //! extraction folder and library) lives as long as its last instance, through an `Arc`.
-pub mod ffi;
-pub mod instance;
+pub(crate) mod ffi;
+pub(crate) mod instance;
 pub mod rules;
 pub mod unzip;
 
-use modeldesc::{BaseType, Causality, ModelDescription, ScalarVariable};
+use modeldesc::{ModelDescription, ScalarVariable};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -16,7 +16,7 @@ pub use instance::Fmi2Slave;
 pub use unzip::{ExtractDir, Limits, UnzipError};
 
 /// The platform folder this build loads binaries from.
-pub const PLATFORM: &str = "linux64";
+pub(crate) const PLATFORM: &str = "linux64";
 
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
@@ -154,11 +154,6 @@ impl Fmu {
         !self.dependencies_trusted || output_depends_on(&self.md, output, input)
     }
 
-    /// Names of the variables with this causality, in model order.
-    pub fn names_with(&self, causality: Causality) -> Vec<&str> {
-        self.md.model_variables.iter().filter(|v| v.causality() == causality).map(|v| v.name.as_str()).collect()
-    }
-
     /// New instance in the `Instantiated` state (fmi2Instantiate with loggingOn).
     pub fn instantiate(self: &Arc<Fmu>, instance_name: &str) -> Result<Fmi2Slave, crate::slave::SlaveError> {
         Fmi2Slave::new(self.clone(), instance_name)
@@ -192,10 +187,6 @@ pub struct Capabilities {
 /// Base type name for messages.
 pub fn type_name(v: &ScalarVariable) -> &'static str {
     v.value.base_type().as_str()
-}
-
-pub fn is_real(v: &ScalarVariable) -> bool {
-    v.value.base_type() == BaseType::Real
 }
 
 #[cfg(test)]

@@ -48,7 +48,7 @@ pub fn severity(rule: Rule) -> Severity {
 }
 
 /// Rules whose violation makes the declared output dependencies untrustworthy.
-pub fn breaks_dependencies(rule: Rule) -> bool {
+pub(crate) fn breaks_dependencies(rule: Rule) -> bool {
     matches!(rule, Rule::StructureIndex | Rule::Outputs | Rule::Dependencies)
 }
 

@@ -19,11 +19,11 @@ mod write;
 pub use read::{read, LoadedSystem};
 pub use write::{write_ssp, PARAMETER_SET};
 
-pub const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
-pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
-pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
-pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
-pub const NS_RAILRIG: &str = "urn:railrig:ssp";
+pub(crate) const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+pub(crate) const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+pub(crate) const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+pub(crate) const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+pub(crate) const NS_RAILRIG: &str = "urn:railrig:ssp";
 
 #[derive(Debug, thiserror::Error)]
 pub enum SspError {

@@ -159,7 +159,7 @@ impl SystemStructure {
 
 /// `"a.x"` → component `a`, variable `x` (the first dot splits; FMI structured names keep their dots);
 /// no dot → system connector.
-pub fn parse_endpoint(s: &str) -> Endpoint {
+pub(crate) fn parse_endpoint(s: &str) -> Endpoint {
     match s.split_once('.') {
         Some((c, v)) => Endpoint::new(c, v),
         None => Endpoint::system(s),
