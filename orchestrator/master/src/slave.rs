@@ -40,7 +40,7 @@ pub enum Status {
 }
 
 impl Status {
-    pub fn from_raw(s: i32) -> Status {
+    pub(crate) fn from_raw(s: i32) -> Status {
         match s {
             0 => Status::Ok,
             1 => Status::Warning,
