@@ -11,7 +11,6 @@
 //!
 //! So b = g·a gives ε = ε_band = |g − 1| and, on a single-slope Basquin curve of slope m, a damage
 //! ratio of g^m.
-use super::record::finish;
 use super::spectrum::{frame_for, welch, Psd};
 use signals::rainflow::{Counter, Residue};
 use signals::sn::{Damage, SnCurve};
@@ -124,7 +123,7 @@ fn damages(x: &[f64], curves: &[(String, SnCurve)], residue: Residue) -> Vec<f64
     }
     let mut ctr = Counter::new(0.0);
     ctr.push(x, &mut All(&mut sinks));
-    finish(ctr, residue, &mut All(&mut sinks));
+    ctr.finish(residue, &mut All(&mut sinks));
     sinks.iter().map(Damage::total).collect()
 }
 

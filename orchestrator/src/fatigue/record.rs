@@ -1,7 +1,7 @@
 //! One streamed pass over a time-history file: Miner damage of the measuring points on their S-N
 //! curves, the distance the record covers, and the rig's limit alarms — in bounded memory, so a
 //! 44 h line record is read once.
-use signals::rainflow::{Counter, Cycle, CycleSink, Pt, Residue};
+use signals::rainflow::{Counter, Cycle, CycleSink, Residue};
 use signals::sn::{Damage, SnCurve};
 use signals::ChannelInfo;
 
@@ -123,75 +123,6 @@ fn find(chans: &[ChannelInfo], name: &str, file: &str) -> Result<usize, String> 
     })
 }
 
-/// The cycles one pass adds when it is played again and again: the residue of the pass (the
-/// turning points of no closed cycle) is reduced by the 4-point rule — the 3-point counter leaves
-/// equal ranges at the start of a record in its residue, where they would be counted again in each
-/// copy — then joined to itself and counted by the 4-point rule again; the cycles that close are
-/// the pass's share of the joints.
-///
-/// The joint keeps a point only where the direction reverses: the last point when the rise or
-/// fall into the joint turns, the first point of the copy when the joint's step turns into the
-/// copy's first range (equal end and start values are one point). fatpack's
-/// `concatenate_reversals` (and `signals::rainflow::close_by_repetition`, which follows it)
-/// exchanges the two cases where the record ends and starts in opposite directions, and then drops
-/// a true peak or valley at the joint.
-pub fn close_residue<S: CycleSink>(res: &[Pt], sink: &mut S) {
-    let mut st: Vec<Pt> = Vec::with_capacity(2 * res.len());
-    let reduced = four_point(res.iter().copied(), &mut st, sink);
-    let n = reduced.len();
-    if n < 2 {
-        return;
-    }
-    let d_end = reduced[n - 1].v - reduced[n - 2].v;
-    let d_start = reduced[1].v - reduced[0].v;
-    let d_join = reduced[0].v - reduced[n - 1].v;
-    let (keep_end, keep_start) = if d_join == 0.0 {
-        // One point across the joint: a reversal if the record ends and starts in opposite directions.
-        (d_end * d_start < 0.0, false)
-    } else {
-        (d_end * d_join < 0.0, d_join * d_start < 0.0)
-    };
-    let first = if keep_end { &reduced[..] } else { &reduced[..n - 1] };
-    let second = if keep_start { &reduced[..] } else { &reduced[1..] };
-    let mut st2 = Vec::with_capacity(2 * n);
-    four_point(first.iter().chain(second).copied(), &mut st2, sink);
-}
-
-/// The 4-point rule over `pts` (turning points): closed cycles go to `sink`; returns the rest.
-fn four_point<S: CycleSink>(pts: impl Iterator<Item = Pt>, st: &mut Vec<Pt>, sink: &mut S) -> Vec<Pt> {
-    st.clear();
-    for p in pts {
-        st.push(p);
-        while st.len() >= 4 {
-            let k = st.len();
-            let (s0, s1, s2, s3) = (st[k - 4], st[k - 3], st[k - 2], st[k - 1]);
-            let (d1, d2, d3) = ((s1.v - s0.v).abs(), (s2.v - s1.v).abs(), (s3.v - s2.v).abs());
-            if d2 <= d1 && d2 <= d3 {
-                sink.cycle(Cycle { range: d2, mean: 0.5 * (s1.v + s2.v), count: 1.0, i_start: s1.i, i_end: s2.i });
-                st[k - 3] = s3;
-                st.truncate(k - 2);
-            } else {
-                break;
-            }
-        }
-    }
-    st.clone()
-}
-
-/// Counts one channel of a whole pass: the closed cycles, then the residue as `residue` says
-/// (`Repeat`: closed by repetition with [`close_residue`]).
-pub fn finish<S: CycleSink>(counter: Counter, residue: Residue, sink: &mut S) {
-    match residue {
-        Residue::Repeat => {
-            let res = counter.finish(Residue::Discard, sink);
-            close_residue(&res, sink);
-        }
-        mode => {
-            counter.finish(mode, sink);
-        }
-    }
-}
-
 /// Is this channel an alarm channel under `rule`?
 pub fn is_alarm(rule: &AlarmRule, name: &str) -> bool {
     match &rule.channels {
@@ -230,7 +161,8 @@ struct LimitState {
 }
 
 /// Reads `src` to its end. `file` names it in errors. Damage is counted with `residue` (Repeat:
-/// the residue closed by repetition, the damage of one pass of a drive played again and again).
+/// the residue closed by repetition, `signals::rainflow::close_by_repetition`: the damage one pass
+/// adds to the drive played again and again).
 pub fn scan(
     src: &mut dyn signals::BlockSource,
     file: &str,
@@ -378,7 +310,7 @@ pub fn scan(
         return Err(format!("{file}: the record has no samples"));
     }
     for (c, s) in counters.into_iter().zip(sinks.iter_mut()) {
-        finish(c, residue, &mut Sinks(s));
+        c.finish(residue, &mut Sinks(s));
     }
     let distance_km = dist.map(|(_, f)| match distance {
         Distance::Speed(_) => integral,
@@ -432,7 +364,7 @@ mod tests {
         let mut cycles: Vec<Cycle> = Vec::new();
         let mut c = Counter::new(0.0);
         c.push(x, &mut cycles);
-        finish(c, mode, &mut cycles);
+        c.finish(mode, &mut cycles);
         signals::rainflow::sum_n_s_m(&cycles, m)
     }
 
