@@ -3,9 +3,9 @@
 //! `linplant::Plant::frf`; the run — identification, then the iteration passes — ends with the same
 //! per-channel RMS errors as the `twr` library run natively on the same plant, target and settings, and
 //! plays the target's coupler channel as u7.
+use linplant::{Params, Plant as LinPlant};
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use linplant::{Params, Plant as LinPlant};
 use serde_json::{json, Value};
 use signals::{ChannelInfo, TimeHistory};
 use std::process::Command;
@@ -75,21 +75,56 @@ fn write_target(path: &std::path::Path, p: &LinPlant) {
 }
 
 fn twr_ramp(n: usize, nr: usize) -> Vec<f64> {
-    (0..n).map(|i| {
-        let d = i.min(n - 1 - i);
-        if d >= nr { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * d as f64 / nr as f64).cos()) }
-    }).collect()
+    (0..n)
+        .map(|i| {
+            let d = i.min(n - 1 - i);
+            if d >= nr {
+                1.0
+            } else {
+                0.5 * (1.0 - (std::f64::consts::PI * d as f64 / nr as f64).cos())
+            }
+        })
+        .collect()
 }
 
 fn settings() -> (NoiseSettings, WelchSettings, InverseSettings, IterSettings) {
-    let ns = NoiseSettings { dt: H, duration_s: NOISE_S, rms: vec![1e-3; 6], f_lo: 0.3, f_hi: 40.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed: 3 };
+    let ns = NoiseSettings {
+        dt: H,
+        duration_s: NOISE_S,
+        rms: vec![1e-3; 6],
+        f_lo: 0.3,
+        f_hi: 40.0,
+        edge_hz: 2.0,
+        pink_fraction: 0.5,
+        ramp_s: 2.0,
+        seed: 3,
+    };
     let mut w = WelchSettings::for_resolution(H, 0.05, 2.0);
     w.overlap = 0.5;
     w.window = Window::Hann;
     w.estimator = Estimator::H1;
-    let inv = InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 30.0, taper_hz: 0.5, weights: vec![] };
+    let inv = InverseSettings {
+        reg: Regularisation::Tikhonov { eps: 1e-4 },
+        f_lo: 0.5,
+        f_hi: 30.0,
+        taper_hz: 0.5,
+        weights: vec![],
+    };
     let limits = DriveLimits { disp: vec![0.075; 6], vel: vec![0.5; 6], force: vec![] };
-    let it = IterSettings { alpha: 0.7, beta: 1.0, passes: PASSES, tol: 0.002, backoff: true, backoff_factor: 0.5, min_beta: 0.02, ramp_s: 2.0, weights: vec![], limits: Some(limits) };
+    let it = IterSettings {
+        alpha: 0.7,
+        beta: 1.0,
+        passes: PASSES,
+        tol: 0.002,
+        backoff: true,
+        backoff_factor: 0.5,
+        min_beta: 0.02,
+        ramp_s: 2.0,
+        weights: vec![],
+        limits: Some(limits),
+        band: twr::ControlBand { f_lo: inv.f_lo, f_hi: inv.f_hi, edge_hz: inv.taper_hz },
+        per_channel: false,
+    };
     (ns, w, inv, it)
 }
 
@@ -110,7 +145,8 @@ fn twr_params(target: &std::path::Path) -> Value {
 fn rr_twr_on_rr_linplant_in_fmpy_matches_the_native_library_run() {
     let root = railrig_tests::workspace_root();
     let out = root.join("target/fmu-test/twr_fmpy");
-    railrig::package::package_selected(&root, &out, Some(&["rr_twr", "rr_linplant"])).expect("packaging rr_twr, rr_linplant");
+    railrig::package::package_selected(&root, &out, Some(&["rr_twr", "rr_linplant"]))
+        .expect("packaging rr_twr, rr_linplant");
     let tmp = tempfile::tempdir().unwrap();
     let pp = plant_params();
     let lin = LinPlant::new(pp, H).unwrap();
@@ -129,7 +165,11 @@ fn rr_twr_on_rr_linplant_in_fmpy_matches_the_native_library_run() {
     let frf = estimate(&u, &y, H, &w).unwrap();
     let inv = invert(&frf, &inv_s).unwrap();
     let mut it = Iteration::new(&inv, &responses, it_s).unwrap();
-    let stop = it.run(&mut rig, |r| eprintln!("native pass {}: worst RMS error {:.6} ({:?})", r.pass, r.worst_rms_error, r.action)).unwrap();
+    let stop = it
+        .run(&mut rig, |r| {
+            eprintln!("native pass {}: worst RMS error {:.6} ({:?})", r.pass, r.worst_rms_error, r.action)
+        })
+        .unwrap();
     let native_last = it.history.last().unwrap().clone();
     let native_err: Vec<f64> = native_last.metrics.as_ref().unwrap().iter().map(|m| m.rms_error).collect();
     eprintln!("native: {stop:?} after {} passes, errors {native_err:?}", it.history.len());
@@ -146,18 +186,30 @@ fn rr_twr_on_rr_linplant_in_fmpy_matches_the_native_library_run() {
     let cfg_path = tmp.path().join("settings.json");
     std::fs::write(&cfg_path, cfg.to_string()).unwrap();
     let py = railrig_tests::require_python();
-    let o = Command::new(py).arg(root.join("tests/python/twr_fmpy.py")).arg(out.join("rr_twr.fmu")).arg(out.join("rr_linplant.fmu")).arg(&cfg_path).output().unwrap();
+    let o = Command::new(py)
+        .arg(root.join("tests/python/twr_fmpy.py"))
+        .arg(out.join("rr_twr.fmu"))
+        .arg(out.join("rr_linplant.fmu"))
+        .arg(&cfg_path)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "twr_fmpy.py failed:\n{}", String::from_utf8_lossy(&o.stderr));
     let r: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["problems_twr"], json!([]), "fmpy validate rr_twr");
     assert_eq!(r["problems_plant"], json!([]), "fmpy validate rr_linplant");
 
     // The analytic FRF: scipy's ZOH discretisation of the documented model vs the Rust closed form.
-    let py_h: Vec<(f64, f64)> = r["frf"].as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect();
+    let py_h: Vec<(f64, f64)> =
+        r["frf"].as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect();
     for (fi, f) in freqs.iter().enumerate() {
         let hr = lin.frf(*f);
         let norm = hr.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
-        let diff = hr.iter().enumerate().map(|(e, z)| (z - twr::C64::new(py_h[fi * 72 + e].0, py_h[fi * 72 + e].1)).norm_sqr()).sum::<f64>().sqrt();
+        let diff = hr
+            .iter()
+            .enumerate()
+            .map(|(e, z)| (z - twr::C64::new(py_h[fi * 72 + e].0, py_h[fi * 72 + e].1)).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
         assert!(diff < 1e-9 * norm, "FRF at {f} Hz: scipy and rr_linplant differ by {:.2e} (relative)", diff / norm);
     }
 
@@ -172,7 +224,9 @@ fn rr_twr_on_rr_linplant_in_fmpy_matches_the_native_library_run() {
         worst = worst.max((f - e).abs() / e);
     }
     assert!(worst < 1e-9, "per-channel errors differ by {worst:.2e} (relative)");
-    assert!((fin["err_max"].as_f64().unwrap() - native_last.worst_rms_error).abs() < 1e-9 * native_last.worst_rms_error);
+    assert!(
+        (fin["err_max"].as_f64().unwrap() - native_last.worst_rms_error).abs() < 1e-9 * native_last.worst_rms_error
+    );
     assert!(fin["err13"].as_f64().unwrap() == 0.0, "only 12 responses are targets");
     // A sanity bound that the run converges (measured: 30.5 %, 2.7 %, 1.5 %, 1.13 % over the 4 passes with
     // this short 410 s identification); "< 1 % in ≤ 4 passes" is tested with a full one in twr/tests/iterate.rs.
