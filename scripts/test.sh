@@ -2,7 +2,17 @@
 # The project's test command (README): installs what the tests need, builds, runs every test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Formatting is part of the contract (rustfmt.toml): unformatted code fails the run before anything is built.
+if ! cargo fmt --all --check >/dev/null; then
+    echo "unformatted code: run 'cargo fmt --all' ($(cargo fmt --all --check 2>/dev/null | grep -c "^Diff in") places)" >&2
+    exit 1
+fi
 bash scripts/setup-venv.sh
+# ecospy's native library links oneTBB (libtbb.so.12), which Debian ships as libtbb12.
+if ! ldconfig -p | grep -q 'libtbb\.so\.12'; then
+    echo "libtbb12 missing: installing it (apt)" >&2
+    apt-get update -qq && apt-get install -y -qq libtbb12
+fi
 # The fmi crate (the independent importer of the FMI tests) runs bindgen, which loads libclang.
 if ! bash scripts/has-libclang.sh; then
     echo "libclang missing: installing libclang-dev (apt)" >&2

@@ -7,11 +7,11 @@
 //! let problems = md.check();                 // the spec's rules; empty = valid
 //! let xml = md.to_xml();                     // write, XSD element order, indented
 //! ```
-mod types;
 pub mod read;
 pub mod rules;
 pub mod sample;
 pub mod structure;
+mod types;
 pub mod write;
 
 pub use read::ReadError;

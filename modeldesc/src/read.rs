@@ -91,16 +91,19 @@ impl<'d, 'x> Reader<'d, 'x> {
     fn enum_attr<T>(&self, node: Node, name: &str, f: impl Fn(&str) -> Option<T>, allowed: &str) -> Result<Option<T>> {
         match node.attribute(name) {
             None => Ok(None),
-            Some(s) => f(s.trim()).map(Some).ok_or_else(|| {
-                self.err(node, format!("{name}=\"{s}\" is not one of {allowed}"))
-            }),
+            Some(s) => {
+                f(s.trim()).map(Some).ok_or_else(|| self.err(node, format!("{name}=\"{s}\" is not one of {allowed}")))
+            }
         }
     }
 
     fn model_description(&self) -> Result<ModelDescription> {
         let root = self.doc.root_element();
         if root.tag_name().name() != "fmiModelDescription" {
-            return Err(self.err(root, format!("the root element is <{}>, expected <fmiModelDescription>", root.tag_name().name())));
+            return Err(self.err(
+                root,
+                format!("the root element is <{}>, expected <fmiModelDescription>", root.tag_name().name()),
+            ));
         }
         let fmi_version = self.req(root, "fmiVersion")?.to_owned();
         if !(fmi_version == "2.0" || fmi_version.starts_with("2.0.")) {
@@ -263,14 +266,26 @@ impl<'d, 'x> Reader<'d, 'x> {
     }
 
     fn integer_type(&self, n: Node) -> Result<IntegerType> {
-        Ok(IntegerType { quantity: self.opt_string(n, "quantity"), min: self.opt_i32(n, "min")?, max: self.opt_i32(n, "max")? })
+        Ok(IntegerType {
+            quantity: self.opt_string(n, "quantity"),
+            min: self.opt_i32(n, "min")?,
+            max: self.opt_i32(n, "max")?,
+        })
     }
 
     fn type_element<'a>(&self, n: Node<'a, 'x>) -> Result<Node<'a, 'x>> {
         n.children()
             .filter(Node::is_element)
             .find(|c| matches!(c.tag_name().name(), "Real" | "Integer" | "Boolean" | "String" | "Enumeration"))
-            .ok_or_else(|| self.err(n, format!("<{}> has none of <Real>, <Integer>, <Boolean>, <String>, <Enumeration>", n.tag_name().name())))
+            .ok_or_else(|| {
+                self.err(
+                    n,
+                    format!(
+                        "<{}> has none of <Real>, <Integer>, <Boolean>, <String>, <Enumeration>",
+                        n.tag_name().name()
+                    ),
+                )
+            })
     }
 
     fn simple_type(&self, n: Node) -> Result<SimpleType> {
@@ -394,7 +409,10 @@ impl<'d, 'x> Reader<'d, 'x> {
             None => None,
             Some(s) => Some(
                 s.split_ascii_whitespace()
-                    .map(|t| t.parse::<u32>().map_err(|_| self.err(n, format!("dependencies entry \"{t}\" is not an unsigned integer"))))
+                    .map(|t| {
+                        t.parse::<u32>()
+                            .map_err(|_| self.err(n, format!("dependencies entry \"{t}\" is not an unsigned integer")))
+                    })
                     .collect::<Result<Vec<_>>>()?,
             ),
         };

@@ -253,7 +253,10 @@ impl Checker<'_> {
                             self.push(
                                 Rule::DuplicateDefinition,
                                 None,
-                                format!("enumeration \"{}\": item \"{}\" = {} repeats a name or value", t.name, it.name, it.value),
+                                format!(
+                                    "enumeration \"{}\": item \"{}\" = {} repeats a name or value",
+                                    t.name, it.name, it.value
+                                ),
                             );
                         }
                     }
@@ -273,12 +276,20 @@ impl Checker<'_> {
     fn units(&mut self, var: Option<&str>, what: &str, unit: Option<&str>, display_unit: Option<&str>) {
         let Some(unit) = unit else {
             if let Some(du) = display_unit {
-                self.push(Rule::UndefinedDisplayUnit, var, format!("{what}: displayUnit \"{du}\" given without a unit"));
+                self.push(
+                    Rule::UndefinedDisplayUnit,
+                    var,
+                    format!("{what}: displayUnit \"{du}\" given without a unit"),
+                );
             }
             return;
         };
         match self.md.unit_definitions.iter().find(|u| u.name == unit) {
-            None => self.push(Rule::UndefinedUnit, var, format!("{what}: unit \"{unit}\" is not defined in <UnitDefinitions>")),
+            None => self.push(
+                Rule::UndefinedUnit,
+                var,
+                format!("{what}: unit \"{unit}\" is not defined in <UnitDefinitions>"),
+            ),
             Some(u) => {
                 if let Some(du) = display_unit {
                     if !u.display_units.iter().any(|d| d.name == du) {
@@ -310,7 +321,14 @@ impl Checker<'_> {
             let (c, var) = (v.causality(), v.variability());
             let bt = v.value.base_type();
             if bt != BaseType::Real && var == Variability::Continuous {
-                self.var(Rule::NonRealContinuous, v, format!("a {} variable cannot be continuous (give variability=\"discrete\" or another)", bt.as_str()));
+                self.var(
+                    Rule::NonRealContinuous,
+                    v,
+                    format!(
+                        "a {} variable cannot be continuous (give variability=\"discrete\" or another)",
+                        bt.as_str()
+                    ),
+                );
             }
             match allowed_initial(c, var) {
                 None => self.var(
@@ -321,7 +339,11 @@ impl Checker<'_> {
                 Some(allowed) => {
                     if let Some(ini) = v.initial {
                         if allowed.is_empty() {
-                            self.var(Rule::IllegalInitial, v, format!("initial is not allowed for causality=\"{}\"", c.as_str()));
+                            self.var(
+                                Rule::IllegalInitial,
+                                v,
+                                format!("initial is not allowed for causality=\"{}\"", c.as_str()),
+                            );
                         } else if !allowed.contains(&ini) {
                             let list: Vec<&str> = allowed.iter().map(|a| a.as_str()).collect();
                             self.var(
@@ -343,7 +365,15 @@ impl Checker<'_> {
             let has_start = v.value.has_start();
             let needs_start = c == Causality::Input || matches!(eff, Some(Initial::Exact | Initial::Approx));
             if needs_start && !has_start && allowed_initial(c, var).is_some() {
-                self.var(Rule::StartRequired, v, format!("a start value is required (causality=\"{}\", initial=\"{}\")", c.as_str(), eff.map_or("-", |i| i.as_str())));
+                self.var(
+                    Rule::StartRequired,
+                    v,
+                    format!(
+                        "a start value is required (causality=\"{}\", initial=\"{}\")",
+                        c.as_str(),
+                        eff.map_or("-", |i| i.as_str())
+                    ),
+                );
             }
             if has_start && eff == Some(Initial::Calculated) {
                 self.var(Rule::StartForbidden, v, "initial=\"calculated\" must not have a start value".into());
@@ -371,7 +401,9 @@ impl Checker<'_> {
     fn declared_type(&mut self, v: &ScalarVariable) {
         let Some(dt) = v.value.declared_type() else { return };
         match self.md.type_definitions.iter().find(|t| t.name == dt) {
-            None => self.var(Rule::DeclaredType, v, format!("declaredType \"{dt}\" is not defined in <TypeDefinitions>")),
+            None => {
+                self.var(Rule::DeclaredType, v, format!("declaredType \"{dt}\" is not defined in <TypeDefinitions>"))
+            }
             Some(t) => {
                 let tb = match t.kind {
                     TypeKind::Real(_) => BaseType::Real,
@@ -384,7 +416,11 @@ impl Checker<'_> {
                     self.var(
                         Rule::DeclaredType,
                         v,
-                        format!("declaredType \"{dt}\" is a {} type, the variable a {}", tb.as_str(), v.value.base_type().as_str()),
+                        format!(
+                            "declaredType \"{dt}\" is a {} type, the variable a {}",
+                            tb.as_str(),
+                            v.value.base_type().as_str()
+                        ),
                     );
                 }
             }
@@ -411,9 +447,17 @@ impl Checker<'_> {
                     if d == 0 || d > n {
                         self.var(Rule::DerivativeIndex, v, format!("derivative=\"{d}\" is not an index 1..={n}"));
                     } else if Some(d) == own {
-                        self.var(Rule::DerivativeIndex, v, format!("derivative=\"{d}\" references the variable itself"));
+                        self.var(
+                            Rule::DerivativeIndex,
+                            v,
+                            format!("derivative=\"{d}\" references the variable itself"),
+                        );
                     } else if self.md.variable_at(d).map(|x| x.value.base_type()) != Some(BaseType::Real) {
-                        self.var(Rule::DerivativeIndex, v, format!("derivative=\"{d}\" references a variable that is not a Real"));
+                        self.var(
+                            Rule::DerivativeIndex,
+                            v,
+                            format!("derivative=\"{d}\" references a variable that is not a Real"),
+                        );
                     }
                 }
             }
@@ -453,17 +497,27 @@ impl Checker<'_> {
             for u in unknowns {
                 if u.index == 0 || u.index > n {
                     indices_ok = false;
-                    self.push(Rule::StructureIndex, None, format!("{list}: Unknown index {} is not a variable index 1..={n}", u.index));
+                    self.push(
+                        Rule::StructureIndex,
+                        None,
+                        format!("{list}: Unknown index {} is not a variable index 1..={n}", u.index),
+                    );
                 }
                 let name = md.variable_at(u.index).map(|v| v.name.clone());
                 let name = name.as_deref();
                 for &d in u.dependencies.iter().flatten() {
                     if d == 0 || d > n {
-                        self.push(Rule::StructureIndex, name, format!("{list}: dependency {d} is not a variable index 1..={n}"));
+                        self.push(
+                            Rule::StructureIndex,
+                            name,
+                            format!("{list}: dependency {d} is not a variable index 1..={n}"),
+                        );
                     }
                 }
                 match (&u.dependencies, &u.dependencies_kind) {
-                    (None, Some(_)) => self.push(Rule::Dependencies, name, format!("{list}: dependenciesKind without dependencies")),
+                    (None, Some(_)) => {
+                        self.push(Rule::Dependencies, name, format!("{list}: dependenciesKind without dependencies"))
+                    }
                     (Some(d), Some(k)) if d.len() != k.len() => self.push(
                         Rule::Dependencies,
                         name,
@@ -487,12 +541,18 @@ impl Checker<'_> {
             if !seen.insert(u.index) {
                 self.var(Rule::Derivatives, v, "listed twice in ModelStructure/Derivatives".into());
             } else if !has {
-                self.var(Rule::Derivatives, v, "listed in ModelStructure/Derivatives but has no derivative attribute".into());
+                self.var(
+                    Rule::Derivatives,
+                    v,
+                    "listed in ModelStructure/Derivatives but has no derivative attribute".into(),
+                );
             }
         }
         // InitialUnknowns are determined by the derivatives the file lists.
-        let required = crate::structure::required_initial_unknowns(&md.model_variables, ms.derivatives.iter().map(|u| u.index));
-        let required: Vec<Unknown> = required.into_iter().map(|index| Unknown { index, ..Default::default() }).collect();
+        let required =
+            crate::structure::required_initial_unknowns(&md.model_variables, ms.derivatives.iter().map(|u| u.index));
+        let required: Vec<Unknown> =
+            required.into_iter().map(|index| Unknown { index, ..Default::default() }).collect();
         self.same_set(
             Rule::InitialUnknowns,
             "InitialUnknowns",
@@ -504,10 +564,14 @@ impl Checker<'_> {
             self.push(Rule::InitialUnknowns, None, "InitialUnknowns must be in ascending index order".into());
         }
         // Output and derivative dependencies may only be on inputs, states and the independent variable.
-        let states: HashSet<u32> = md.model_variables.iter().filter_map(|v| match &v.value {
-            VariableValue::Real(r) => r.derivative,
-            _ => None,
-        }).collect();
+        let states: HashSet<u32> = md
+            .model_variables
+            .iter()
+            .filter_map(|v| match &v.value {
+                VariableValue::Real(r) => r.derivative,
+                _ => None,
+            })
+            .collect();
         for (list, unknowns) in [("Outputs", &ms.outputs), ("Derivatives", &ms.derivatives)] {
             for u in unknowns {
                 for &d in u.dependencies.iter().flatten() {
@@ -538,7 +602,11 @@ impl Checker<'_> {
             if !seen.insert(u.index) {
                 self.push(rule, Some(&name(u.index)), format!("listed twice in ModelStructure/{list}"));
             } else if !exp.contains(&u.index) {
-                self.push(rule, Some(&name(u.index)), format!("listed in ModelStructure/{list} but does not have {what}"));
+                self.push(
+                    rule,
+                    Some(&name(u.index)),
+                    format!("listed in ModelStructure/{list} but does not have {what}"),
+                );
             }
         }
         for u in expected {
@@ -555,7 +623,8 @@ fn fmt_opt(x: Option<f64>) -> String {
 
 fn is_c_identifier(s: &str) -> bool {
     let mut it = s.chars();
-    matches!(it.next(), Some(c) if c == '_' || c.is_ascii_alphabetic()) && it.all(|c| c == '_' || c.is_ascii_alphanumeric())
+    matches!(it.next(), Some(c) if c == '_' || c.is_ascii_alphabetic())
+        && it.all(|c| c == '_' || c.is_ascii_alphanumeric())
 }
 
 fn flat_name_error(name: &str) -> Option<String> {
@@ -584,9 +653,7 @@ pub fn structured_name_error(name: &str) -> Option<String> {
     let ok = if let Some(rest) = name.strip_prefix("der(") {
         let _ = rest;
         p.i = 4;
-        p.identifier()
-            && (if p.eat(b',') { p.unsigned() } else { true })
-            && p.eat(b')')
+        p.identifier() && (if p.eat(b',') { p.unsigned() } else { true }) && p.eat(b')')
     } else {
         p.identifier()
     };
@@ -647,12 +714,17 @@ impl StructuredParser<'_> {
                             return true;
                         }
                         Some(b'\\') => {
-                            if !matches!(self.b.get(self.i + 1), Some(b'\'' | b'"' | b'?' | b'\\' | b'a' | b'b' | b'f' | b'n' | b'r' | b't' | b'v')) {
+                            if !matches!(
+                                self.b.get(self.i + 1),
+                                Some(b'\'' | b'"' | b'?' | b'\\' | b'a' | b'b' | b'f' | b'n' | b'r' | b't' | b'v')
+                            ) {
                                 return false;
                             }
                             self.i += 2;
                         }
-                        Some(c) if c.is_ascii_alphanumeric() || b"_!#$%&()*+,-./:;<>=?@[]^{}|~ ".contains(&c) => self.i += 1,
+                        Some(c) if c.is_ascii_alphanumeric() || b"_!#$%&()*+,-./:;<>=?@[]^{}|~ ".contains(&c) => {
+                            self.i += 1
+                        }
                         _ => return false,
                     }
                 }

@@ -34,15 +34,18 @@ pub fn every_attribute() -> ModelDescription {
             .with_variability(Variability::Continuous)
             .with_description("force on the mass, \"positive up\" & <along z>\nsecond line\ttabbed")
         },
-        ScalarVariable::new("x", 2, VariableValue::Real(RealVariable { attrs: RealType { unit: Some("m".into()), ..Default::default() }, ..real(2, Some(0.001)) }))
-            .with_causality(Causality::Output)
-            .with_initial(Initial::Exact),
         ScalarVariable::new(
-            "der(x)",
-            3,
-            VariableValue::Real(RealVariable { derivative: Some(3), ..real(3, None) }),
+            "x",
+            2,
+            VariableValue::Real(RealVariable {
+                attrs: RealType { unit: Some("m".into()), ..Default::default() },
+                ..real(2, Some(0.001))
+            }),
         )
-        .with_causality(Causality::Local),
+        .with_causality(Causality::Output)
+        .with_initial(Initial::Exact),
+        ScalarVariable::new("der(x)", 3, VariableValue::Real(RealVariable { derivative: Some(3), ..real(3, None) }))
+            .with_causality(Causality::Local),
         ScalarVariable::new(
             "v",
             4,
@@ -82,13 +85,25 @@ pub fn every_attribute() -> ModelDescription {
         )
         .with_causality(Causality::Output)
         .with_variability(Variability::Discrete),
-        ScalarVariable::new("enabled", 10, VariableValue::Boolean(BooleanVariable { declared_type: Some("Flag".into()), start: Some(true) }))
-            .with_causality(Causality::Parameter)
-            .with_variability(Variability::Tunable),
-        ScalarVariable::new("label", 11, VariableValue::String(StringVariable { declared_type: Some("Label".into()), start: Some("A end <left> & \"quoted\"".into()) }))
-            .with_causality(Causality::Parameter)
-            .with_variability(Variability::Fixed),
-        ScalarVariable::new("pi", 12, VariableValue::Real(real(12, Some(std::f64::consts::PI)))).with_variability(Variability::Constant),
+        ScalarVariable::new(
+            "enabled",
+            10,
+            VariableValue::Boolean(BooleanVariable { declared_type: Some("Flag".into()), start: Some(true) }),
+        )
+        .with_causality(Causality::Parameter)
+        .with_variability(Variability::Tunable),
+        ScalarVariable::new(
+            "label",
+            11,
+            VariableValue::String(StringVariable {
+                declared_type: Some("Label".into()),
+                start: Some("A end <left> & \"quoted\"".into()),
+            }),
+        )
+        .with_causality(Causality::Parameter)
+        .with_variability(Variability::Fixed),
+        ScalarVariable::new("pi", 12, VariableValue::Real(real(12, Some(std::f64::consts::PI))))
+            .with_variability(Variability::Constant),
         ScalarVariable::new("big", 13, VariableValue::Real(real(13, Some(f64::INFINITY))))
             .with_causality(Causality::Local)
             .with_variability(Variability::Discrete)

@@ -12,8 +12,12 @@ impl ModelStructure {
     pub fn derive(vars: &[ScalarVariable]) -> Self {
         let index = |i: usize| i as u32 + 1;
         let unknown = |i: u32| Unknown { index: i, dependencies: None, dependencies_kind: None };
-        let outputs: Vec<u32> =
-            vars.iter().enumerate().filter(|(_, v)| v.causality() == Causality::Output).map(|(i, _)| index(i)).collect();
+        let outputs: Vec<u32> = vars
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality() == Causality::Output)
+            .map(|(i, _)| index(i))
+            .collect();
         let derivatives: Vec<(u32, u32)> = vars
             .iter()
             .enumerate()
@@ -47,7 +51,10 @@ impl ModelStructure {
 
 /// The indices InitialUnknowns must hold (FMI 2.0 §2.2.8), ascending: outputs with initial approx/calculated,
 /// calculated parameters, and the listed state derivatives and their states where initial is approx/calculated.
-pub(crate) fn required_initial_unknowns(vars: &[ScalarVariable], derivatives: impl Iterator<Item = u32>) -> BTreeSet<u32> {
+pub(crate) fn required_initial_unknowns(
+    vars: &[ScalarVariable],
+    derivatives: impl Iterator<Item = u32>,
+) -> BTreeSet<u32> {
     let not_exact = |v: &ScalarVariable| matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated));
     let at = |i: u32| i.checked_sub(1).and_then(|i| vars.get(i as usize));
     let mut initial = BTreeSet::new();

@@ -193,14 +193,8 @@ pub enum Causality {
 }
 
 impl Causality {
-    pub const ALL: [Causality; 6] = [
-        Self::Parameter,
-        Self::CalculatedParameter,
-        Self::Input,
-        Self::Output,
-        Self::Local,
-        Self::Independent,
-    ];
+    pub const ALL: [Causality; 6] =
+        [Self::Parameter, Self::CalculatedParameter, Self::Input, Self::Output, Self::Local, Self::Independent];
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Parameter => "parameter",

@@ -151,7 +151,9 @@ impl ModelDescription {
 
         let ms = &self.model_structure;
         w.open("ModelStructure").start();
-        for (name, list) in [("Outputs", &ms.outputs), ("Derivatives", &ms.derivatives), ("InitialUnknowns", &ms.initial_unknowns)] {
+        for (name, list) in
+            [("Outputs", &ms.outputs), ("Derivatives", &ms.derivatives), ("InitialUnknowns", &ms.initial_unknowns)]
+        {
             if list.is_empty() {
                 continue; // the XSD requires at least one <Unknown> in a present list
             }

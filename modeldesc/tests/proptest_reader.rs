@@ -25,32 +25,102 @@ fn exercise(xml: &str) {
 
 #[derive(Debug, Clone)]
 enum Mutation {
-    Delete { at: usize, len: usize },
-    Insert { at: usize, text: String },
-    Replace { at: usize, byte: u8 },
-    Swap { a: usize, b: usize, len: usize },
+    Delete {
+        at: usize,
+        len: usize,
+    },
+    Insert {
+        at: usize,
+        text: String,
+    },
+    Replace {
+        at: usize,
+        byte: u8,
+    },
+    Swap {
+        a: usize,
+        b: usize,
+        len: usize,
+    },
     /// Replace the value of the n-th attribute, keeping the XML well-formed, so the checker sees odd but
     /// readable descriptions.
-    AttrValue { nth: usize, value: String },
+    AttrValue {
+        nth: usize,
+        value: String,
+    },
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     let fragments = prop::sample::select(vec![
-        "<", ">", "/>", "\"", "=", "&", "&amp;", "<!--", "-->", "<ScalarVariable>", "</ModelVariables>", " index=\"0\"",
-        " derivative=\"4294967295\"", " start=\"NaN\"", " start=\"1e999\"", " causality=\"bogus\"", " dependencies=\"1 x\"",
-        " valueReference=\"-1\"", "<Real/>", "<Unknown index=\"1\"/>", "<![CDATA[x]]>", "\u{0}", "\u{feff}", "é",
+        "<",
+        ">",
+        "/>",
+        "\"",
+        "=",
+        "&",
+        "&amp;",
+        "<!--",
+        "-->",
+        "<ScalarVariable>",
+        "</ModelVariables>",
+        " index=\"0\"",
+        " derivative=\"4294967295\"",
+        " start=\"NaN\"",
+        " start=\"1e999\"",
+        " causality=\"bogus\"",
+        " dependencies=\"1 x\"",
+        " valueReference=\"-1\"",
+        "<Real/>",
+        "<Unknown index=\"1\"/>",
+        "<![CDATA[x]]>",
+        "\u{0}",
+        "\u{feff}",
+        "é",
     ]);
     let values = prop::sample::select(vec![
-        "", "0", "1", "-1", "4294967295", "4294967296", "99", "2", "true", "false", "NaN", "INF", "-INF", "1e308",
-        "exact", "approx", "calculated", "input", "output", "parameter", "local", "independent", "calculatedParameter",
-        "constant", "fixed", "tunable", "discrete", "continuous", "1 2 3", "dependent", "der(x)", "a b", "N", "m",
+        "",
+        "0",
+        "1",
+        "-1",
+        "4294967295",
+        "4294967296",
+        "99",
+        "2",
+        "true",
+        "false",
+        "NaN",
+        "INF",
+        "-INF",
+        "1e308",
+        "exact",
+        "approx",
+        "calculated",
+        "input",
+        "output",
+        "parameter",
+        "local",
+        "independent",
+        "calculatedParameter",
+        "constant",
+        "fixed",
+        "tunable",
+        "discrete",
+        "continuous",
+        "1 2 3",
+        "dependent",
+        "der(x)",
+        "a b",
+        "N",
+        "m",
     ]);
     prop_oneof![
         attr_mutation(values),
         (0usize..400, values2()).prop_map(|(nth, v)| Mutation::AttrValue { nth, value: v }),
         (any::<prop::sample::Index>(), 1usize..64).prop_map(|(i, len)| Mutation::Delete { at: i.index(1 << 20), len }),
-        (any::<prop::sample::Index>(), fragments).prop_map(|(i, t)| Mutation::Insert { at: i.index(1 << 20), text: t.to_string() }),
-        (any::<prop::sample::Index>(), any::<u8>()).prop_map(|(i, b)| Mutation::Replace { at: i.index(1 << 20), byte: b }),
+        (any::<prop::sample::Index>(), fragments)
+            .prop_map(|(i, t)| Mutation::Insert { at: i.index(1 << 20), text: t.to_string() }),
+        (any::<prop::sample::Index>(), any::<u8>())
+            .prop_map(|(i, b)| Mutation::Replace { at: i.index(1 << 20), byte: b }),
         (any::<prop::sample::Index>(), any::<prop::sample::Index>(), 1usize..200)
             .prop_map(|(a, b, len)| Mutation::Swap { a: a.index(1 << 20), b: b.index(1 << 20), len }),
     ]
@@ -62,9 +132,34 @@ fn attr_mutation(values: impl Strategy<Value = &'static str>) -> impl Strategy<V
 
 fn attr_values() -> impl Strategy<Value = &'static str> {
     prop::sample::select(vec![
-        "", "0", "1", "-1", "4294967295", "99", "2", "true", "NaN", "INF", "exact", "approx", "calculated", "input",
-        "output", "parameter", "local", "independent", "calculatedParameter", "constant", "fixed", "tunable",
-        "discrete", "continuous", "1 2 3", "dependent", "der(x)", "N",
+        "",
+        "0",
+        "1",
+        "-1",
+        "4294967295",
+        "99",
+        "2",
+        "true",
+        "NaN",
+        "INF",
+        "exact",
+        "approx",
+        "calculated",
+        "input",
+        "output",
+        "parameter",
+        "local",
+        "independent",
+        "calculatedParameter",
+        "constant",
+        "fixed",
+        "tunable",
+        "discrete",
+        "continuous",
+        "1 2 3",
+        "dependent",
+        "der(x)",
+        "N",
     ])
 }
 

@@ -21,13 +21,21 @@ fn every_attribute_is_valid_and_round_trips() {
 fn writer_emits_xsd_element_order() {
     let xml = sample::every_attribute().to_xml();
     let order = [
-        "<ModelExchange", "<CoSimulation", "<UnitDefinitions>", "<TypeDefinitions>", "<LogCategories>",
-        "<DefaultExperiment", "<VendorAnnotations>", "<ModelVariables>", "<ModelStructure>",
+        "<ModelExchange",
+        "<CoSimulation",
+        "<UnitDefinitions>",
+        "<TypeDefinitions>",
+        "<LogCategories>",
+        "<DefaultExperiment",
+        "<VendorAnnotations>",
+        "<ModelVariables>",
+        "<ModelStructure>",
     ];
     let pos: Vec<usize> = order.iter().map(|t| xml.find(t).unwrap_or_else(|| panic!("{t} missing"))).collect();
     assert!(pos.windows(2).all(|w| w[0] < w[1]), "elements out of XSD order: {pos:?}");
     let ms = &xml[xml.find("<ModelStructure>").unwrap()..];
-    let (o, d, i) = (ms.find("<Outputs>").unwrap(), ms.find("<Derivatives>").unwrap(), ms.find("<InitialUnknowns>").unwrap());
+    let (o, d, i) =
+        (ms.find("<Outputs>").unwrap(), ms.find("<Derivatives>").unwrap(), ms.find("<InitialUnknowns>").unwrap());
     assert!(o < d && d < i);
     // Indented: every element on its own line.
     assert!(xml.lines().count() > 60);
@@ -93,9 +101,18 @@ fn vendor_style_reads_without_loss() {
         })
     );
     let TypeKind::Enumeration(e) = &md.type_definitions[1].kind else { panic!() };
-    assert_eq!(e.items.iter().map(|i| (i.name.as_str(), i.value)).collect::<Vec<_>>(), [("off", 1), ("passive", 2), ("active", 3)]);
+    assert_eq!(
+        e.items.iter().map(|i| (i.name.as_str(), i.value)).collect::<Vec<_>>(),
+        [("off", 1), ("passive", 2), ("active", 3)]
+    );
     let (_, label) = md.variable_by_name("label").unwrap();
-    assert_eq!(label.value, VariableValue::String(StringVariable { declared_type: Some("Label".into()), start: Some("front <left>".into()) }));
+    assert_eq!(
+        label.value,
+        VariableValue::String(StringVariable {
+            declared_type: Some("Label".into()),
+            start: Some("front <left>".into())
+        })
+    );
     let (_, ws) = md.variable_by_name("'wheel speed'[1]").unwrap();
     assert_eq!(ws.annotations[0].content, "<Hint plot=\"true\"/>");
     let (_, lum) = md.variable_by_name("lum").unwrap();
@@ -103,7 +120,10 @@ fn vendor_style_reads_without_loss() {
     assert_eq!(r.start, Some(f64::INFINITY));
     let TypeKind::Real(force) = &md.type_definitions[0].kind else { panic!() };
     assert_eq!((force.min, force.max, force.display_unit.as_deref()), (Some(-1e7), Some(1e7), Some("kN")));
-    assert_eq!(md.model_structure.outputs[0].dependencies_kind, Some(vec![DependencyKind::Dependent, DependencyKind::Fixed]));
+    assert_eq!(
+        md.model_structure.outputs[0].dependencies_kind,
+        Some(vec![DependencyKind::Dependent, DependencyKind::Fixed])
+    );
     assert_eq!(ModelDescription::parse(&md.to_xml()).unwrap(), md);
 }
 

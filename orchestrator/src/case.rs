@@ -16,7 +16,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The top-level tables, in the order docs/case.md lists them.
-pub const TABLES: [&str; 9] = ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue", "line"];
+pub const TABLES: [&str; 9] =
+    ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue", "line"];
 
 /// Splice and playback settings of `railrig compress`.
 #[derive(Debug, Default, Clone, PartialEq, Deserialize)]
@@ -68,7 +69,9 @@ fn distance(a: &str, b: &str) -> usize {
 fn table<T: serde::de::DeserializeOwned>(v: &toml::Table, k: &str) -> Result<Option<T>, String> {
     match v.get(k) {
         None => Ok(None),
-        Some(t @ toml::Value::Table(_)) => t.clone().try_into().map(Some).map_err(|e: toml::de::Error| format!("[{k}]: {}", e.message())),
+        Some(t @ toml::Value::Table(_)) => {
+            t.clone().try_into().map(Some).map_err(|e: toml::de::Error| format!("[{k}]: {}", e.message()))
+        }
         Some(_) => Err(format!("`{k}` must be a table ([{k}])")),
     }
 }
@@ -89,7 +92,11 @@ impl CaseFile {
                 "unknown table{} {}; a case file has only {}",
                 if unknown.len() > 1 { "s" } else { "" },
                 unknown.join(", "),
-                TABLES.iter().map(|t| if *t == "channels" { "[channels.NAME]".to_string() } else { format!("[{t}]") }).collect::<Vec<_>>().join(", ")
+                TABLES
+                    .iter()
+                    .map(|t| if *t == "channels" { "[channels.NAME]".to_string() } else { format!("[{t}]") })
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
         }
         let channels = match v.get("channels") {
@@ -97,7 +104,11 @@ impl CaseFile {
             Some(toml::Value::Table(t)) => t
                 .iter()
                 .map(|(name, c)| match c {
-                    toml::Value::Table(_) => c.clone().try_into().map(|x| (name.clone(), x)).map_err(|e: toml::de::Error| format!("[channels.{name}]: {}", e.message())),
+                    toml::Value::Table(_) => c
+                        .clone()
+                        .try_into()
+                        .map(|x| (name.clone(), x))
+                        .map_err(|e: toml::de::Error| format!("[channels.{name}]: {}", e.message())),
                     _ => Err(format!("`channels.{name}` must be a table ([channels.{name}])")),
                 })
                 .collect::<Result<_, String>>()?,
@@ -145,7 +156,12 @@ mod tests {
     #[test]
     fn unknown_tables_are_named() {
         let e = CaseFile::parse("[compres]\nguard_s = 1\n[nosie]\n[zzz]\n").unwrap_err();
-        assert!(e.contains("[compres] (did you mean [compress]?)") && e.contains("[nosie] (did you mean [noise]?)") && e.contains("[zzz]"), "{e}");
+        assert!(
+            e.contains("[compres] (did you mean [compress]?)")
+                && e.contains("[nosie] (did you mean [noise]?)")
+                && e.contains("[zzz]"),
+            "{e}"
+        );
         assert!(e.contains("[preprocess]") && e.contains("[limits]") && e.contains("[channels.NAME]"), "{e}");
         let e = CaseFile::parse("[compress]\ngard_s = 1\n").unwrap_err();
         assert!(e.contains("[compress]") && e.contains("gard_s"), "{e}");

@@ -33,7 +33,17 @@ fn single_fmu_cli_matches_the_analytic_solution() {
     let d = scratch("single");
     let out = d.join("r.csv");
     let st = railrig()
-        .args(["simulate", test_fmus().mass.to_str().unwrap(), "--stop", "0.5", "--step", "0.001", "--set", "rr_mass.x0=0.02", "--out"])
+        .args([
+            "simulate",
+            test_fmus().mass.to_str().unwrap(),
+            "--stop",
+            "0.5",
+            "--step",
+            "0.001",
+            "--set",
+            "rr_mass.x0=0.02",
+            "--out",
+        ])
         .arg(&out)
         .arg("--json")
         .output()
@@ -67,7 +77,17 @@ fn fmu_error_mid_run_stops_with_its_message_and_flushes_results() {
     let d = scratch("fail");
     let out = d.join("r.csv");
     let st = railrig()
-        .args(["simulate", test_fmus().gain.to_str().unwrap(), "--stop", "1", "--step", "0.01", "--set", "rr_gain.fail_at=0.505", "--out"])
+        .args([
+            "simulate",
+            test_fmus().gain.to_str().unwrap(),
+            "--stop",
+            "1",
+            "--step",
+            "0.01",
+            "--set",
+            "rr_gain.fail_at=0.505",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -92,7 +112,17 @@ fn drive_file_plays_into_open_inputs_and_rpc3_output_is_written() {
     std::fs::write(d.join("drive.csv"), csv).unwrap();
     let out = d.join("r.rsp");
     let st = railrig()
-        .args(["simulate", test_fmus().gain.to_str().unwrap(), "--stop", "1", "--step", "0.01", "--set", "rr_gain.k=3", "--drive"])
+        .args([
+            "simulate",
+            test_fmus().gain.to_str().unwrap(),
+            "--stop",
+            "1",
+            "--step",
+            "0.01",
+            "--set",
+            "rr_gain.k=3",
+            "--drive",
+        ])
         .arg(d.join("drive.csv"))
         .arg("--out")
         .arg(&out)
@@ -122,8 +152,25 @@ fn railrig_simulate_runs_the_nested_system_by_its_flattened_names() {
     }
     std::fs::write(d.join("drive.csv"), csv).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"))
-        .args(["simulate", ssd.to_str().unwrap(), "--step", "0.01", "--drive", d.join("drive.csv").to_str().unwrap(), "--set", "outer.inner.g.b=0.5"])
-        .args(["--var", "outer.inner.g.y", "--var", "outer.inner.g.u", "--out", d.join("r.csv").to_str().unwrap(), "--json"])
+        .args([
+            "simulate",
+            ssd.to_str().unwrap(),
+            "--step",
+            "0.01",
+            "--drive",
+            d.join("drive.csv").to_str().unwrap(),
+            "--set",
+            "outer.inner.g.b=0.5",
+        ])
+        .args([
+            "--var",
+            "outer.inner.g.y",
+            "--var",
+            "outer.inner.g.u",
+            "--out",
+            d.join("r.csv").to_str().unwrap(),
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -175,17 +222,30 @@ fn ecos_agrees_with_railrig_simulate_when_asked_for_the_parameter_set() {
     assert_eq!(cli, probe_system::ours(&sys, false, &probe_system::VARS), "railrig simulate vs Execution");
 
     let script = support::workspace_root().join("tests/python/master_ecos.py");
-    let mut args = vec![path.display().to_string(), probe_system::STEP_NS.to_string(), probe_system::STEPS.to_string(), cosim::ssp::PARAMETER_SET.to_string()];
+    let mut args = vec![
+        path.display().to_string(),
+        probe_system::STEP_NS.to_string(),
+        probe_system::STEPS.to_string(),
+        cosim::ssp::PARAMETER_SET.to_string(),
+    ];
     args.extend(probe_system::VARS.iter().map(|s| s.to_string()));
     let out = std::process::Command::new(require_python()).arg(&script).args(&args).output().unwrap();
     assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
+    let line =
+        stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
     assert!(v["ecos_error"].is_null(), "ecospy could not run the .ssp: {}", v["ecos_error"]);
     let t = v["ecos_time"].as_f64().unwrap();
     assert!((t - probe_system::STEPS as f64 * probe_system::STEP_NS as f64 * 1e-9).abs() < 1e-9, "ecos ended at {t}");
-    let col = |run: &str, name: &str| -> Vec<f64> { v[run][name].as_array().unwrap_or_else(|| panic!("{run} lacks {name}")).iter().map(|x| x.as_f64().unwrap()).collect() };
+    let col = |run: &str, name: &str| -> Vec<f64> {
+        v[run][name]
+            .as_array()
+            .unwrap_or_else(|| panic!("{run} lacks {name}"))
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
     for (k, name) in probe_system::VARS.iter().enumerate() {
         probe_system::agree(&format!("ecos {name}"), &cli[k], &col("ecos", name));
     }
@@ -215,11 +275,37 @@ fn cli_inspect_and_simulate_follow_the_severities() {
     assert!(v["errors"][0].as_str().unwrap().contains("[bounds]"));
 
     let csv = d.join("r.csv");
-    let o = Command::new(bin).args(["simulate", fmu.to_str().unwrap(), "--stop", "0.01", "--step", "0.001", "--out", csv.to_str().unwrap(), "--json"]).output().unwrap();
+    let o = Command::new(bin)
+        .args([
+            "simulate",
+            fmu.to_str().unwrap(),
+            "--stop",
+            "0.01",
+            "--step",
+            "0.001",
+            "--out",
+            csv.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["warnings"][0].as_str().unwrap().contains("[bounds]"), "{v}");
-    let o = Command::new(bin).args(["simulate", fmu.to_str().unwrap(), "--stop", "0.01", "--step", "0.001", "--out", csv.to_str().unwrap(), "--strict"]).output().unwrap();
+    let o = Command::new(bin)
+        .args([
+            "simulate",
+            fmu.to_str().unwrap(),
+            "--stop",
+            "0.01",
+            "--step",
+            "0.001",
+            "--out",
+            csv.to_str().unwrap(),
+            "--strict",
+        ])
+        .output()
+        .unwrap();
     assert_ne!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stderr).contains("[bounds]"), "{}", String::from_utf8_lossy(&o.stderr));
 }
@@ -238,8 +324,14 @@ fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_bindi
     cosim::ssp::write_ssp(&sys, &ssp).unwrap();
     let back = cosim::ssp::read(&ssp).unwrap();
     let s = &back.structure;
-    assert!(s.declared.iter().any(|d| d.component == "b" && d.name == "mode" && d.kind == "input" && d.type_name.as_deref() == Some("String")));
-    assert!(s.declared.iter().any(|d| d.component == "a" && d.name == "sign" && d.kind == "output" && d.type_name.as_deref() == Some("String")));
+    assert!(s.declared.iter().any(|d| d.component == "b"
+        && d.name == "mode"
+        && d.kind == "input"
+        && d.type_name.as_deref() == Some("String")));
+    assert!(s.declared.iter().any(|d| d.component == "a"
+        && d.name == "sign"
+        && d.kind == "output"
+        && d.type_name.as_deref() == Some("String")));
     assert!(s.components[0].parameters.contains(&("mode".to_string(), StartValue::String("-".into()))));
 
     let d = switches::drive_samples();
@@ -250,7 +342,14 @@ fn railrig_simulate_runs_a_written_ssp_with_string_connectors_and_a_string_bindi
     std::fs::write(dir.join("drive.csv"), csv).unwrap();
     let out = dir.join("r.csv");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_railrig"))
-        .args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--drive", dir.join("drive.csv").to_str().unwrap()])
+        .args([
+            "simulate",
+            ssp.to_str().unwrap(),
+            "--algorithm",
+            "jacobi",
+            "--drive",
+            dir.join("drive.csv").to_str().unwrap(),
+        ])
         .args(["--var", "a.y", "--var", "b.y", "--out", out.to_str().unwrap()])
         .output()
         .unwrap();

@@ -35,8 +35,13 @@ fn fmus() -> &'static Fmus {
     static F: OnceLock<Fmus> = OnceLock::new();
     F.get_or_init(|| {
         let dir = target_dir().join("twr-cli-test-fmus");
-        railrig::package::package_selected(&root(), &dir, Some(&["rr_linplant", "rr_clearance", "rr_gain"])).unwrap_or_else(|e| panic!("packaging: {e:#}"));
-        Fmus { linplant: dir.join("rr_linplant.fmu"), clearance: dir.join("rr_clearance.fmu"), gain: dir.join("rr_gain.fmu") }
+        railrig::package::package_selected(&root(), &dir, Some(&["rr_linplant", "rr_clearance", "rr_gain"]))
+            .unwrap_or_else(|e| panic!("packaging: {e:#}"));
+        Fmus {
+            linplant: dir.join("rr_linplant.fmu"),
+            clearance: dir.join("rr_clearance.fmu"),
+            gain: dir.join("rr_gain.fmu"),
+        }
     })
 }
 
@@ -98,7 +103,11 @@ struct Out {
 
 fn railrig(args: &[&str]) -> Out {
     let o = Command::new(env!("CARGO_BIN_EXE_railrig")).args(args).output().expect("run railrig");
-    let r = Out { code: o.status.code().unwrap_or(-1), stdout: String::from_utf8_lossy(&o.stdout).into(), stderr: String::from_utf8_lossy(&o.stderr).into() };
+    let r = Out {
+        code: o.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&o.stdout).into(),
+        stderr: String::from_utf8_lossy(&o.stderr).into(),
+    };
     eprintln!("railrig {}\n  exit {}\n  stderr: {}", args.join(" "), r.code, r.stderr.trim());
     r
 }
@@ -211,7 +220,9 @@ fn iterate(dir: &Path, sys: &Sys, frf: &Path, target: &Path, passes: usize, extr
     let n = passes.to_string();
     let mut args: Vec<String> = vec!["iterate".into()];
     args.extend(sys.args());
-    for a in ["--frf", s(frf), "--target", s(target), "--iterations", &n, "--out", s(&out), "--json"].iter().chain(extra) {
+    for a in
+        ["--frf", s(frf), "--target", s(target), "--iterations", &n, "--out", s(&out), "--json"].iter().chain(extra)
+    {
         args.push(a.to_string());
     }
     json(&railrig(&args.iter().map(String::as_str).collect::<Vec<_>>()))
@@ -233,14 +244,24 @@ fn reachable_target_below_one_percent_in_four_passes() {
     write_target(&target, &sys.inst(), yt.clone(), DT);
     let hist = dir.join("history");
     let _ = std::fs::remove_dir_all(&hist);
-    let r = iterate(&dir, &sys, &frf, &target, 4, &["--beta", "1.0", "--reg", "tikhonov:1e-4", "--ramp", "2", "--history", s(&hist)]);
+    let r = iterate(
+        &dir,
+        &sys,
+        &frf,
+        &target,
+        4,
+        &["--beta", "1.0", "--reg", "tikhonov:1e-4", "--ramp", "2", "--history", s(&hist)],
+    );
     eprintln!("worst RMS error per pass: {:?}", worst_series(&r));
     assert_eq!(r["stop"], "Converged");
     let passes = r["passes"].as_array().unwrap();
     assert!(passes.len() <= 4);
     // the history directory: every pass's drive and response, the errors the report gave, the FRF used
     let m = railrig::twr::history::read_manifest(&hist).unwrap();
-    assert_eq!((m.passes.len(), m.stop.map(|s| format!("{s:?}")), m.best_pass), (passes.len(), Some("Converged".to_string()), r["best_pass"].as_u64().map(|b| b as usize)));
+    assert_eq!(
+        (m.passes.len(), m.stop.map(|s| format!("{s:?}")), m.best_pass),
+        (passes.len(), Some("Converged".to_string()), r["best_pass"].as_u64().map(|b| b as usize))
+    );
     for (e, p) in m.passes.iter().zip(passes) {
         assert_eq!(e.worst_rms_error, p["worst_rms_error"].as_f64());
         let d = TimeHistory::read(&hist.join(&e.dir).join("drive.csv")).unwrap();
@@ -248,12 +269,31 @@ fn reachable_target_below_one_percent_in_four_passes() {
         assert_eq!((d.data.len(), d.len(), y.data.len(), y.len()), (6, n, 12, n));
         // the response file is the plant's response to the drive file (CSV round trip)
         let yn = linplant().simulate(&d.data);
-        let dev = yn.iter().zip(&y.data).flat_map(|(a, b)| a.iter().zip(b).map(|(x, z)| (x - z).abs())).fold(0.0, f64::max);
-        assert!(dev < 1e-6 * yn.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs())), "pass {}: response file off by {dev}", e.pass);
+        let dev =
+            yn.iter().zip(&y.data).flat_map(|(a, b)| a.iter().zip(b).map(|(x, z)| (x - z).abs())).fold(0.0, f64::max);
+        assert!(
+            dev < 1e-6 * yn.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs())),
+            "pass {}: response file off by {dev}",
+            e.pass
+        );
     }
     let used = twr::files::read_frf(&hist.join("frf.frf")).unwrap();
     assert_eq!((used.n_in, used.n_out, used.nfft), (6, 12, twr::files::read_frf(&frf).unwrap().nfft));
-    assert!(railrig::twr::history::HistoryDir::create(&hist, "x", ("x", 1.0), &used, "x", &[], "x", &Default::default(), &Default::default()).is_err(), "an existing history is never overwritten");
+    assert!(
+        railrig::twr::history::HistoryDir::create(
+            &hist,
+            "x",
+            ("x", 1.0),
+            &used,
+            "x",
+            &[],
+            "x",
+            &Default::default(),
+            &Default::default()
+        )
+        .is_err(),
+        "an existing history is never overwritten"
+    );
     for (c, m) in r["best"].as_array().unwrap().iter().enumerate() {
         assert!(m["rms_error"].as_f64().unwrap() < 0.01, "channel {c}: {m}");
     }
@@ -329,7 +369,11 @@ fn bad_inputs_give_clear_errors() {
     let sys = Sys::linplant();
     // a quick FRF: 120 s of noise, 1024-sample frames
     let case = dir.join("case.toml");
-    std::fs::write(&case, format!("[noise]\ndt = {DT}\nduration_s = 120\nrms_m = 1e-3\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n")).unwrap();
+    std::fs::write(
+        &case,
+        format!("[noise]\ndt = {DT}\nduration_s = 120\nrms_m = 1e-3\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n"),
+    )
+    .unwrap();
     let noise = dir.join("noise.drv");
     json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
     let frf = dir.join("h.frf");
@@ -343,7 +387,10 @@ fn bad_inputs_give_clear_errors() {
     let run = |target: &Path, frf: &Path, extra: &[&str]| {
         let mut a: Vec<String> = vec!["iterate".into()];
         a.extend(sys.args());
-        a.extend(["--frf", s(frf), "--target", s(target), "--iterations", "2", "--out", s(&drive), "--json"].map(String::from));
+        a.extend(
+            ["--frf", s(frf), "--target", s(target), "--iterations", "2", "--out", s(&drive), "--json"]
+                .map(String::from),
+        );
         a.extend(extra.iter().map(|x| x.to_string()));
         railrig(&a.iter().map(String::as_str).collect::<Vec<_>>())
     };
@@ -387,7 +434,18 @@ fn bad_inputs_give_clear_errors() {
     let y = linplant().simulate(&nd.data);
     write_target(&resp, "m", y.clone(), DT);
     let mfrf = dir.join("m.frf");
-    let m = json(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf), "--json"]));
+    let m = json(&railrig(&[
+        "identify",
+        "--drive",
+        s(&noise),
+        "--response",
+        s(&resp),
+        "--nfft",
+        "1024",
+        "--out",
+        s(&mfrf),
+        "--json",
+    ]));
     assert_eq!(m["skipped"], 0);
     // the measured-file FRF is the system run's FRF (same records)
     let (fa, fb) = (twr::files::read_frf(&mfrf).unwrap(), twr::files::read_frf(&frf).unwrap());
@@ -396,16 +454,33 @@ fn bad_inputs_give_clear_errors() {
     assert!(d < 1e-5 * scale, "measured-file FRF vs system FRF: {d:e}");
     let resp50 = dir.join("resp50.rsp");
     write_target(&resp50, "m", y.iter().map(|c| signals::preprocess::resample(c, c.len() / 2)).collect(), 2.0 * DT);
-    fails_with(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp50), "--nfft", "1024", "--out", s(&mfrf)]), &["sampled at"]);
+    fails_with(
+        &railrig(&["identify", "--drive", s(&noise), "--response", s(&resp50), "--nfft", "1024", "--out", s(&mfrf)]),
+        &["sampled at"],
+    );
     let mut ynan = y.clone();
     for v in &mut ynan[3][1000..1100] {
         *v = f64::NAN;
     }
     write_target(&resp, "m", ynan, DT);
-    let m = json(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf), "--json"]));
+    let m = json(&railrig(&[
+        "identify",
+        "--drive",
+        s(&noise),
+        "--response",
+        s(&resp),
+        "--nfft",
+        "1024",
+        "--out",
+        s(&mfrf),
+        "--json",
+    ]));
     assert!(m["skipped"].as_u64().unwrap() >= 1, "NaN frames not skipped: {m}");
     write_target(&resp, "m", y.iter().map(|c| vec![f64::NAN; c.len()]).collect(), DT);
-    fails_with(&railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf)]), &["NaN"]);
+    fails_with(
+        &railrig(&["identify", "--drive", s(&noise), "--response", s(&resp), "--nfft", "1024", "--out", s(&mfrf)]),
+        &["NaN"],
+    );
 }
 
 #[test]
@@ -413,7 +488,11 @@ fn nan_response_of_a_system_is_a_clear_error() {
     let dir = scratch("nan");
     // rr_gain (y = k·u): identify H = 1 with one drive, then iterate with k = NaN
     let case = dir.join("case.toml");
-    std::fs::write(&case, format!("[noise]\ndt = {DT}\nduration_s = 60\nrms_m = [1e-3]\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n")).unwrap();
+    std::fs::write(
+        &case,
+        format!("[noise]\ndt = {DT}\nduration_s = 60\nrms_m = [1e-3]\nf_lo = 0.3\nf_hi = 45\nedge_hz = 2\n"),
+    )
+    .unwrap();
     let noise = dir.join("noise.drv");
     json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
     let frf = dir.join("g.frf");
@@ -427,10 +506,40 @@ fn nan_response_of_a_system_is_a_clear_error() {
     let u = band_noise(1, (20.0 / DT) as usize, 0.5, 20.0, 1e-3, 1.0, 3);
     TimeHistory::new(DT, vec![ChannelInfo::new("rr_gain.y", "")], u).unwrap().write(&target).unwrap();
     let out = dir.join("d.drv");
-    fails_with(&railrig(&["iterate", g, "--set", "rr_gain.k=NaN", "--frf", s(&frf), "--target", s(&target), "--iterations", "3", "--out", s(&out)]), &["NaN"]);
+    fails_with(
+        &railrig(&[
+            "iterate",
+            g,
+            "--set",
+            "rr_gain.k=NaN",
+            "--frf",
+            s(&frf),
+            "--target",
+            s(&target),
+            "--iterations",
+            "3",
+            "--out",
+            s(&out),
+        ]),
+        &["NaN"],
+    );
     assert!(!out.exists(), "no drive may be written when no pass succeeded");
     // with k = 1 the same target is replicated (band edges and ramps aside)
-    let r = json(&railrig(&["iterate", g, "--frf", s(&frf), "--target", s(&target), "--iterations", "3", "--alpha", "1", "--out", s(&out), "--json"]));
+    let r = json(&railrig(&[
+        "iterate",
+        g,
+        "--frf",
+        s(&frf),
+        "--target",
+        s(&target),
+        "--iterations",
+        "3",
+        "--alpha",
+        "1",
+        "--out",
+        s(&out),
+        "--json",
+    ]));
     assert!(r["best_worst_rms_error"].as_f64().unwrap() < 0.05, "{}", r["best_worst_rms_error"]);
     assert!(out.exists());
 }
@@ -447,12 +556,29 @@ fn identify_lpm_meets_two_percent_per_element() {
     let p = linplant();
     let lpm_path = dir.join("lpm.frf");
     let nfft = NFFT.to_string();
-    json(&railrig(&["identify", s(&fmus().linplant), "--noise", s(&noise_path), "--nfft", &nfft, "--estimator", "lpm", "--out", s(&lpm_path), "--json"]));
+    json(&railrig(&[
+        "identify",
+        s(&fmus().linplant),
+        "--noise",
+        s(&noise_path),
+        "--nfft",
+        &nfft,
+        "--estimator",
+        "lpm",
+        "--out",
+        s(&lpm_path),
+        "--json",
+    ]));
     let l = twr::files::read_frf(&lpm_path).unwrap();
     let a = twr::accuracy::compare(&l, |f| p.frf(f), 0.5, 40.0, 0.95, 0.02, 0.01);
     eprintln!("LPM through the CLI vs analytic: {}", a.summary());
     assert!(a.n > 6 * 12 * 1000, "too few coherent lines: {}", a.n);
-    assert!(a.over as f64 <= a.expected_over + 4.0 * a.expected_over.sqrt(), "LPM: {} elements over 2 %, {:.0} expected", a.over, a.expected_over);
+    assert!(
+        a.over as f64 <= a.expected_over + 4.0 * a.expected_over.sqrt(),
+        "LPM: {} elements over 2 %, {:.0} expected",
+        a.over,
+        a.expected_over
+    );
     let v = a.verdict();
     assert!(v.is_empty(), "LPM through the CLI: {}", v.join("; "));
 }
@@ -472,10 +598,29 @@ fn offline_step_is_the_library_update() {
     write_target(&target, "rr_linplant", lp.simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 31)), DT);
     let t = TimeHistory::read(&target).unwrap();
     let frf = twr::files::read_frf(&frf_path).unwrap();
-    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 30.0, taper_hz: 0.5, weights: vec![] }).unwrap();
+    let inv = invert(
+        &frf,
+        &InverseSettings {
+            reg: Regularisation::Tikhonov { eps: 1e-4 },
+            f_lo: 0.5,
+            f_hi: 30.0,
+            taper_hz: 0.5,
+            weights: vec![],
+        },
+    )
+    .unwrap();
     let limits = twr::DriveLimits { disp: vec![0.075; 6], vel: vec![0.4; 6], force: vec![] };
     // the CLI's defaults: control band 0.5–30 Hz for the inverse and the errors, per-channel gains
-    let st = twr::IterSettings { alpha: 0.7, beta: 0.8, passes: 2, tol: 0.0, ramp_s: 2.0, limits: Some(limits), per_channel: true, ..Default::default() };
+    let st = twr::IterSettings {
+        alpha: 0.7,
+        beta: 0.8,
+        passes: 2,
+        tol: 0.0,
+        ramp_s: 2.0,
+        limits: Some(limits),
+        per_channel: true,
+        ..Default::default()
+    };
     // the "rig": pass 1 played on the plant, recorded to files
     let mut it = twr::Iteration::new(&inv, &t, st).unwrap();
     let d1 = it.drive().to_vec();
@@ -493,11 +638,30 @@ fn offline_step_is_the_library_update() {
     let lim = dir.join("limits.toml");
     std::fs::write(&lim, "[limits]\ndisp_m = 0.075\nvel_m_s = 0.4\n").unwrap();
     let r = json(&railrig(&[
-        "iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&drive), "--response", s(&response), "--out", s(&out),
-        "--beta", "0.8", "--reg", "tikhonov:1e-4", "--ramp", "2", "--case", s(&lim), "--json",
+        "iterate",
+        "--frf",
+        s(&frf_path),
+        "--target",
+        s(&target),
+        "--drive",
+        s(&drive),
+        "--response",
+        s(&response),
+        "--out",
+        s(&out),
+        "--beta",
+        "0.8",
+        "--reg",
+        "tikhonov:1e-4",
+        "--ramp",
+        "2",
+        "--case",
+        s(&lim),
+        "--json",
     ]));
     assert_eq!(r["mode"], "offline step");
-    let cli_err: Vec<f64> = r["channels"].as_array().unwrap().iter().map(|c| c["rms_error"].as_f64().unwrap()).collect();
+    let cli_err: Vec<f64> =
+        r["channels"].as_array().unwrap().iter().map(|c| c["rms_error"].as_f64().unwrap()).collect();
     for (c, (a, b)) in cli_err.iter().zip(&lib_err).enumerate() {
         assert!((a - b).abs() <= 1e-12 * b, "channel {c}: CLI error {a} vs library {b}");
     }
@@ -505,11 +669,19 @@ fn offline_step_is_the_library_update() {
     assert_eq!((d2.data.len(), d2.len()), (6, n));
     let peak = lib_next.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     let diff = d2.data.iter().flatten().zip(lib_next.iter().flatten()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    eprintln!("offline step: next drive vs library max |Δ| / peak = {:.2e}; errors of the measured pass {cli_err:.4?}", diff / peak);
+    eprintln!(
+        "offline step: next drive vs library max |Δ| / peak = {:.2e}; errors of the measured pass {cli_err:.4?}",
+        diff / peak
+    );
     assert!(diff <= 1e-12 * peak, "next drive differs from the library's by {diff:e} (peak {peak:e})");
     // the step helps: pass 2 played on the plant
     let y2 = lp.simulate(&d2.data);
-    let worst2 = t.data.iter().zip(&y2).map(|(a, b)| rms_of(&a.iter().zip(b).map(|(x, z)| x - z).collect::<Vec<_>>()) / rms_of(a)).fold(0.0, f64::max);
+    let worst2 = t
+        .data
+        .iter()
+        .zip(&y2)
+        .map(|(a, b)| rms_of(&a.iter().zip(b).map(|(x, z)| x - z).collect::<Vec<_>>()) / rms_of(a))
+        .fold(0.0, f64::max);
     let worst1 = cli_err.iter().cloned().fold(0.0, f64::max);
     eprintln!("worst RMS error: measured pass {worst1:.4}, after the offline step {worst2:.4}");
     assert!(worst2 < 0.25 * worst1, "the offline step did not improve: {worst1} → {worst2}");
@@ -517,9 +689,42 @@ fn offline_step_is_the_library_update() {
     // bad inputs: a response of another length, a drive at another rate, no system and no files
     let short = dir.join("short.csv");
     write_target(&short, "rr_linplant", r1.data.iter().map(|c| c[..n - 10].to_vec()).collect(), DT);
-    fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&drive), "--response", s(&short), "--out", s(&out)]), &["samples"]);
+    fails_with(
+        &railrig(&[
+            "iterate",
+            "--frf",
+            s(&frf_path),
+            "--target",
+            s(&target),
+            "--drive",
+            s(&drive),
+            "--response",
+            s(&short),
+            "--out",
+            s(&out),
+        ]),
+        &["samples"],
+    );
     let slow = dir.join("slow.csv");
-    TimeHistory::new(2.0 * DT, (1..=6).map(|j| ChannelInfo::new(format!("u{j}"), "m")).collect(), d1.clone()).unwrap().write(&slow).unwrap();
-    fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--drive", s(&slow), "--response", s(&response), "--out", s(&out)]), &["sampled at"]);
+    TimeHistory::new(2.0 * DT, (1..=6).map(|j| ChannelInfo::new(format!("u{j}"), "m")).collect(), d1.clone())
+        .unwrap()
+        .write(&slow)
+        .unwrap();
+    fails_with(
+        &railrig(&[
+            "iterate",
+            "--frf",
+            s(&frf_path),
+            "--target",
+            s(&target),
+            "--drive",
+            s(&slow),
+            "--response",
+            s(&response),
+            "--out",
+            s(&out),
+        ]),
+        &["sampled at"],
+    );
     fails_with(&railrig(&["iterate", "--frf", s(&frf_path), "--target", s(&target), "--out", s(&out)]), &["SYSTEM"]);
 }

@@ -14,7 +14,7 @@
 use signals::compress::{self, ChannelGate, NullSink, Options, Threshold};
 use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
 use signals::sn::SnCurve;
-use signals::{ChannelInfo, FileError, BlockSource};
+use signals::{BlockSource, ChannelInfo, FileError};
 use std::time::Instant;
 
 const FS: f64 = 500.0;
@@ -32,7 +32,13 @@ struct Synth {
 impl Synth {
     fn new(n: u64) -> Self {
         let chans = (0..NCH)
-            .map(|c| if c < 8 { ChannelInfo::new(format!("S{c}"), "MPa") } else { ChannelInfo::new(format!("A{c}"), "m/s^2") })
+            .map(|c| {
+                if c < 8 {
+                    ChannelInfo::new(format!("S{c}"), "MPa")
+                } else {
+                    ChannelInfo::new(format!("A{c}"), "m/s^2")
+                }
+            })
             .collect();
         let mut rng = [0u64; NCH];
         for (c, r) in rng.iter_mut().enumerate() {
@@ -112,7 +118,16 @@ type Lanes = [f64; NCH];
 /// plain per-sample one (no FMA), so the signal does not depend on the CPU.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn ar2(out: &mut [Vec<f64>], k: usize, a1: f64, a2: f64, g: &Lanes, y1: &mut Lanes, y2: &mut Lanes, r: &mut [u64; NCH]) {
+fn ar2(
+    out: &mut [Vec<f64>],
+    k: usize,
+    a1: f64,
+    a2: f64,
+    g: &Lanes,
+    y1: &mut Lanes,
+    y2: &mut Lanes,
+    r: &mut [u64; NCH],
+) {
     const T: usize = 64;
     let mut tile = [[0.0f64; NCH]; T];
     let mut j0 = 0;
@@ -143,14 +158,25 @@ fn ar2(out: &mut [Vec<f64>], k: usize, a1: f64, a2: f64, g: &Lanes, y1: &mut Lan
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn ar2_avx2(out: &mut [Vec<f64>], k: usize, a1: f64, a2: f64, g: &Lanes, y1: &mut Lanes, y2: &mut Lanes, r: &mut [u64; NCH]) {
+unsafe fn ar2_avx2(
+    out: &mut [Vec<f64>],
+    k: usize,
+    a1: f64,
+    a2: f64,
+    g: &Lanes,
+    y1: &mut Lanes,
+    y2: &mut Lanes,
+    r: &mut [u64; NCH],
+) {
     ar2(out, k, a1, a2, g, y1, y2, r)
 }
 
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok()))
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
@@ -172,7 +198,13 @@ fn main() {
     let n = (hours * 3600.0 * FS) as u64;
     let cats = [56.0, 71.0, 90.0, 56.0, 71.0, 90.0, 56.0, 71.0];
     let gates: Vec<ChannelGate> = (0..NCH)
-        .map(|c| if c < 8 { ChannelGate::stress(SnCurve::en1993(cats[c])) } else { ChannelGate::other(Threshold::Range(3.0), 5.0) })
+        .map(|c| {
+            if c < 8 {
+                ChannelGate::stress(SnCurve::en1993(cats[c]))
+            } else {
+                ChannelGate::other(Threshold::Range(3.0), 5.0)
+            }
+        })
         .collect();
     // Generation alone, one pass, for reference.
     let (t0, c0) = (Instant::now(), cpu_s());
@@ -221,7 +253,9 @@ fn main() {
         let passes: Vec<String> = marks
             .windows(2)
             .zip(["mean", "count", "plan", "write"])
-            .map(|(w, name)| format!("{name} {:.1} s wall / {:.1} s CPU", (w[1].0 - w[0].0).as_secs_f64(), w[1].1 - w[0].1))
+            .map(|(w, name)| {
+                format!("{name} {:.1} s wall / {:.1} s CPU", (w[1].0 - w[0].0).as_secs_f64(), w[1].1 - w[0].1)
+            })
             .collect();
         let pr = p.report().unwrap();
         let min_ret = rep_p.channels.iter().filter_map(|c| c.retention).fold(f64::INFINITY, f64::min);
@@ -241,7 +275,8 @@ fn main() {
     }
     if with_sweep {
         let mut open = || -> Result<Box<dyn BlockSource>, FileError> { Ok(Box::new(Synth::new(n))) };
-        let rows = compress::sweep(&mut open, &gates, &Options::default(), &[23.0, 29.0, 36.0, 50.0, 70.0, 100.0]).unwrap();
+        let rows =
+            compress::sweep(&mut open, &gates, &Options::default(), &[23.0, 29.0, 36.0, 50.0, 70.0, 100.0]).unwrap();
         println!("{}", compress::sweep_table(&rows));
     }
 }

@@ -39,7 +39,9 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("file_rainflow");
     g.sample_size(10).throughput(Throughput::Elements(N as u64));
-    g.bench_function("kernel_cycles_vec", |b| b.iter(|| signals::rainflow::count(&th.data[0], 0.0, Residue::Half).len()));
+    g.bench_function("kernel_cycles_vec", |b| {
+        b.iter(|| signals::rainflow::count(&th.data[0], 0.0, Residue::Half).len())
+    });
     g.bench_function("statistics_in_memory", |b| b.iter(in_memory));
     g.bench_function("rpc3_float32_file", |b| b.iter(|| from_file(&rsp)));
     g.bench_function("csv_file", |b| b.iter(|| from_file(&csv)));

@@ -87,7 +87,11 @@ fn main() {
             let _ = std::fs::remove_file(&f);
             let s = String::from_utf8_lossy(&o.stdout);
             let v: Vec<f64> = s.split_whitespace().filter_map(|t| t.parse().ok()).collect();
-            if v.len() == 4 { [v[0], v[1], v[2], v[3]] } else { [f64::NAN; 4] }
+            if v.len() == 4 {
+                [v[0], v[1], v[2], v[3]]
+            } else {
+                [f64::NAN; 4]
+            }
         } else {
             eprintln!("no venv at {}: Python tools not timed", py.display());
             [f64::NAN; 4]

@@ -67,7 +67,8 @@ fn main() {
             eprintln!("kernel (cycles to a Vec): {:.1} M samples/s CPU", th.len() as f64 / t * 1e3);
             let t0 = cpu_ns();
             for _ in 0..reps {
-                let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(&th))) };
+                let mut open =
+                    || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(&th))) };
                 std::hint::black_box(rainflow(&mut open, &[0], &opts, &mut [NoSink]).unwrap());
             }
             let t = (cpu_ns() - t0) as f64 / reps as f64;
@@ -77,7 +78,8 @@ fn main() {
             let th = white(args[2].parse().unwrap());
             let reps: usize = args.get(3).map_or(1, |r| r.parse().unwrap());
             for _ in 0..reps {
-                let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(&th))) };
+                let mut open =
+                    || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(&th))) };
                 let r = rainflow(&mut open, &[0], &opts, &mut [NoSink]).unwrap();
                 std::hint::black_box(r);
             }

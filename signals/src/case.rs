@@ -50,7 +50,11 @@ pub fn is_stress_unit(u: &str) -> bool {
 
 /// The S-N curve (spec and curve) a channel's damage is computed on: the case file's entry for
 /// the channel, else `sn` (the command line), else the case defaults.
-pub fn damage_curve(c: &ChannelInfo, case: Option<&ChannelTables>, sn: Option<&str>) -> Result<(String, SnCurve), String> {
+pub fn damage_curve(
+    c: &ChannelInfo,
+    case: Option<&ChannelTables>,
+    sn: Option<&str>,
+) -> Result<(String, SnCurve), String> {
     let own = case.and_then(|k| k.channels.get(&c.name)).and_then(|x| x.sn.clone());
     let spec = own
         .or_else(|| sn.map(str::to_string))
@@ -82,7 +86,11 @@ pub fn resolve_gate(
         None => (&empty, &empty, ""),
     };
     let key = |field: &str, own_has: bool| {
-        if own_has { format!("case file {cpath}: channels.{}.{field}", c.name) } else { format!("case file {cpath}: defaults.{field}") }
+        if own_has {
+            format!("case file {cpath}: channels.{}.{field}", c.name)
+        } else {
+            format!("case file {cpath}: defaults.{field}")
+        }
     };
     let stress = own.stress.or(def.stress).unwrap_or_else(|| is_stress_unit(&c.unit));
     let pseudo_m = own.pseudo_m.or(def.pseudo_m).unwrap_or(if stress { 3.0 } else { 5.0 });
@@ -95,28 +103,43 @@ pub fn resolve_gate(
     if stress {
         let spec = own.sn.clone().or_else(|| sn.map(str::to_string)).or_else(|| def.sn.clone());
         let curve = match &spec {
-            Some(s) => Some((s.clone(), SnCurve::parse(s).map_err(|e| if own.sn.is_some() { format!("{}: {e}", key("sn", true)) } else { e })?)),
+            Some(s) => Some((
+                s.clone(),
+                SnCurve::parse(s)
+                    .map_err(|e| if own.sn.is_some() { format!("{}: {e}", key("sn", true)) } else { e })?,
+            )),
             None => None,
         };
         let tensile = match (threshold, own.gate.as_deref().or(def.gate.as_deref())) {
             (Some(t), _) => Threshold::Range(t),
             (None, Some(g)) => parse_gate(g, "gate", own.gate.is_some())?,
             (None, None) if curve.is_some() => Threshold::Cutoff,
-            (None, None) => return Err(format!("stress channel {}: give --threshold, --sn or a case file gate", c.name)),
+            (None, None) => {
+                return Err(format!("stress channel {}: give --threshold, --sn or a case file gate", c.name))
+            }
         };
         if tensile == Threshold::Cutoff && curve.as_ref().is_none_or(|(_, k)| k.cutoff.is_none()) {
-            return Err(format!("stress channel {}: gate 'cutoff' needs an S-N curve with a cut-off (e.g. en1993:71)", c.name));
+            return Err(format!(
+                "stress channel {}: gate 'cutoff' needs an S-N curve with a cut-off (e.g. en1993:71)",
+                c.name
+            ));
         }
         let compressive = match own.compressive_gate.as_deref().or(def.compressive_gate.as_deref()) {
             Some(g) => Some(parse_gate(g, "compressive_gate", own.compressive_gate.is_some())?),
             None => None,
         };
-        Ok(Resolved { gate: ChannelGate { tensile, compressive, curve: curve.as_ref().map(|(_, k)| k.clone()), pseudo_m }, curve })
+        Ok(Resolved {
+            gate: ChannelGate { tensile, compressive, curve: curve.as_ref().map(|(_, k)| k.clone()), pseudo_m },
+            curve,
+        })
     } else {
         let g = own.gate.as_deref().or(def.other_gate.as_deref()).unwrap_or(other_gate);
         let tensile = parse_gate(g, if own.gate.is_some() { "gate" } else { "other_gate" }, own.gate.is_some())?;
         if tensile == Threshold::Cutoff {
-            return Err(format!("channel {} [{}] has no S-N curve: gate 'cutoff' applies to stress channels only", c.name, c.unit));
+            return Err(format!(
+                "channel {} [{}] has no S-N curve: gate 'cutoff' applies to stress channels only",
+                c.name, c.unit
+            ));
         }
         let compressive = match own.compressive_gate.as_deref() {
             Some(g) => Some(parse_gate(g, "compressive_gate", true)?),

@@ -249,7 +249,11 @@ impl Stats {
         self.n += x.len() as u64;
     }
     fn rms(&self) -> f64 {
-        if self.n == 0 { 0.0 } else { (self.sq / self.n as f64).sqrt() }
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.sq / self.n as f64).sqrt()
+        }
     }
 }
 
@@ -507,7 +511,14 @@ struct Cut {
 /// Pass 2: chooses the cut points of every candidate gap from the samples near its ends. The
 /// search windows (w = t + s samples) start at the gap's ends and step inward by s, at most
 /// `reach` samples, until they are quiet.
-fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64, scale: &[f64]) -> Result<Vec<Cut>, FileError> {
+fn plan_pass(
+    open: &mut Opener,
+    gaps: &[(u64, u64)],
+    t: u64,
+    s: u64,
+    reach: u64,
+    scale: &[f64],
+) -> Result<Vec<Cut>, FileError> {
     let mut src = open()?;
     let nch = scale.len();
     let w = (t + s) as usize;
@@ -541,7 +552,8 @@ fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64,
     };
     let quiet = |buf: &[Vec<f64>], o: usize| {
         (0..nch).all(|c| {
-            let (lo, hi) = buf[c][o..o + w].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            let (lo, hi) =
+                buf[c][o..o + w].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
             hi - lo < QUIET_RANGE * scale[c]
         })
     };
@@ -562,7 +574,9 @@ fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64,
             let score = |win: &[Vec<f64>], o: usize, k: usize, mu: &[f64]| -> f64 {
                 (0..nch).map(|c| (win[c][o + k] - mu[c]).abs() / scale[c]).fold(0.0, f64::max)
             };
-            let mean = |win: &[Vec<f64>], o: usize| -> Vec<f64> { win.iter().map(|x| x[o..o + w].iter().sum::<f64>() / w as f64).collect() };
+            let mean = |win: &[Vec<f64>], o: usize| -> Vec<f64> {
+                win.iter().map(|x| x[o..o + w].iter().sum::<f64>() / w as f64).collect()
+            };
             // Candidate windows start on the record's grid of s samples (not relative to the gap
             // end), so a gap that grows a little at a higher threshold sees the same windows.
             let first_on_grid = |from: u64| ((s - from % s) % s) as usize;
@@ -600,7 +614,10 @@ fn plan_pass(open: &mut Opener, gaps: &[(u64, u64)], t: u64, s: u64, reach: u64,
             for (li, (l0, p, mu)) in lefts.iter().enumerate() {
                 for (r0, q, mur) in &rights {
                     let fits = l0 + w as u64 <= *r0;
-                    if fits && best.is_none_or(|(bp, bq, _)| q - p > bq - bp) && (0..nch).all(|c| (mur[c] - mu[c]).abs() <= MAX_STEP * scale[c]) {
+                    if fits
+                        && best.is_none_or(|(bp, bq, _)| q - p > bq - bp)
+                        && (0..nch).all(|c| (mur[c] - mu[c]).abs() <= MAX_STEP * scale[c])
+                    {
                         best = Some((*p, *q, li));
                     }
                 }
@@ -648,8 +665,10 @@ fn write_pass(
     let nch = gates.len();
     let mut block = vec![Vec::new(); nch];
     // Per channel: counter, damage sinks, stats, output block.
-    let mut lanes: Vec<(Counter, DamageSinks, Stats, Vec<f64>)> =
-        gates.iter().map(|g| (Counter::new(0.0), DamageSinks::new(g), Stats::new(), Vec::with_capacity(BLOCK))).collect();
+    let mut lanes: Vec<(Counter, DamageSinks, Stats, Vec<f64>)> = gates
+        .iter()
+        .map(|g| (Counter::new(0.0), DamageSinks::new(g), Stats::new(), Vec::with_capacity(BLOCK)))
+        .collect();
     let mut segs: Vec<Segment> = Vec::new();
     let mut pos = 0u64;
     let mut out_n = 0u64;
@@ -729,7 +748,12 @@ fn gaps_of(keep: &[(u64, u64)], t: u64, s: u64) -> Vec<(u64, u64)> {
 }
 
 /// Compresses a re-openable record into `out` and reports.
-pub fn compress_stream(open: &mut Opener, gates: &[ChannelGate], opts: &Options, out: &mut dyn BlockSink) -> Result<Report, FileError> {
+pub fn compress_stream(
+    open: &mut Opener,
+    gates: &[ChannelGate],
+    opts: &Options,
+    out: &mut dyn BlockSink,
+) -> Result<Report, FileError> {
     let nch = gates.len();
     let counted = count_pass(open, gates, &[vec![None; nch]])?;
     let dt = counted.dt;
@@ -811,7 +835,12 @@ pub struct SweepRow {
 /// Compressed duration for each threshold applied to every stress channel (channels with a
 /// curve; the others keep their gates). One counting pass for all thresholds, one cut-planning
 /// pass per threshold.
-pub fn sweep(open: &mut Opener, gates: &[ChannelGate], opts: &Options, thresholds: &[f64]) -> Result<Vec<SweepRow>, FileError> {
+pub fn sweep(
+    open: &mut Opener,
+    gates: &[ChannelGate],
+    opts: &Options,
+    thresholds: &[f64],
+) -> Result<Vec<SweepRow>, FileError> {
     let sets: Vec<Vec<Option<f64>>> =
         thresholds.iter().map(|&t| gates.iter().map(|g| g.curve.as_ref().map(|_| t)).collect()).collect();
     let counted = count_pass(open, gates, &sets)?;
@@ -826,7 +855,13 @@ pub fn sweep(open: &mut Opener, gates: &[ChannelGate], opts: &Options, threshold
         let removed: u64 = cuts.iter().map(|c| c.q - c.p).sum();
         let hb = counted.n as f64 * dt / 3600.0;
         let ha = (counted.n - removed) as f64 * dt / 3600.0;
-        rows.push(SweepRow { threshold: thr, before_h: hb, after_h: ha, ratio: ha / hb, test_time_h: opts.repeats * ha / opts.speed });
+        rows.push(SweepRow {
+            threshold: thr,
+            before_h: hb,
+            after_h: ha,
+            ratio: ha / hb,
+            test_time_h: opts.repeats * ha / opts.speed,
+        });
     }
     Ok(rows)
 }
@@ -858,7 +893,9 @@ impl Threshold {
         if s == "cutoff" {
             return Ok(Threshold::Cutoff);
         }
-        let (k, v) = s.split_once(':').ok_or_else(|| format!("gate '{spec}': expected cutoff, range:X, fraction:F or pseudo:F"))?;
+        let (k, v) = s
+            .split_once(':')
+            .ok_or_else(|| format!("gate '{spec}': expected cutoff, range:X, fraction:F or pseudo:F"))?;
         let x: f64 = v.trim().parse().map_err(|_| format!("gate '{spec}': '{v}' is not a number"))?;
         match k.trim() {
             "range" if x >= 0.0 && x.is_finite() => Ok(Threshold::Range(x)),

@@ -3,7 +3,7 @@
 //! (dropouts, removed by preprocessing). Values are written in Rust's shortest round-trip form, so
 //! write → read is exact.
 use crate::error::FileError;
-use crate::history::{ChannelInfo, BlockSource, TimeHistory};
+use crate::history::{BlockSource, ChannelInfo, TimeHistory};
 use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
@@ -50,7 +50,11 @@ impl CsvReader {
             .from_reader(std::io::BufReader::with_capacity(1 << 16, f));
         let headers = rdr.headers().map_err(|e| csv_err(&p, 1, &e))?.clone();
         if headers.len() < 2 {
-            return Err(FileError::Csv { path: p, line: 1, msg: "header needs a time column and at least one channel".into() });
+            return Err(FileError::Csv {
+                path: p,
+                line: 1,
+                msg: "header needs a time column and at least one channel".into(),
+            });
         }
         let time = split_header(&headers[0]);
         if !time.name.eq_ignore_ascii_case("time") || !(time.unit.is_empty() || time.unit == "s") {
@@ -66,10 +70,24 @@ impl CsvReader {
                 return Err(FileError::Csv { path: p, line: 1, msg: format!("column {} has no name", i + 2) });
             }
             if channels[..i].iter().any(|o| o.name == c.name) {
-                return Err(FileError::Csv { path: p, line: 1, msg: format!("channel name '{}' appears twice", c.name) });
+                return Err(FileError::Csv {
+                    path: p,
+                    line: 1,
+                    msg: format!("channel name '{}' appears twice", c.name),
+                });
             }
         }
-        let mut r = CsvReader { path: p, rdr, plain: None, channels, dt: 0.0, t0: 0.0, row: 0, record: csv::StringRecord::new(), pending: Vec::new() };
+        let mut r = CsvReader {
+            path: p,
+            rdr,
+            plain: None,
+            channels,
+            dt: 0.0,
+            t0: 0.0,
+            row: 0,
+            record: csv::StringRecord::new(),
+            pending: Vec::new(),
+        };
         let mut rows = Vec::new();
         for _ in 0..2 {
             match r.next_row()? {
@@ -78,7 +96,11 @@ impl CsvReader {
             }
         }
         if rows.len() < 2 {
-            return Err(FileError::Csv { path: r.path, line: 1 + rows.len() as u64, msg: "need at least two rows to know the sample interval".into() });
+            return Err(FileError::Csv {
+                path: r.path,
+                line: 1 + rows.len() as u64,
+                msg: "need at least two rows to know the sample interval".into(),
+            });
         }
         r.t0 = rows[0][0];
         r.dt = rows[1][0] - rows[0][0];
@@ -270,7 +292,17 @@ struct Plain {
 
 impl Plain {
     fn new(file: File, pos: csv::Position, fields: usize) -> Self {
-        Plain { file, buf: vec![0; 1 << 22], start: 0, end: 0, eof: false, byte: pos.byte(), line: pos.line(), next: pos, fields }
+        Plain {
+            file,
+            buf: vec![0; 1 << 22],
+            start: 0,
+            end: 0,
+            eof: false,
+            byte: pos.byte(),
+            line: pos.line(),
+            next: pos,
+            fields,
+        }
     }
 
     /// The next line (without its `\n`), reading more of the file as needed; None at the end.
@@ -344,7 +376,10 @@ fn skip_blanks(s: &[u8], mut p: usize) -> usize {
 /// spelling.
 #[inline]
 fn time_cell(s: &[u8]) -> Option<(f64, usize)> {
-    const INV10: [f64; 19] = [1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15, 1e-16, 1e-17, 1e-18];
+    const INV10: [f64; 19] = [
+        1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15, 1e-16,
+        1e-17, 1e-18,
+    ];
     let mut p = usize::from(matches!(s.first(), Some(b'-' | b'+')));
     let (mut m, mut digits, mut frac) = (0i64, 0usize, 0usize);
     let mut seen_dot = false;
@@ -444,7 +479,10 @@ impl CsvWriter {
         let mut head = String::from("time [s]");
         for c in channels {
             if c.name.contains([',', '"', '\n', '[']) || c.unit.contains([',', '"', '\n', ']']) {
-                return Err(FileError::invalid(&p, format!("channel '{}' [{}]: name or unit holds a CSV special character", c.name, c.unit)));
+                return Err(FileError::invalid(
+                    &p,
+                    format!("channel '{}' [{}]: name or unit holds a CSV special character", c.name, c.unit),
+                ));
             }
             head.push(',');
             head.push_str(&c.name);

@@ -8,7 +8,7 @@
 //! The last group is written whole; the samples past FRAMES·PTS_PER_FRAME (or past
 //! `RAILRIG_SAMPLES` when present) are padding.
 use crate::error::FileError;
-use crate::history::{ChannelInfo, BlockSource, TimeHistory};
+use crate::history::{BlockSource, ChannelInfo, TimeHistory};
 use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
@@ -129,12 +129,16 @@ fn parse_header(path: &str, bytes: &[u8], num_header_blocks: usize) -> Result<He
             return Err(FileError::rpc3(path, format!("record 3 must be NUM_PARAMS, found '{k}'")));
         }
         let v = field(&bytes[2 * RECORD + KEY_LEN..3 * RECORD]);
-        v.trim().parse().map_err(|_| FileError::rpc3(path, format!("key NUM_PARAMS: cannot parse value '{}'", v.trim())))?
+        v.trim()
+            .parse()
+            .map_err(|_| FileError::rpc3(path, format!("key NUM_PARAMS: cannot parse value '{}'", v.trim())))?
     };
     if num_params < 3 || num_params > num_header_blocks * 4 {
         return Err(FileError::rpc3(
             path,
-            format!("NUM_PARAMS = {num_params} does not fit NUM_HEADER_BLOCKS = {num_header_blocks} (4 records per block)"),
+            format!(
+                "NUM_PARAMS = {num_params} does not fit NUM_HEADER_BLOCKS = {num_header_blocks} (4 records per block)"
+            ),
         ));
     }
     let mut entries = Vec::with_capacity(num_params);
@@ -142,7 +146,10 @@ fn parse_header(path: &str, bytes: &[u8], num_header_blocks: usize) -> Result<He
         let rec = &bytes[r * RECORD..(r + 1) * RECORD];
         let key = field(&rec[..KEY_LEN]);
         if key.trim().is_empty() {
-            return Err(FileError::rpc3(path, format!("header record {} (byte {}) has an empty key", r + 1, r * RECORD)));
+            return Err(FileError::rpc3(
+                path,
+                format!("header record {} (byte {}) has an empty key", r + 1, r * RECORD),
+            ));
         }
         entries.push((key, field(&rec[KEY_LEN..])));
     }
@@ -229,7 +236,8 @@ fn layout(path: &str, h: &Header, file_len: u64) -> Result<Layout, FileError> {
     let mut channels = Vec::with_capacity(nch);
     let mut scales = Vec::with_capacity(nch);
     for c in 1..=nch {
-        let name = h.get(&format!("DESC.CHAN_{c}")).map(|s| s.trim().to_string()).unwrap_or_else(|| format!("CHAN_{c}"));
+        let name =
+            h.get(&format!("DESC.CHAN_{c}")).map(|s| s.trim().to_string()).unwrap_or_else(|| format!("CHAN_{c}"));
         let unit = h.get(&format!("UNITS.CHAN_{c}")).map(|s| s.trim().to_string()).unwrap_or_default();
         channels.push(ChannelInfo { name, unit });
         let scale = match data_type {
@@ -244,7 +252,19 @@ fn layout(path: &str, h: &Header, file_len: u64) -> Result<Layout, FileError> {
         };
         scales.push(scale);
     }
-    Ok(Layout { endian, data_type, channels, scales, dt, pts_per_frame: ppf, pts_per_group: ppg, frames, samples, groups, data_offset })
+    Ok(Layout {
+        endian,
+        data_type,
+        channels,
+        scales,
+        dt,
+        pts_per_frame: ppf,
+        pts_per_group: ppg,
+        frames,
+        samples,
+        groups,
+        data_offset,
+    })
 }
 
 impl Rpc3Reader {
@@ -255,7 +275,10 @@ impl Rpc3Reader {
         let mut file = std::io::BufReader::with_capacity(1 << 20, f);
         let mut first = [0u8; BLOCK];
         if file_len < BLOCK as u64 {
-            return Err(FileError::rpc3(&p, format!("file is {file_len} bytes, shorter than one 512-byte header block")));
+            return Err(FileError::rpc3(
+                &p,
+                format!("file is {file_len} bytes, shorter than one 512-byte header block"),
+            ));
         }
         file.read_exact(&mut first).map_err(|e| FileError::io(&p, e))?;
         let k0 = field(&first[..KEY_LEN]);
@@ -318,7 +341,11 @@ impl Rpc3Reader {
                 let raw = &self.raw[(c * ppg + from) * 2..(c * ppg + from + n) * 2];
                 let word = |b: &[u8]| -> i16 {
                     let b = [b[0], b[1]];
-                    if big { i16::from_be_bytes(b) } else { i16::from_le_bytes(b) }
+                    if big {
+                        i16::from_be_bytes(b)
+                    } else {
+                        i16::from_le_bytes(b)
+                    }
                 };
                 out.extend(raw.chunks_exact(2).map(|b| word(b) as f64 * s));
             }
@@ -479,7 +506,9 @@ impl Rpc3Writer {
         };
         let keep_format = matches!(
             (h.get("FORMAT").map(str::trim), opts.endian),
-            (Some("BINARY"), Endian::Little) | (Some("BINARY_IEEE_LITTLE_END"), Endian::Little) | (Some("BINARY_IEEE_BIG_END"), Endian::Big)
+            (Some("BINARY"), Endian::Little)
+                | (Some("BINARY_IEEE_LITTLE_END"), Endian::Little)
+                | (Some("BINARY_IEEE_BIG_END"), Endian::Big)
         );
         let format = if keep_format { h.get("FORMAT").unwrap().to_string() } else { format.to_string() };
         h.entries.retain(|(k, _)| k != "FORMAT" && k != "NUM_HEADER_BLOCKS" && k != "NUM_PARAMS");
@@ -526,7 +555,9 @@ impl Rpc3Writer {
             if opts.data_type == DataType::Int16 {
                 let key = format!("SCALE.CHAN_{n}");
                 let s = match (&opts.scales, h.get(&key).and_then(|s| s.trim().parse::<f64>().ok())) {
-                    (Some(v), _) => *v.get(c).ok_or_else(|| FileError::rpc3(&p, format!("no scale given for channel {n}")))?,
+                    (Some(v), _) => {
+                        *v.get(c).ok_or_else(|| FileError::rpc3(&p, format!("no scale given for channel {n}")))?
+                    }
                     (None, Some(s)) => s,
                     (None, None) => return Err(FileError::rpc3(&p, format!("int16 output needs SCALE.CHAN_{n}"))),
                 };
@@ -573,7 +604,10 @@ impl Rpc3Writer {
     /// Appends one block; `block[c]` are the next samples of channel c (all the same length).
     pub fn write_block(&mut self, block: &[&[f64]]) -> Result<(), FileError> {
         if block.len() != self.group.len() {
-            return Err(FileError::rpc3(&self.path, format!("block has {} channels, file has {}", block.len(), self.group.len())));
+            return Err(FileError::rpc3(
+                &self.path,
+                format!("block has {} channels, file has {}", block.len(), self.group.len()),
+            ));
         }
         let n = block[0].len();
         if block.iter().any(|b| b.len() != n) {
@@ -613,7 +647,11 @@ impl Rpc3Writer {
                         if !(-32768.0..=32767.0).contains(&q) {
                             return Err(FileError::rpc3(
                                 &self.path,
-                                format!("channel {}: value {x} exceeds the int16 range at SCALE.CHAN_{} = {s}", c + 1, c + 1),
+                                format!(
+                                    "channel {}: value {x} exceeds the int16 range at SCALE.CHAN_{} = {s}",
+                                    c + 1,
+                                    c + 1
+                                ),
                             ));
                         }
                         let q = q as i16;
@@ -671,17 +709,27 @@ pub fn write(path: &Path, th: &TimeHistory, opts: &WriteOptions) -> Result<(), F
 }
 
 /// Writes a whole history, keeping the key order and extra keys of `template`.
-pub fn write_with_header(path: &Path, th: &TimeHistory, opts: &WriteOptions, template: Option<&Header>) -> Result<(), FileError> {
+pub fn write_with_header(
+    path: &Path,
+    th: &TimeHistory,
+    opts: &WriteOptions,
+    template: Option<&Header>,
+) -> Result<(), FileError> {
     let mut opts = opts.clone();
     if opts.data_type == DataType::Int16 && opts.scales.is_none() {
-        let from_template = template.is_some_and(|h| (1..=th.channels.len()).all(|n| h.get(&format!("SCALE.CHAN_{n}")).is_some()));
+        let from_template =
+            template.is_some_and(|h| (1..=th.channels.len()).all(|n| h.get(&format!("SCALE.CHAN_{n}")).is_some()));
         if !from_template {
             opts.scales = Some(
                 th.data
                     .iter()
                     .map(|d| {
                         let m = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                        if m > 0.0 { m / INT_FULL_SCALE as f64 } else { 1.0 }
+                        if m > 0.0 {
+                            m / INT_FULL_SCALE as f64
+                        } else {
+                            1.0
+                        }
                     })
                     .collect(),
             );

@@ -58,7 +58,13 @@ impl SnCurve {
     /// General multi-slope curve: reference (s_ref, n_ref) on the first segment of slope
     /// `slopes[0]`; the slope changes to `slopes[k]` at `knee_n[k-1]` cycles; optional cut-off at
     /// `cutoff_n` cycles (must be beyond the last knee).
-    pub fn multi(s_ref: f64, n_ref: f64, slopes: &[f64], knee_n: &[f64], cutoff_n: Option<f64>) -> Result<Self, String> {
+    pub fn multi(
+        s_ref: f64,
+        n_ref: f64,
+        slopes: &[f64],
+        knee_n: &[f64],
+        cutoff_n: Option<f64>,
+    ) -> Result<Self, String> {
         if !(s_ref > 0.0 && n_ref > 0.0 && s_ref.is_finite() && n_ref.is_finite()) {
             return Err(format!("reference point ({s_ref}, {n_ref}) must be positive"));
         }
@@ -143,7 +149,9 @@ impl SnCurve {
         match (rule, self.knee()) {
             (MinerRule::Curve, _) => self.clone(),
             (MinerRule::Elementary, _) => SnCurve::basquin(s0, n0, m0),
-            (MinerRule::Original, Some((sd, _))) => SnCurve { knees: vec![(s0, n0)], slopes: vec![m0], cutoff: Some(sd) },
+            (MinerRule::Original, Some((sd, _))) => {
+                SnCurve { knees: vec![(s0, n0)], slopes: vec![m0], cutoff: Some(sd) }
+            }
             (MinerRule::Haibach, Some((sd, nd))) => {
                 SnCurve { knees: vec![(s0, n0), (sd, nd)], slopes: vec![m0, 2.0 * m0 - 1.0], cutoff: None }
             }
@@ -255,13 +263,22 @@ impl SnCurve {
     /// `basquin:S_REF,N_REF,M`, or `curve:S_REF,N_REF,M1[/M2..],[N_KNEE1[/N_KNEE2..]],[N_CUTOFF]`
     /// (e.g. `curve:71,2e6,3/5,5e6,1e8` is EN 1993-1-9 category 71).
     pub fn parse(spec: &str) -> Result<SnCurve, String> {
-        let (kind, args) = spec.split_once(':').ok_or_else(|| format!("S-N spec '{spec}': expected KIND:PARAMS (e.g. en1993:71)"))?;
+        let (kind, args) =
+            spec.split_once(':').ok_or_else(|| format!("S-N spec '{spec}': expected KIND:PARAMS (e.g. en1993:71)"))?;
         let num = |s: &str| -> Result<f64, String> {
             let v: f64 = s.trim().parse().map_err(|_| format!("S-N spec '{spec}': '{s}' is not a number"))?;
-            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("S-N spec '{spec}': {v} must be positive")) }
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(format!("S-N spec '{spec}': {v} must be positive"))
+            }
         };
         let list = |s: &str| -> Result<Vec<f64>, String> {
-            if s.trim().is_empty() { Ok(vec![]) } else { s.split('/').map(num).collect() }
+            if s.trim().is_empty() {
+                Ok(vec![])
+            } else {
+                s.split('/').map(num).collect()
+            }
         };
         let parts: Vec<&str> = args.split(',').collect();
         match (kind.trim(), parts.as_slice()) {

@@ -77,14 +77,25 @@ fn bursts_are_kept_aligned_and_damage_is_retained() {
     let s = synthetic(42);
     let (out, rep) = compress::compress(&s.th, &gates(), &Options::default()).unwrap();
     let after_s = rep.duration_after_h * 3600.0;
-    eprintln!("duration {:.1} s -> {:.2} s (bursts {:.1} s), ratio {:.3} %", s.th.duration(), after_s, s.burst_s, 100.0 * rep.ratio);
+    eprintln!(
+        "duration {:.1} s -> {:.2} s (bursts {:.1} s), ratio {:.3} %",
+        s.th.duration(),
+        after_s,
+        s.burst_s,
+        100.0 * rep.ratio
+    );
     assert!((after_s / s.burst_s - 1.0).abs() < 0.10, "compressed {after_s} s vs bursts {} s", s.burst_s);
     assert_eq!(out.len() as u64, rep.samples_after);
 
     for (c, r) in rep.channels.iter().enumerate() {
         eprintln!(
             "{}: thr {:.2}, retention {:?} (single slope {:?}), pseudo {:.4}, rms {:+.1} %",
-            r.name, r.threshold_tensile, r.retention, r.retention_single_slope, r.pseudo_retention, 100.0 * r.rms_change
+            r.name,
+            r.threshold_tensile,
+            r.retention,
+            r.retention_single_slope,
+            r.pseudo_retention,
+            100.0 * r.rms_change
         );
         if let Some(ret) = r.retention {
             assert!((0.99..=1.01).contains(&ret), "{}: damage retention {ret}", r.name);
@@ -164,7 +175,9 @@ fn compressive_threshold_removes_more() {
 #[test]
 fn table2_sweep() {
     let s = synthetic(44);
-    let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+    let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> {
+        Ok(Box::new(signals::history::MemorySource::new(&s.th)))
+    };
     let opts = Options { repeats: 1534.0, ..Options::default() };
     let rows = compress::sweep(&mut open, &gates(), &opts, &[10.0, 22.7, 28.7, 36.4]).unwrap();
     eprintln!("{}", compress::sweep_table(&rows));
@@ -187,12 +200,22 @@ fn table2_sweep() {
 fn sweep_kept_duration_never_grows_with_the_threshold() {
     for seed in [44, 45, 46] {
         let s = synthetic(seed);
-        let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
-        let thr: Vec<f64> = vec![5.0, 10.0, 15.0, 20.0, 22.7, 25.0, 28.7, 32.0, 36.4, 45.0, 55.0, 70.0, 90.0, 120.0, 200.0];
+        let mut open = || -> Result<Box<dyn signals::BlockSource + '_>, signals::FileError> {
+            Ok(Box::new(signals::history::MemorySource::new(&s.th)))
+        };
+        let thr: Vec<f64> =
+            vec![5.0, 10.0, 15.0, 20.0, 22.7, 25.0, 28.7, 32.0, 36.4, 45.0, 55.0, 70.0, 90.0, 120.0, 200.0];
         let rows = compress::sweep(&mut open, &gates(), &Options::default(), &thr).unwrap();
         eprintln!("seed {seed}\n{}", compress::sweep_table(&rows));
         for w in rows.windows(2) {
-            assert!(w[1].after_h <= w[0].after_h, "seed {seed}: {} MPa keeps {} h, {} MPa keeps {} h", w[1].threshold, w[1].after_h, w[0].threshold, w[0].after_h);
+            assert!(
+                w[1].after_h <= w[0].after_h,
+                "seed {seed}: {} MPa keeps {} h, {} MPa keeps {} h",
+                w[1].threshold,
+                w[1].after_h,
+                w[0].threshold,
+                w[0].after_h
+            );
         }
     }
 }
@@ -203,16 +226,22 @@ fn streamed_preprocessing_compresses_like_the_record_in_memory() {
     // outside what the plan and write passes use) give the compression of the preprocessed
     // record held in memory, bit for bit: output samples, segments and every report figure.
     use signals::preprocess::{Dezero, InvalidRule, Pipeline, Steps};
-    use signals::{FileError, BlockSource};
+    use signals::{BlockSource, FileError};
     let mut s = synthetic(7);
     s.th.data[1][200_000] = f64::NAN;
     s.th.data[3][300_000] += 50.0; // a spike
-    let steps = Steps { invalid: Some(InvalidRule::default()), dezero: Some(Dezero::Mean), band: Some((0.5, 40.0, 1.0)), resample_dt: None };
+    let steps = Steps {
+        invalid: Some(InvalidRule::default()),
+        dezero: Some(Dezero::Mean),
+        band: Some((0.5, 40.0, 1.0)),
+        resample_dt: None,
+    };
     let (pre, _) = steps.apply(&s.th).unwrap();
     let (want, wrep) = compress::compress(&pre, &gates(), &Options::default()).unwrap();
     assert!(wrep.ratio < 0.2, "ratio {}: most of the record is cut, so most band-pass blocks are skipped", wrep.ratio);
     let p = Pipeline::new(&steps, &s.th.channels, s.th.dt, "memory").unwrap();
-    let mut raw = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
+    let mut raw =
+        || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(signals::history::MemorySource::new(&s.th))) };
     let mut open = || p.open(&mut raw);
     let mut got: Vec<Vec<f64>> = Vec::new();
     let rep = compress::compress_stream(&mut open, &gates(), &Options::default(), &mut got).unwrap();

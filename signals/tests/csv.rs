@@ -1,5 +1,5 @@
 //! CSV: exact round trip, streaming, and clear errors naming file and line.
-use signals::{csvfile, ChannelInfo, FileError, BlockSource, TimeHistory};
+use signals::{csvfile, BlockSource, ChannelInfo, FileError, TimeHistory};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {

@@ -108,7 +108,8 @@ proptest! {
 /// or through the `csv` crate alone, in blocks of 7 rows.
 fn read_csv_with(p: &std::path::Path, crate_only: bool) -> Result<Vec<Vec<u64>>, String> {
     use signals::BlockSource;
-    let mut r = if crate_only { csvfile::CsvReader::open_crate_only(p) } else { csvfile::CsvReader::open(p) }.map_err(|e| e.to_string())?;
+    let mut r = if crate_only { csvfile::CsvReader::open_crate_only(p) } else { csvfile::CsvReader::open(p) }
+        .map_err(|e| e.to_string())?;
     let nc = r.channels().len();
     let mut data = vec![Vec::new(); nc];
     let mut block = vec![Vec::new(); nc];

@@ -4,12 +4,14 @@
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use signals::preprocess::{self, Dezero, InvalidRule, Pipeline, Steps};
-use signals::{ChannelInfo, FileError, BlockSource, TimeHistory};
+use signals::{BlockSource, ChannelInfo, FileError, TimeHistory};
 use std::f64::consts::TAU;
 
 fn two_channels(n: usize) -> TimeHistory {
-    let a: Vec<f64> = (0..n).map(|i| (TAU * 1.3 * i as f64 / 500.0).sin() * 10.0 + 0.01 * ((i * 7919) % 13) as f64).collect();
-    let b: Vec<f64> = (0..n).map(|i| (TAU * 0.7 * i as f64 / 500.0).cos() * 3.0 + 0.02 * ((i * 104729) % 11) as f64).collect();
+    let a: Vec<f64> =
+        (0..n).map(|i| (TAU * 1.3 * i as f64 / 500.0).sin() * 10.0 + 0.01 * ((i * 7919) % 13) as f64).collect();
+    let b: Vec<f64> =
+        (0..n).map(|i| (TAU * 0.7 * i as f64 / 500.0).cos() * 3.0 + 0.02 * ((i * 104729) % 11) as f64).collect();
     TimeHistory::new(0.002, vec![ChannelInfo::new("a", "MPa"), ChannelInfo::new("b", "m/s^2")], vec![a, b]).unwrap()
 }
 
@@ -110,7 +112,8 @@ fn invalid_stretches_are_cut_from_all_channels() {
     let th = with_defects(20_000);
     let rule = InvalidRule { dropout_samples: 250, spike_k: 8.0, spike_half: 5, spike_floor: 0.0, margin: 5 };
     let (out, rep) = Steps { invalid: Some(rule), ..Default::default() }.apply(&th).unwrap();
-    let got: Vec<(usize, usize, &str, &str)> = rep.removed.iter().map(|s| (s.start, s.end, s.reason.as_str(), s.channel.as_str())).collect();
+    let got: Vec<(usize, usize, &str, &str)> =
+        rep.removed.iter().map(|s| (s.start, s.end, s.reason.as_str(), s.channel.as_str())).collect();
     assert_eq!(got, vec![(995, 1006, "nan", "a"), (4995, 5006, "spike", "b"), (8995, 9405, "dropout", "a")]);
     assert_eq!(rep.removed_samples, 11 + 11 + 410);
     assert_eq!(rep.removed_by_channel, vec![("a".to_string(), 421), ("b".to_string(), 11)]);
@@ -131,7 +134,9 @@ fn hampel_finds_injected_spikes_and_leaves_clean_signals_alone() {
     let clean: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 * dt;
-            ((noise[i] + 2.0 * (TAU * 40.0 * t).sin() + 20.0 * (TAU * 0.05 * t).sin() * (TAU * 0.8 * t).sin()) * 100.0).round() / 100.0
+            ((noise[i] + 2.0 * (TAU * 40.0 * t).sin() + 20.0 * (TAU * 0.05 * t).sin() * (TAU * 0.8 * t).sin()) * 100.0)
+                .round()
+                / 100.0
         })
         .collect();
     let th = TimeHistory::new(dt, vec![ChannelInfo::new("s", "MPa")], vec![clean.clone()]).unwrap();
@@ -168,7 +173,11 @@ fn hampel_finds_injected_spikes_and_leaves_clean_signals_alone() {
     // The vectorised identifier equals the rule computed window by window with a sort, on
     // every sample of a noisier record (many marginal decisions at k = 3): the batch network
     // (half window 4) and the unrolled one of the default half window 5.
-    let rough: Vec<f64> = smooth_noise(200_000, 5, 3.0).iter().zip(&spiked).map(|(a, b)| ((a + 0.3 * b) * 100.0).round() / 100.0).collect();
+    let rough: Vec<f64> = smooth_noise(200_000, 5, 3.0)
+        .iter()
+        .zip(&spiked)
+        .map(|(a, b)| ((a + 0.3 * b) * 100.0).round() / 100.0)
+        .collect();
     for h in [4usize, 5] {
         let rule3 = InvalidRule { dropout_samples: 0, spike_k: 3.0, spike_half: h, spike_floor: 0.01, margin: 0 };
         let th = TimeHistory::new(dt, vec![ChannelInfo::new("s", "MPa")], vec![rough.clone()]).unwrap();
@@ -220,7 +229,9 @@ fn bandpass_is_zero_phase_and_selective() {
     let dt = 0.002;
     // 5 Hz passes, 60 Hz and the 0.05 Hz drift are removed by a 0.5–30 Hz band (0.2 Hz edges).
     let keep: Vec<f64> = (0..n).map(|i| (TAU * 5.0 * i as f64 * dt).sin()).collect();
-    let x: Vec<f64> = (0..n).map(|i| keep[i] + 0.5 * (TAU * 60.0 * i as f64 * dt).sin() + 2.0 * (TAU * 0.05 * i as f64 * dt).sin()).collect();
+    let x: Vec<f64> = (0..n)
+        .map(|i| keep[i] + 0.5 * (TAU * 60.0 * i as f64 * dt).sin() + 2.0 * (TAU * 0.05 * i as f64 * dt).sin())
+        .collect();
     let th = TimeHistory::new(dt, vec![ChannelInfo::new("x", "MPa")], vec![x]).unwrap();
     let (y, rep) = Steps { band: Some((0.5, 30.0, 0.2)), ..Default::default() }.apply(&th).unwrap();
     let taps = rep.band_taps.unwrap();
@@ -259,7 +270,10 @@ fn design_meets_its_band_edges() {
                 worst_stop = worst_stop.max(g);
             }
         }
-        assert!(worst_pass <= delta && worst_stop <= delta, "[{lo}, {hi}] edge {edge}: pass ripple {worst_pass:e}, stop {worst_stop:e}");
+        assert!(
+            worst_pass <= delta && worst_stop <= delta,
+            "[{lo}, {hi}] edge {edge}: pass ripple {worst_pass:e}, stop {worst_stop:e}"
+        );
     }
     // The whole band: no filter.
     assert!(preprocess::design_band(dt, 0.0, 300.0, 1.0).unwrap().is_none());
@@ -325,7 +339,8 @@ fn bad_steps_are_refused_with_reasons() {
     let short = two_channels(100);
     let e = Steps { band: Some((0.5, 30.0, 0.5)), ..Default::default() }.apply(&short).unwrap_err();
     assert!(e.contains("shorter than the band-pass"), "{e}");
-    let e = Steps { invalid: Some(InvalidRule { spike_half: 0, ..Default::default() }), ..Default::default() }.apply(&th).unwrap_err();
+    let e = Steps { invalid: Some(InvalidRule { spike_half: 0, ..Default::default() }), ..Default::default() }
+        .apply(&th)
+        .unwrap_err();
     assert!(e.contains("spike_half"), "{e}");
 }
-

@@ -35,7 +35,13 @@ fn oracle(series: &[f64]) -> Vec<Cycle> {
             rev.push((i + 1, *series.last().unwrap()));
         }
     }
-    let f = |a: (u64, f64), b: (u64, f64), n: f64| Cycle { range: (a.1 - b.1).abs(), mean: 0.5 * (a.1 + b.1), count: n, i_start: a.0, i_end: b.0 };
+    let f = |a: (u64, f64), b: (u64, f64), n: f64| Cycle {
+        range: (a.1 - b.1).abs(),
+        mean: 0.5 * (a.1 + b.1),
+        count: n,
+        i_start: a.0,
+        i_end: b.0,
+    };
     let mut out = Vec::new();
     let mut pts: std::collections::VecDeque<(u64, f64)> = Default::default();
     for p in rev {
@@ -167,7 +173,11 @@ fn chunk_invariance_1000_random_chunkings() {
                 let trials = if mode == Residue::Half && gate == 0.0 { 1000 } else { 50 };
                 for t in 0..trials {
                     let cuts = random_cuts(&mut rng, x.len(), 200);
-                    assert_eq!(sorted(chunked(x, &cuts, gate, mode)), whole, "signal {s} {mode:?} gate {gate} trial {t}");
+                    assert_eq!(
+                        sorted(chunked(x, &cuts, gate, mode)),
+                        whole,
+                        "signal {s} {mode:?} gate {gate} trial {t}"
+                    );
                 }
             }
         }
@@ -199,7 +209,13 @@ fn hysteresis_gate_removes_small_reversals() {
     for k in 0..100 {
         let base = if k % 2 == 0 { 0.0 } else { 10.0 };
         x.extend_from_slice(&[base, base + 0.1, base - 0.1]);
-        clean.push(if k == 0 { 0.0 } else if k % 2 == 0 { -0.1 } else { 10.1 });
+        clean.push(if k == 0 {
+            0.0
+        } else if k % 2 == 0 {
+            -0.1
+        } else {
+            10.1
+        });
     }
     let key = |c: Vec<Cycle>| {
         let mut v: Vec<(u64, u64)> = c.iter().map(|c| (c.range.to_bits(), c.count.to_bits())).collect();

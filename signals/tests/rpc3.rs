@@ -1,7 +1,7 @@
 //! RPC III: the real nCode file against its stored statistics, byte-exact round trips, and clear
 //! errors for broken files.
 use signals::rpc3::{self, DataType, Endian, Padding, WriteOptions};
-use signals::{ChannelInfo, FileError, BlockSource, TimeHistory};
+use signals::{BlockSource, ChannelInfo, FileError, TimeHistory};
 use std::path::{Path, PathBuf};
 
 fn fixture() -> PathBuf {
@@ -28,7 +28,12 @@ fn ncode_fixture_matches_stored_statistics() {
     assert_eq!(th.channels[1], ChannelInfo::new("ACC_76zGlob", "m/s^2"));
     assert_eq!(h.num_header_blocks, 18);
     for c in 0..5 {
-        let stat: Vec<f64> = h.get(&format!("NCODE_STAT1_CHAN_{}", c + 1)).unwrap().split(',').map(|s| s.trim().parse().unwrap()).collect();
+        let stat: Vec<f64> = h
+            .get(&format!("NCODE_STAT1_CHAN_{}", c + 1))
+            .unwrap()
+            .split(',')
+            .map(|s| s.trim().parse().unwrap())
+            .collect();
         let scale: f64 = h.get(&format!("SCALE.CHAN_{}", c + 1)).unwrap().trim().parse().unwrap();
         let x = &th.data[c];
         let n = x.len() as f64;
@@ -82,7 +87,14 @@ fn write_read_write_is_byte_exact_for_every_variant() {
     for dt in [DataType::Int16, DataType::Float32] {
         for endian in [Endian::Little, Endian::Big] {
             for padding in [Padding::LastValue, Padding::Zero] {
-                let opts = WriteOptions { data_type: dt, endian, padding, pts_per_frame: 512, pts_per_group: 1024, ..WriteOptions::int16() };
+                let opts = WriteOptions {
+                    data_type: dt,
+                    endian,
+                    padding,
+                    pts_per_frame: 512,
+                    pts_per_group: 1024,
+                    ..WriteOptions::int16()
+                };
                 let a = tmp("a.rsp");
                 let b = tmp("b.rsp");
                 rpc3::write(&a, &th, &opts).unwrap();
@@ -93,7 +105,11 @@ fn write_read_write_is_byte_exact_for_every_variant() {
                 assert_eq!(h.get("FRAMES").map(str::trim), Some("10"));
                 assert_eq!(h.get(rpc3::SAMPLES_KEY).map(str::trim), Some("5000"));
                 for c in 0..3 {
-                    let tol = if dt == DataType::Int16 { h.get(&format!("SCALE.CHAN_{}", c + 1)).unwrap().trim().parse::<f64>().unwrap() * 0.5 } else { 1e-4 };
+                    let tol = if dt == DataType::Int16 {
+                        h.get(&format!("SCALE.CHAN_{}", c + 1)).unwrap().trim().parse::<f64>().unwrap() * 0.5
+                    } else {
+                        1e-4
+                    };
                     for i in 0..5000 {
                         assert!((back.data[c][i] - th.data[c][i]).abs() <= tol);
                     }

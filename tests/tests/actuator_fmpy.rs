@@ -1,8 +1,8 @@
 //! rr_actuator packaged (through the packaging library) and judged by fmpy: `validate_fmu` finds no problems,
 //! and `simulate_fmu` with a step command (rod driven at constant speed) equals the native in-process run of
 //! the same model with the same step sequence to 1e-6 relative.
-use rr_actuator::RrActuator;
 use fmi_export::{Instance, Resources, Status};
+use rr_actuator::RrActuator;
 use std::collections::HashMap;
 use std::process::Command;
 
@@ -64,7 +64,8 @@ fn fmpy_validates_and_simulates_a_step_like_the_native_run() {
     // A non-default parameter travels through fmpy's start values too.
     let params = [("beta", 1.0e9), ("kp", 25.0)];
     let pjson = tmp.path().join("params.json");
-    let pmap: serde_json::Map<String, serde_json::Value> = params.iter().map(|(n, x)| (n.to_string(), (*x).into())).collect();
+    let pmap: serde_json::Map<String, serde_json::Value> =
+        params.iter().map(|(n, x)| (n.to_string(), (*x).into())).collect();
     std::fs::write(&pjson, serde_json::Value::Object(pmap).to_string()).unwrap();
 
     let py = railrig_tests::require_python();

@@ -69,7 +69,8 @@ fn fmpy_validates_and_simulates_like_the_native_run() {
     std::fs::write(&table, csv).unwrap();
     let params = [("cp.clearance", 2e-3), ("sb.d0", 2.5e-3)];
     let pjson = tmp.path().join("params.json");
-    let pmap: serde_json::Map<String, serde_json::Value> = params.iter().map(|(n, x)| (n.to_string(), (*x).into())).collect();
+    let pmap: serde_json::Map<String, serde_json::Value> =
+        params.iter().map(|(n, x)| (n.to_string(), (*x).into())).collect();
     std::fs::write(&pjson, serde_json::Value::Object(pmap).to_string()).unwrap();
 
     let py = railrig_tests::require_python();
@@ -85,8 +86,9 @@ fn fmpy_validates_and_simulates_like_the_native_run() {
         .output()
         .expect("run python");
     assert!(o.status.success(), "bolster_fmpy.py failed:\n{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stdout).chars().take(2000).collect::<String>()));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+        panic!("{e}: {}", String::from_utf8_lossy(&o.stdout).chars().take(2000).collect::<String>())
+    });
     assert_eq!(v["problems"], serde_json::json!([]), "fmpy validate");
 
     let nat = native(&params);

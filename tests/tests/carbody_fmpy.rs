@@ -12,7 +12,8 @@ use std::process::Command;
 const H: f64 = 2.5e-4;
 const STOP: f64 = 0.25;
 const PULSE: f64 = 5.0e4;
-const OUTPUTS: [&str; 8] = ["stress.SZ02", "stress.SZ121", "stress.SZ122", "stress.SH1", "acc.AZN11", "acc.AYN1", "a.cp1.z", "coupler.x"];
+const OUTPUTS: [&str; 8] =
+    ["stress.SZ02", "stress.SZ121", "stress.SZ122", "stress.SH1", "acc.AZN11", "acc.AYN1", "a.cp1.z", "coupler.x"];
 
 /// a.cp1.Fz at communication point k: its start value plus a one-step pulse at k = 40.
 fn cp1(k: usize, start: f64) -> f64 {
@@ -86,7 +87,9 @@ fn fmpy_validates_and_simulates_the_impulse_like_the_native_run() {
         .output()
         .expect("run python");
     assert!(o.status.success(), "carbody_fmpy.py failed:\n{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stdout).chars().take(2000).collect::<String>()));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+        panic!("{e}: {}", String::from_utf8_lossy(&o.stdout).chars().take(2000).collect::<String>())
+    });
     assert_eq!(v["problems"], serde_json::json!([]), "fmpy validate");
     for name in OUTPUTS {
         let a: Vec<f64> = v[name].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
@@ -107,7 +110,8 @@ fn instantiate_with(extracted: &Path, guid: &str, modal: &str) -> serde_json::Va
     for sub in ["binaries/linux64", "resources"] {
         std::fs::create_dir_all(dir.path().join(sub)).unwrap();
     }
-    std::fs::copy(extracted.join("binaries/linux64/rr_carbody.so"), dir.path().join("binaries/linux64/rr_carbody.so")).unwrap();
+    std::fs::copy(extracted.join("binaries/linux64/rr_carbody.so"), dir.path().join("binaries/linux64/rr_carbody.so"))
+        .unwrap();
     std::fs::copy(extracted.join("modelDescription.xml"), dir.path().join("modelDescription.xml")).unwrap();
     std::fs::File::create(dir.path().join("resources/modal.json")).unwrap().write_all(modal.as_bytes()).unwrap();
     let py = railrig_tests::require_python();
@@ -122,7 +126,9 @@ fn corrupt_or_inconsistent_modal_file_makes_instantiate_return_null_with_the_rea
     let fmu = package();
     let x = tempfile::tempdir().unwrap();
     zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap().extract(x.path()).unwrap();
-    let md = modeldesc::ModelDescription::parse(&std::fs::read_to_string(x.path().join("modelDescription.xml")).unwrap()).unwrap();
+    let md =
+        modeldesc::ModelDescription::parse(&std::fs::read_to_string(x.path().join("modelDescription.xml")).unwrap())
+            .unwrap();
     let good = std::fs::read_to_string(x.path().join("resources/modal.json")).unwrap();
     let ok = instantiate_with(x.path(), &md.guid, &good);
     assert_eq!(ok["instantiated"], true, "the intact copy instantiates: {ok}");
@@ -130,12 +136,17 @@ fn corrupt_or_inconsistent_modal_file_makes_instantiate_return_null_with_the_rea
     inconsistent["provenance"]["sha256"] = "".into();
     let m = inconsistent["rigid_body"]["mass"].as_f64().unwrap();
     inconsistent["rigid_body"]["mass"] = (0.8 * m).into();
-    for (modal, reason) in [(good[..good.len() / 3].to_string(), "not valid"), (inconsistent.to_string(), "inconsistent")] {
+    for (modal, reason) in
+        [(good[..good.len() / 3].to_string(), "not valid"), (inconsistent.to_string(), "inconsistent")]
+    {
         let r = instantiate_with(x.path(), &md.guid, &modal);
         assert_eq!(r["instantiated"], false, "instantiated although {reason}");
         let msgs = r["messages"].as_array().unwrap();
         println!("{reason}: {msgs:?}");
-        assert!(msgs.iter().any(|m| m[0] == 3 && m[2].as_str().unwrap().contains(reason)), "no fmi2Error message naming '{reason}': {msgs:?}");
+        assert!(
+            msgs.iter().any(|m| m[0] == 3 && m[2].as_str().unwrap().contains(reason)),
+            "no fmi2Error message naming '{reason}': {msgs:?}"
+        );
     }
 }
 
@@ -144,7 +155,9 @@ fn corrupt_or_inconsistent_modal_file_makes_instantiate_return_null_with_the_rea
 #[test]
 fn package_with_a_users_modal_file_generates_its_variables() {
     let root = railrig_tests::workspace_root();
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.join("fmus/carbody/fmu/resources/modal.json")).unwrap()).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("fmus/carbody/fmu/resources/modal.json")).unwrap())
+            .unwrap();
     v["provenance"]["sha256"] = "".into();
     v["gauges"].as_array_mut().unwrap().retain(|g| g["name"] != "SH1");
     for p in v["points"].as_array_mut().unwrap() {

@@ -40,12 +40,19 @@ fn legal_per_standard(call: &str) -> &'static [St] {
         "fmi2Terminate" => &[StepComplete, StepFailed],
         "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" | "fmi2GetDirectionalDerivative" => GET,
         "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" | "fmi2SetRealInputDerivatives" => SET,
-        "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate" | "fmi2SerializedFMUstateSize"
-        | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => ALL,
+        "fmi2GetFMUstate"
+        | "fmi2SetFMUstate"
+        | "fmi2FreeFMUstate"
+        | "fmi2SerializedFMUstateSize"
+        | "fmi2SerializeFMUstate"
+        | "fmi2DeSerializeFMUstate" => ALL,
         "fmi2GetRealOutputDerivatives" => &[StepComplete, StepFailed, Terminated, Error],
         "fmi2DoStep" => &[StepComplete],
         "fmi2CancelStep" => &[],
-        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus"
+        "fmi2GetStatus"
+        | "fmi2GetRealStatus"
+        | "fmi2GetIntegerStatus"
+        | "fmi2GetBooleanStatus"
         | "fmi2GetStringStatus" => &[StepComplete, StepFailed, Terminated],
         other => panic!("no row for {other}"),
     }
@@ -115,7 +122,10 @@ fn call(i: &Instance, donor_state: &[u8], name: &str) -> i32 {
                 let env = Env::default();
                 let helper = i.fmu.instantiate("donor", &env);
                 let mut s: fmi2FMUstate = null_mut();
-                assert_eq!((a.DeSerializeFMUstate)(helper.c, donor_state.as_ptr() as *const c_char, donor_state.len(), &mut s), OK);
+                assert_eq!(
+                    (a.DeSerializeFMUstate)(helper.c, donor_state.as_ptr() as *const c_char, donor_state.len(), &mut s),
+                    OK
+                );
                 let mut buf = vec![0u8; donor_state.len()];
                 let mut n = 0usize;
                 let r = match name {
@@ -139,7 +149,9 @@ fn call(i: &Instance, donor_state: &[u8], name: &str) -> i32 {
                 }
                 r
             }
-            "fmi2GetDirectionalDerivative" => (a.GetDirectionalDerivative)(c, n0, 0, n0, 0, std::ptr::null(), null_mut()),
+            "fmi2GetDirectionalDerivative" => {
+                (a.GetDirectionalDerivative)(c, n0, 0, n0, 0, std::ptr::null(), null_mut())
+            }
             "fmi2SetRealInputDerivatives" => (a.SetRealInputDerivatives)(c, n0, 0, std::ptr::null(), std::ptr::null()),
             "fmi2GetRealOutputDerivatives" => (a.GetRealOutputDerivatives)(c, n0, 0, std::ptr::null(), null_mut()),
             "fmi2DoStep" => (a.DoStep)(c, 0.0, 1e-3, 1),
@@ -228,7 +240,14 @@ fn types_platform_and_version() {
     }
 }
 
-fn try_instantiate(fmu: &Fmu, name: Option<&str>, ty: i32, guid: Option<&str>, uri: Option<&str>, cb: Option<&fmi2CallbackFunctions>) -> fmi2Component {
+fn try_instantiate(
+    fmu: &Fmu,
+    name: Option<&str>,
+    ty: i32,
+    guid: Option<&str>,
+    uri: Option<&str>,
+    cb: Option<&fmi2CallbackFunctions>,
+) -> fmi2Component {
     let n = name.map(|s| CString::new(s).unwrap());
     let g = guid.map(|s| CString::new(s).unwrap());
     let u = uri.map(|s| CString::new(s).unwrap());
@@ -242,7 +261,13 @@ fn instantiate_refusals_return_null_and_say_why() {
     let guid = fmu.guid.to_str().unwrap().to_string();
     let uri = fmu.resource_uri.to_str().unwrap().to_string();
     let cases: Vec<(&str, Option<&str>, i32, Option<String>, Option<String>)> = vec![
-        ("GUID", Some("a"), FMI2_CO_SIMULATION, Some("{00000000-0000-0000-0000-000000000000}".into()), Some(uri.clone())),
+        (
+            "GUID",
+            Some("a"),
+            FMI2_CO_SIMULATION,
+            Some("{00000000-0000-0000-0000-000000000000}".into()),
+            Some(uri.clone()),
+        ),
         ("fmuGUID is NULL", Some("a"), FMI2_CO_SIMULATION, None, Some(uri.clone())),
         ("instanceName is NULL", None, FMI2_CO_SIMULATION, Some(guid.clone()), Some(uri.clone())),
         ("must not be empty", Some(""), FMI2_CO_SIMULATION, Some(guid.clone()), Some(uri.clone())),
@@ -250,7 +275,13 @@ fn instantiate_refusals_return_null_and_say_why() {
         ("no resource location", Some("a"), FMI2_CO_SIMULATION, Some(guid.clone()), None),
         ("not a file: URI", Some("a"), FMI2_CO_SIMULATION, Some(guid.clone()), Some("http://example/resources".into())),
         ("only local files", Some("a"), FMI2_CO_SIMULATION, Some(guid.clone()), Some("file://server/share".into())),
-        ("cannot read resource", Some("a"), FMI2_CO_SIMULATION, Some(guid.clone()), Some("file:///nonexistent/resources".into())),
+        (
+            "cannot read resource",
+            Some("a"),
+            FMI2_CO_SIMULATION,
+            Some(guid.clone()),
+            Some("file:///nonexistent/resources".into()),
+        ),
     ];
     for (why, name, ty, g, u) in cases {
         let env = Env::default();
@@ -270,7 +301,13 @@ fn null_callbacks_null_logger_and_null_environment_are_tolerated() {
     let guid = fmu.guid.to_str().unwrap();
     let uri = fmu.resource_uri.to_str().unwrap();
     // NULL functions struct, NULL logger, NULL componentEnvironment
-    let no_logger = fmi2CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: null_mut() };
+    let no_logger = fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: null_mut(),
+    };
     let null_env = fmi2CallbackFunctions { logger: logger(), ..no_logger };
     for cb in [None, Some(&no_logger), Some(&null_env)] {
         let c = try_instantiate(&fmu, Some("n"), FMI2_CO_SIMULATION, Some(guid), Some(uri), cb);
@@ -319,10 +356,19 @@ fn resource_uri_spellings_with_percent_encoding() {
     let fmu = Fmu::open(&fmu_path, "dir with spaces & ü");
     let res = fmu.dir.join("resources");
     let enc = percent_encode(&res);
-    for uri in [format!("file://{enc}"), format!("file:{enc}"), format!("file://localhost{enc}"), format!("file://{enc}/")] {
+    for uri in
+        [format!("file://{enc}"), format!("file:{enc}"), format!("file://localhost{enc}"), format!("file://{enc}/")]
+    {
         let env = Env::default();
         let cb = callbacks(&env);
-        let c = try_instantiate(&fmu, Some("u"), FMI2_CO_SIMULATION, Some(fmu.guid.to_str().unwrap()), Some(&uri), Some(&cb));
+        let c = try_instantiate(
+            &fmu,
+            Some("u"),
+            FMI2_CO_SIMULATION,
+            Some(fmu.guid.to_str().unwrap()),
+            Some(&uri),
+            Some(&cb),
+        );
         assert!(!c.is_null(), "{uri}: {}", env.text());
         unsafe { (fmu.api.FreeInstance)(c) };
     }
@@ -335,7 +381,11 @@ fn do_step_rules() {
     let i = fmu.instantiate("s", &env);
     // before initialization
     assert_eq!(i.step(0.0, 0.1), ERROR);
-    assert!(env.text().contains("fmi2DoStep: illegal call sequence: not allowed in state Instantiated"), "{}", env.text());
+    assert!(
+        env.text().contains("fmi2DoStep: illegal call sequence: not allowed in state Instantiated"),
+        "{}",
+        env.text()
+    );
     let reset = || unsafe { assert_eq!((i.api().Reset)(i.c), OK) };
     let fresh = || {
         reset();
@@ -413,7 +463,11 @@ fn value_access_refusals() {
             let m = env.messages();
             assert_eq!(m.len(), 1, "{}", env.text());
             assert_eq!((m[0].status, m[0].category.as_str()), (ERROR, "logStatusError"));
-            assert!(m[0].message.contains(&format!("variable 'F' (value reference {}): value {bad} is not finite", vr::F)), "{}", m[0].message);
+            assert!(
+                m[0].message.contains(&format!("variable 'F' (value reference {}): value {bad} is not finite", vr::F)),
+                "{}",
+                m[0].message
+            );
             reset();
             // the second of two values: named, and the first one is not written either
             assert_eq!((a.SetReal)(i.c, [vr::F, vr::C].as_ptr(), 2, [5.0, bad].as_ptr()), ERROR);
@@ -515,7 +569,8 @@ fn state_blobs_foreign_truncated_corrupted() {
     let (_tmp2, dir2) = extract(&msd_fmu(), "other");
     let params = dir2.join("resources/parameters.txt");
     std::fs::write(&params, std::fs::read_to_string(&params).unwrap().replace("m  = 2.0", "m  = 3.0")).unwrap();
-    let xml2 = railrig::package::describe(&dir2.join("binaries/linux64/rr_msd.so"), Some(&dir2.join("resources"))).unwrap();
+    let xml2 =
+        railrig::package::describe(&dir2.join("binaries/linux64/rr_msd.so"), Some(&dir2.join("resources"))).unwrap();
     let guid2 = modeldesc::ModelDescription::parse(&xml2).unwrap().guid;
     assert_ne!(guid2, fmu.guid.to_str().unwrap());
     // that FMU refuses the old GUID (its resources changed), accepts its own, and its blob is foreign here
@@ -664,7 +719,10 @@ fn model_warnings_and_errors_reach_the_logger_with_their_status() {
     // x = 0.01·cos(20 t) (undamped part; ω0 = 20 rad/s): still in the band after 1 ms …
     env.clear();
     assert_eq!(i.step(0.0, 0.001), WARNING);
-    assert_eq!(env.messages().iter().map(|m| (m.status, m.category.clone())).collect::<Vec<_>>(), [(WARNING, "logStatusWarning".to_string())]);
+    assert_eq!(
+        env.messages().iter().map(|m| (m.status, m.category.clone())).collect::<Vec<_>>(),
+        [(WARNING, "logStatusWarning".to_string())]
+    );
     // … out of it after 50 ms more (cos(1.02) ≈ 0.52): fmi2OK and nothing logged
     env.clear();
     assert_eq!(i.step(0.001, 0.05), OK);

@@ -5,13 +5,13 @@
 //! coupled result converging to the exact two-mass solution. Stripping the declarations from the same FMUs
 //! brings the refusal back (so the declarations, not something else, are what the master reads).
 mod fmi_common;
-use fmi_common::extract;
-use modeldesc::{DependencyKind, ModelDescription};
 use cosim::coupling::InputApprox;
 use cosim::error::MasterError;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::system::SystemStructure;
 use cosim::time::{Duration, Time};
+use fmi_common::extract;
+use modeldesc::{DependencyKind, ModelDescription};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -44,7 +44,12 @@ fn deps(md: &ModelDescription, initial: bool) -> HashMap<String, Deps> {
     let list = if initial { &md.model_structure.initial_unknowns } else { &md.model_structure.outputs };
     let name = |i: u32| md.variable_at(i).unwrap().name.clone();
     list.iter()
-        .map(|u| (name(u.index), u.dependencies.as_ref().map(|d| (d.iter().map(|&i| name(i)).collect(), u.dependencies_kind.clone()))))
+        .map(|u| {
+            (
+                name(u.index),
+                u.dependencies.as_ref().map(|d| (d.iter().map(|&i| name(i)).collect(), u.dependencies_kind.clone())),
+            )
+        })
         .collect()
 }
 
@@ -56,7 +61,10 @@ fn on(names: &[&str], kind: Option<DependencyKind>) -> Deps {
 fn the_packaged_test_fmus_carry_their_true_dependencies_and_pass_both_checkers() {
     use DependencyKind::Fixed;
     let want: [(&str, Vec<(&str, Deps)>); 4] = [
-        ("rr_msd", vec![("x", on(&[], None)), ("v", on(&[], None)), ("a", on(&["F"], Some(Fixed))), ("steps", on(&[], None))]),
+        (
+            "rr_msd",
+            vec![("x", on(&[], None)), ("v", on(&[], None)), ("a", on(&["F"], Some(Fixed))), ("steps", on(&[], None))],
+        ),
         ("rr_mass", vec![("x", on(&[], None)), ("v", on(&[], None)), ("a", on(&["F"], Some(Fixed)))]),
         ("rr_coupler", vec![("F", on(&["x1", "v1"], Some(Fixed))), ("x", on(&[], None)), ("v", on(&[], None))]),
         ("rr_gain", vec![("y", on(&["u"], Some(Fixed)))]),
@@ -135,7 +143,8 @@ fn reference(h: f64, steps: usize, n: usize) -> Vec<(f64, f64)> {
 /// Max |x − x_ref| of both bodies over 0.5 s of Gauss-Seidel at step `h`.
 fn gauss_seidel_error(sys: &SystemStructure, h_ns: i64) -> f64 {
     let steps = (500_000_000 / h_ns) as usize;
-    let opts = Options::new(Time(0), Time(500_000_000), Duration(h_ns), AlgorithmChoice::GaussSeidel(InputApprox::Linear));
+    let opts =
+        Options::new(Time(0), Time(500_000_000), Duration(h_ns), AlgorithmChoice::GaussSeidel(InputApprox::Linear));
     let mut ex = Execution::new(sys, opts).expect("Gauss-Seidel accepts the loop");
     ex.initialize().unwrap();
     let (p1, p2) = (ex.probe("mass.x").unwrap().clone(), ex.probe("spring.x").unwrap().clone());
@@ -181,13 +190,17 @@ fn without_declarations(src: &Path, dst: &Path) {
 
 #[test]
 fn without_the_declarations_or_with_true_feedthrough_the_loop_is_refused() {
-    let opts = || Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::GaussSeidel(InputApprox::Linear));
+    let opts = || {
+        Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::GaussSeidel(InputApprox::Linear))
+    };
     let tmp = tempfile::tempdir().unwrap();
     let (m, c) = (tmp.path().join("rr_mass.fmu"), tmp.path().join("rr_coupler.fmu"));
     without_declarations(&fmu("rr_mass"), &m);
     without_declarations(&fmu("rr_coupler"), &c);
     match Execution::new(&two_mass(&m, &c), opts()) {
-        Err(MasterError::AlgebraicLoop { cycle }) => assert!(cycle.contains("mass") && cycle.contains("spring"), "{cycle}"),
+        Err(MasterError::AlgebraicLoop { cycle }) => {
+            assert!(cycle.contains("mass") && cycle.contains("spring"), "{cycle}")
+        }
         Err(e) => panic!("expected an algebraic loop, got {e}"),
         Ok(_) => panic!("undeclared dependencies must keep their old meaning (feedthrough everywhere)"),
     }
@@ -199,6 +212,7 @@ fn without_the_declarations_or_with_true_feedthrough_the_loop_is_refused() {
     ring.connect("g2.y", "g1.u");
     assert!(matches!(Execution::new(&ring, opts()), Err(MasterError::AlgebraicLoop { .. })));
     // while Jacobi (every connection delayed) runs it
-    let jacobi = Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    let jacobi =
+        Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
     assert!(Execution::new(&ring, jacobi).is_ok());
 }

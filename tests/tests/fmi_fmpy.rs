@@ -42,7 +42,14 @@ fn archives_are_deterministic_with_the_fmi_layout() {
     }
     // the packaged resources and the documentation say what the model says
     let html = String::from_utf8(read_entry(&mut z, "documentation/index.html")).unwrap();
-    for needle in ["<code>F</code>", "<td>N</td>", "<code>k</code>", "<td>800</td>", "canInterpolateInputs: true", "maxOutputDerivativeOrder: 2"] {
+    for needle in [
+        "<code>F</code>",
+        "<td>N</td>",
+        "<code>k</code>",
+        "<td>800</td>",
+        "canInterpolateInputs: true",
+        "maxOutputDerivativeOrder: 2",
+    ] {
         assert!(html.contains(needle), "index.html lacks {needle}");
     }
     let res = read_entry(&mut z, "resources/parameters.txt");
@@ -61,7 +68,8 @@ fn the_library_exports_the_34_functions_and_needs_only_the_c_runtime() {
     let so = dir.join("binaries/linux64/rr_msd.so");
     let nm = Command::new("nm").args(["-D", "--defined-only"]).arg(&so).output().expect("nm (binutils)");
     let text = String::from_utf8_lossy(&nm.stdout);
-    let exported: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().nth(2)).filter(|s| !s.starts_with('_')).collect();
+    let exported: Vec<&str> =
+        text.lines().filter_map(|l| l.split_whitespace().nth(2)).filter(|s| !s.starts_with('_')).collect();
     let mut fmi: Vec<&str> = exported.iter().copied().filter(|s| s.starts_with("fmi2")).collect();
     fmi.sort();
     let mut want = fmi_export::ffi::FMI2_CS_FUNCTIONS.to_vec();
@@ -70,7 +78,11 @@ fn the_library_exports_the_34_functions_and_needs_only_the_c_runtime() {
     let mut others: Vec<&str> = exported.iter().copied().filter(|s| !s.starts_with("fmi2")).collect();
     others.sort();
     // the packager's describe entry and the one-FMU-per-link marker (a byte of data, see export_fmu!)
-    assert_eq!(others, ["RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD", "railrig_fmu_describe"], "unexpected exports");
+    assert_eq!(
+        others,
+        ["RAILRIG_EXPORT_FMU_ONCE_PER_LINK__SEE_DOCS_FMI_EXPORT_MD", "railrig_fmu_describe"],
+        "unexpected exports"
+    );
     let re = Command::new("readelf").arg("-d").arg(&so).output().expect("readelf (binutils)");
     let needed: Vec<String> = String::from_utf8_lossy(&re.stdout)
         .lines()
@@ -78,7 +90,8 @@ fn the_library_exports_the_34_functions_and_needs_only_the_c_runtime() {
         .filter_map(|l| l.split('[').nth(1).map(|s| s.trim_end_matches(']').to_string()))
         .collect();
     // glibc's own libraries (libc, libm, the loader, and on older glibc libpthread/libdl) plus libgcc_s
-    let c_runtime = ["libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2", "libpthread.so.0", "libdl.so.2"];
+    let c_runtime =
+        ["libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2", "libpthread.so.0", "libdl.so.2"];
     assert!(needed.iter().all(|n| c_runtime.contains(&n.as_str())), "needs more than the C runtime: {needed:?}");
     assert!(needed.contains(&"libc.so.6".to_string()));
     let ldd = Command::new("ldd").arg(&so).output().expect("ldd");
@@ -100,7 +113,9 @@ fn fmpy_validate_finds_no_problem_in_any_packaged_fmu() {
     // and our own reader + rule checker agree
     for f in &files {
         let (_tmp, dir) = extract(f, "v");
-        let md = modeldesc::ModelDescription::parse(&std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap()).unwrap();
+        let md =
+            modeldesc::ModelDescription::parse(&std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap())
+                .unwrap();
         assert!(md.check().is_empty(), "{}: {:?}", f.display(), md.check());
     }
 }

@@ -56,7 +56,8 @@ fn inspect_refuses_unreadable_files_clearly() {
     let missing = tmp.path().join("nope.fmu");
     assert!(format!("{:#}", inspect(&missing).unwrap_err()).contains("reading"));
     let bad_xml = tmp.path().join("bad.xml");
-    std::fs::write(&bad_xml, "<fmiModelDescription fmiVersion=\"2.0\">\n  <ModelVariables>\n</fmiModelDescription>\n").unwrap();
+    std::fs::write(&bad_xml, "<fmiModelDescription fmiVersion=\"2.0\">\n  <ModelVariables>\n</fmiModelDescription>\n")
+        .unwrap();
     let e = format!("{:#}", inspect(&bad_xml).unwrap_err());
     assert!(e.contains("line 3"), "{e}");
     let no_md = tmp.path().join("empty.fmu");
@@ -133,7 +134,12 @@ fn inspect_and_simulate_give_one_verdict_on_every_archive() {
         let by_inspect = railrig::package::inspect::inspect_with(path, limits);
         let by_import = Fmu::open_with(path, limits);
         assert_eq!(by_inspect.is_err(), *refused, "{name}: inspect {:?}", by_inspect.as_ref().err());
-        assert_eq!(by_import.is_err(), *refused, "{name}: import {:?}", by_import.as_ref().err().map(|e| e.to_string()));
+        assert_eq!(
+            by_import.is_err(),
+            *refused,
+            "{name}: import {:?}",
+            by_import.as_ref().err().map(|e| e.to_string())
+        );
         if let (Err(a), Err(b)) = (&by_inspect, &by_import) {
             // the same reason, worded once (the extraction's error)
             let (a, b) = (format!("{a:#}"), b.to_string());

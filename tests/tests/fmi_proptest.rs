@@ -11,30 +11,80 @@ use std::ptr::null_mut;
 
 #[derive(Debug, Clone)]
 enum Op {
-    Setup { tol: Option<f64>, start: f64, stop: Option<f64> },
+    Setup {
+        tol: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    },
     Enter,
     Exit,
     Terminate,
     Reset,
     /// `at_time`: use the time the test believes the instance is at; otherwise `t`.
-    DoStep { at_time: bool, t: f64, h: f64 },
-    SetReal { vr: u32, x: f64, null: bool },
-    GetReal { vr: u32, null: bool },
-    SetInteger { vr: u32, x: i32 },
-    GetInteger { vr: u32 },
-    SetBoolean { vr: u32, x: bool },
-    GetBoolean { vr: u32 },
-    SetString { vr: u32, s: String },
-    GetString { vr: u32 },
-    SetInputDerivative { vr: u32, order: i32, x: f64 },
-    GetOutputDerivative { vr: u32, order: i32 },
+    DoStep {
+        at_time: bool,
+        t: f64,
+        h: f64,
+    },
+    SetReal {
+        vr: u32,
+        x: f64,
+        null: bool,
+    },
+    GetReal {
+        vr: u32,
+        null: bool,
+    },
+    SetInteger {
+        vr: u32,
+        x: i32,
+    },
+    GetInteger {
+        vr: u32,
+    },
+    SetBoolean {
+        vr: u32,
+        x: bool,
+    },
+    GetBoolean {
+        vr: u32,
+    },
+    SetString {
+        vr: u32,
+        s: String,
+    },
+    GetString {
+        vr: u32,
+    },
+    SetInputDerivative {
+        vr: u32,
+        order: i32,
+        x: f64,
+    },
+    GetOutputDerivative {
+        vr: u32,
+        order: i32,
+    },
     GetState,
-    SetState { which: usize },
-    FreeState { which: usize },
-    RoundTrip { which: usize, cut: usize, flip: Option<usize> },
+    SetState {
+        which: usize,
+    },
+    FreeState {
+        which: usize,
+    },
+    RoundTrip {
+        which: usize,
+        cut: usize,
+        flip: Option<usize>,
+    },
     CancelStep,
-    Status { kind: i32 },
-    DebugLogging { on: bool, cat: Option<String> },
+    Status {
+        kind: i32,
+    },
+    DebugLogging {
+        on: bool,
+        cat: Option<String>,
+    },
     DirectionalDerivative,
 }
 
@@ -107,7 +157,14 @@ fn apply(i: &Instance, op: &Op, time: &mut f64, states: &mut Vec<fmi2FMUstate>) 
     unsafe {
         match op {
             Op::Setup { tol, start, stop } => {
-                let s = (a.SetupExperiment)(c, tol.is_some() as i32, tol.unwrap_or(0.0), *start, stop.is_some() as i32, stop.unwrap_or(0.0));
+                let s = (a.SetupExperiment)(
+                    c,
+                    tol.is_some() as i32,
+                    tol.unwrap_or(0.0),
+                    *start,
+                    stop.is_some() as i32,
+                    stop.unwrap_or(0.0),
+                );
                 if s == 0 {
                     *time = *start;
                 }
@@ -225,7 +282,10 @@ fn apply(i: &Instance, op: &Op, time: &mut f64, states: &mut Vec<fmi2FMUstate>) 
                 let mut out: fmi2FMUstate = null_mut();
                 let r = (a.DeSerializeFMUstate)(c, buf.as_ptr() as *const c_char, len, &mut out);
                 if r == 0 {
-                    assert!(len == n && flip.is_none(), "a damaged blob ({len} of {n} bytes, flip {flip:?}) was accepted");
+                    assert!(
+                        len == n && flip.is_none(),
+                        "a damaged blob ({len} of {n} bytes, flip {flip:?}) was accepted"
+                    );
                     states.push(out);
                 } else {
                     assert!(out.is_null());

@@ -45,7 +45,8 @@ fn compare(v: &serde_json::Value, th: &TimeHistory, repeats: usize, scale: f64) 
         assert_eq!(got.len(), time.len());
         let range = th.data[c].iter().fold(0.0f64, |m, x| m.max(x.abs())) * scale.abs();
         assert!(range > 0.0);
-        let worst = time.iter().zip(&got).map(|(&t, &y)| (y - expected(th, c, t, repeats, scale)).abs()).fold(0.0, f64::max);
+        let worst =
+            time.iter().zip(&got).map(|(&t, &y)| (y - expected(th, c, t, repeats, scale)).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-9 * range, "{name}: fmpy deviates from the file by {worst:e} of {range:e}");
     }
 }
@@ -69,7 +70,8 @@ fn fmpy_validates_and_plays_the_packaged_and_a_users_file() {
     user.dt = 0.005;
     for d in &mut user.data {
         d.truncate(200);
-        d.iter_mut().enumerate().for_each(|(i, x)| *x = (*x * 3.0).round_ties_even() + (i % 7) as f64); // exact in float32
+        d.iter_mut().enumerate().for_each(|(i, x)| *x = (*x * 3.0).round_ties_even() + (i % 7) as f64);
+        // exact in float32
     }
     let path = tmp.path().join("user.drv");
     user.write(&path).unwrap();

@@ -34,7 +34,12 @@ fn tracked_files(root: &Path) -> Vec<String> {
 /// Literal needles: the design notes file, the reference notes, the sibling folder.
 fn literal_needles() -> Vec<String> {
     let design = ["DES", "IGN"].concat();
-    let mut v = vec![format!("{design}.md"), format!("{design} \u{a7}"), format!("{design}\u{a7}"), ["..", "/", "shared"].concat()];
+    let mut v = vec![
+        format!("{design}.md"),
+        format!("{design} \u{a7}"),
+        format!("{design}\u{a7}"),
+        ["..", "/", "shared"].concat(),
+    ];
     for notes in ["physics", "cosim", "fmi", "signal-fatigue"] {
         for sep in ["-", " "] {
             v.push(format!("{notes}{sep}{}", ["no", "tes"].concat()));

@@ -2,8 +2,8 @@
 //! rest state and static balance, the stable communication steps, a vertical step and a lateral sine.
 use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
-use railrig::rig::{self, Fmus, Rig, RigSettings};
 use cosim::time::{Duration, Time};
+use railrig::rig::{self, Fmus, Rig, RigSettings};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -12,7 +12,8 @@ fn fmus() -> &'static Fmus {
     let d = DIR.get_or_init(|| {
         let root = railrig_tests::workspace_root();
         let out = root.join("target/fmu-test/rig_assembly");
-        railrig::package::package_selected(&root, &out, Some(&["rr_actuator", "rr_bolster", "rr_carbody"])).expect("packaging");
+        railrig::package::package_selected(&root, &out, Some(&["rr_actuator", "rr_bolster", "rr_carbody"]))
+            .expect("packaging");
         out
     });
     static F: OnceLock<Fmus> = OnceLock::new();
@@ -30,7 +31,14 @@ fn rig_1mm() -> &'static Rig {
 }
 
 /// Runs the rig; returns the watched variables at t = 0 and after every step (row = time).
-fn run(r: &Rig, alg: AlgorithmChoice, step: f64, stop: f64, drive: Option<DriveSignal>, watch: &[String]) -> Result<Vec<Vec<f64>>, String> {
+fn run(
+    r: &Rig,
+    alg: AlgorithmChoice,
+    step: f64,
+    stop: f64,
+    drive: Option<DriveSignal>,
+    watch: &[String],
+) -> Result<Vec<Vec<f64>>, String> {
     let h = Duration::from_secs("step", step).unwrap();
     let mut o = Options::new(Time(0), Time::from_secs("stop", stop).unwrap(), h, alg);
     o.drive = drive;
@@ -72,7 +80,10 @@ fn start(r: &Rig, name: &str) -> f64 {
 /// the bolster, whose longitudinal actuators start at F = 0 (they only take load through their position loop).
 /// The car body itself is balanced (its load bar takes its share), the vertical balance is exact.
 fn unbalanced_fx(r: &Rig) -> f64 {
-    ["a", "b"].iter().map(|e| ["cp.Fx", "sbl.Fx", "sbr.Fx"].iter().map(|f| start(r, &format!("car.{e}.{f}"))).sum::<f64>().abs()).fold(0.0, f64::max)
+    ["a", "b"]
+        .iter()
+        .map(|e| ["cp.Fx", "sbl.Fx", "sbr.Fx"].iter().map(|f| start(r, &format!("car.{e}.{f}"))).sum::<f64>().abs())
+        .fold(0.0, f64::max)
 }
 
 fn deviations(rows: &[Vec<f64>]) -> Vec<f64> {
@@ -114,7 +125,11 @@ fn zero_drives_keep_the_rig_at_rest() {
     let fz: f64 = (0..n_forces).filter(|&k| watch[k].ends_with(".Fz")).map(|k| rows[0][k]).sum();
     let g = 9.80665;
     assert!((weight - r.rest.mass * g).abs() <= 1e-12 * weight, "weight {weight} vs mass·g {}", r.rest.mass * g);
-    assert!(r.rest.mass > 84_000.0 && r.rest.mass < 86_000.0, "loaded C70E: 14.8 t body + 70 t cargo, got {} kg", r.rest.mass);
+    assert!(
+        r.rest.mass > 84_000.0 && r.rest.mass < 86_000.0,
+        "loaded C70E: 14.8 t body + 70 t cargo, got {} kg",
+        r.rest.mass
+    );
     eprintln!("static balance: Σ Fz = {fz:.6} N, weight {weight:.6} N, relative {:.2e}", (fz - weight) / weight);
     assert!(((fz - weight) / weight).abs() < 1e-6, "Σ Fz {fz} vs weight {weight}");
     let rr = unbalanced_fx(r);
@@ -167,11 +182,18 @@ fn vertical_step_on_the_a_left_actuator() {
     let r = rig_1mm();
     let h = r.settings.step;
     let (t0, step) = (0.05, 1e-3);
-    let watch: Vec<String> = ["bol_a.act.zl.x", "bol_a.act.zr.x", "car.acc.AZN11", "car.acc.AZN22", "car.a.sbl.z"].iter().map(|s| s.to_string()).collect();
+    let watch: Vec<String> = ["bol_a.act.zl.x", "bol_a.act.zr.x", "car.acc.AZN11", "car.acc.AZN22", "car.a.sbl.z"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let rows = run(r, GS, h, 1.5, Some(drive("u1", h, 1.5, |t| if t >= t0 { step } else { 0.0 })), &watch).unwrap();
     let z_a = r.rest.bolster_z[0];
     let last = rows.last().unwrap();
-    eprintln!("zl attachment at 1.5 s: {:.4} mm above rest (command 1 mm); zr {:.4} mm", (last[0] - z_a) * 1e3, (last[1] - z_a) * 1e3);
+    eprintln!(
+        "zl attachment at 1.5 s: {:.4} mm above rest (command 1 mm); zr {:.4} mm",
+        (last[0] - z_a) * 1e3,
+        (last[1] - z_a) * 1e3
+    );
     assert!((last[0] - z_a - step).abs() < 0.02 * step, "zl attachment tracks the command: {} m", last[0] - z_a);
     assert!((last[1] - z_a).abs() < 0.2 * step, "zr attachment stays near rest: {} m", last[1] - z_a);
     let k0 = (t0 / h).round() as usize;
@@ -195,13 +217,26 @@ fn lateral_impacts_grow_with_the_gap() {
     let mut peaks = Vec::new();
     for (gap, r) in [(1e-3, rig_1mm().clone()), (2e-3, built(2e-3))] {
         let h = r.settings.step;
-        let watch: Vec<String> = ["bol_a.cp.Fy", "car.acc.AYN1", "bol_a.cp.radial_gap"].iter().map(|s| s.to_string()).collect();
+        let watch: Vec<String> =
+            ["bol_a.cp.Fy", "car.acc.AYN1", "bol_a.cp.radial_gap"].iter().map(|s| s.to_string()).collect();
         let amp = 2.5e-3;
-        let rows = run(&r, GS, h, 1.0, Some(drive("u3", h, 1.0, |t| amp * (2.0 * std::f64::consts::PI * 5.0 * t).sin())), &watch).unwrap();
+        let rows = run(
+            &r,
+            GS,
+            h,
+            1.0,
+            Some(drive("u3", h, 1.0, |t| amp * (2.0 * std::f64::consts::PI * 5.0 * t).sin())),
+            &watch,
+        )
+        .unwrap();
         let fy = rows.iter().map(|r| r[0].abs()).fold(0.0, f64::max);
         let ay = rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
         let closed = rows.iter().filter(|r| r[2] < 0.0).count();
-        eprintln!("gap {:.0} mm: peak |cp.Fy| {fy:.0} N, peak |AYN1| {ay:.3} m/s2, rim in contact {closed} of {} steps", gap * 1e3, rows.len());
+        eprintln!(
+            "gap {:.0} mm: peak |cp.Fy| {fy:.0} N, peak |AYN1| {ay:.3} m/s2, rim in contact {closed} of {} steps",
+            gap * 1e3,
+            rows.len()
+        );
         assert!(closed > 0, "gap {gap}: the rim must be hit");
         peaks.push((fy, ay));
     }

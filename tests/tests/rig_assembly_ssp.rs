@@ -16,7 +16,8 @@ fn railrig() -> PathBuf {
 fn fmus() -> PathBuf {
     let root = railrig_tests::workspace_root();
     let out = root.join("target/fmu-test/rig_assembly_ssp");
-    railrig::package::package_selected(&root, &out, Some(&["rr_actuator", "rr_bolster", "rr_carbody"])).expect("packaging");
+    railrig::package::package_selected(&root, &out, Some(&["rr_actuator", "rr_bolster", "rr_carbody"]))
+        .expect("packaging");
     out
 }
 
@@ -58,7 +59,17 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
     let fmu_dir = fmus();
     let ssp = dir.join("rig.ssp");
     let o = Command::new(railrig())
-        .args(["rig", "--case", case.to_str().unwrap(), "--fmus", fmu_dir.to_str().unwrap(), "--no-drive-inputs", "--json", "--out", ssp.to_str().unwrap()])
+        .args([
+            "rig",
+            "--case",
+            case.to_str().unwrap(),
+            "--fmus",
+            fmu_dir.to_str().unwrap(),
+            "--no-drive-inputs",
+            "--json",
+            "--out",
+            ssp.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "railrig rig: {}", String::from_utf8_lossy(&o.stderr));
@@ -69,7 +80,16 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
     let csv = dir.join("r.csv");
     let stop = format!("{}", STEPS as f64 * STEP_NS as f64 * 1e-9);
     let mut cmd = Command::new(railrig());
-    cmd.args(["simulate", ssp.to_str().unwrap(), "--algorithm", "jacobi", "--stop", &stop, "--out", csv.to_str().unwrap()]);
+    cmd.args([
+        "simulate",
+        ssp.to_str().unwrap(),
+        "--algorithm",
+        "jacobi",
+        "--stop",
+        &stop,
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
     for v in VARS {
         cmd.args(["--var", v]);
     }
@@ -83,7 +103,8 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
 
     let script = dir.join("rig_libcosim.py");
     std::fs::write(&script, SCRIPT).unwrap();
-    let mut args = vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string()];
+    let mut args =
+        vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string()];
     args.extend(VARS.iter().map(|s| s.to_string()));
     let out = Command::new(railrig_tests::require_python()).args(&args).output().unwrap();
     assert!(out.status.success(), "libcosimpy: {}", String::from_utf8_lossy(&out.stderr));
@@ -100,19 +121,29 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
         assert_eq!(theirs.len(), STEPS);
         let range = ours.iter().map(|x| x.abs()).fold(0.0, f64::max);
         let diff = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        eprintln!("{v}: max |x| {range:.3e}, max |railrig − libcosim| {diff:.3e} ({:.1e} of the range)", diff / range.max(f64::MIN_POSITIVE));
+        eprintln!(
+            "{v}: max |x| {range:.3e}, max |railrig − libcosim| {diff:.3e} ({:.1e} of the range)",
+            diff / range.max(f64::MIN_POSITIVE)
+        );
         assert!(range > 0.0, "{v} does not move: the comparison would not test anything");
         assert!(diff <= 1e-6 * range + 1e-9, "{v}: railrig and libcosim differ by {diff} (range {range})");
     }
     // ecos (ecospy), asked for the writer's parameter set (docs/master.md: ecos applies bindings only as a named
     // set): same steps, same bound
     let script = railrig_tests::workspace_root().join("tests/python/master_ecos.py");
-    let mut args = vec![script.display().to_string(), ssp.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), cosim::ssp::PARAMETER_SET.to_string()];
+    let mut args = vec![
+        script.display().to_string(),
+        ssp.display().to_string(),
+        STEP_NS.to_string(),
+        STEPS.to_string(),
+        cosim::ssp::PARAMETER_SET.to_string(),
+    ];
     args.extend(VARS.iter().map(|s| s.to_string()));
     let out = Command::new(railrig_tests::require_python()).args(&args).output().unwrap();
     assert!(out.status.success(), "ecospy: {}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from master_ecos.py");
+    let line =
+        stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from master_ecos.py");
     let ec: serde_json::Value = serde_json::from_str(line).unwrap();
     assert!(ec["ecos"].is_object(), "ecospy could not run the rig: {}", ec["ecos_error"]);
     for v in VARS {
@@ -136,7 +167,10 @@ fn simulate_plays_a_drive_file_into_the_rig() {
     std::fs::create_dir_all(&dir).unwrap();
     let fmu_dir = fmus();
     let ssp = dir.join("rig.ssp");
-    let o = Command::new(railrig()).args(["rig", "--fmus", fmu_dir.to_str().unwrap(), "--json", "--out", ssp.to_str().unwrap()]).output().unwrap();
+    let o = Command::new(railrig())
+        .args(["rig", "--fmus", fmu_dir.to_str().unwrap(), "--json", "--out", ssp.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "railrig rig: {}", String::from_utf8_lossy(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let z_a = report["rest"]["bolster_z"][0].as_f64().unwrap();
@@ -149,7 +183,20 @@ fn simulate_plays_a_drive_file_into_the_rig() {
     std::fs::write(&drv, text).unwrap();
     let csv = dir.join("r.csv");
     let o = Command::new(railrig())
-        .args(["simulate", ssp.to_str().unwrap(), "--algorithm", "gauss-seidel", "--stop", "1.0", "--drive", drv.to_str().unwrap(), "--var", "bol_a.act.zl.x", "--out", csv.to_str().unwrap()])
+        .args([
+            "simulate",
+            ssp.to_str().unwrap(),
+            "--algorithm",
+            "gauss-seidel",
+            "--stop",
+            "1.0",
+            "--drive",
+            drv.to_str().unwrap(),
+            "--var",
+            "bol_a.act.zl.x",
+            "--out",
+            csv.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "railrig simulate: {}", String::from_utf8_lossy(&o.stderr));

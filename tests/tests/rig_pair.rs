@@ -14,8 +14,8 @@
 //!   the x_meas reference is consistent (the own position is off by K·v·h).
 //! - Plain force coupling (K = C = 0) at 0.25 ms is unstable (H·ω ≈ 0.25: docs/design.md, "Coupling").
 use actuator::{Actuator, ActuatorInputs, Class, State, StepInputs};
-use rr_bolster::Bolster;
 use fmi_export::{Instance, Resources, Status};
+use rr_bolster::Bolster;
 use std::collections::HashMap;
 
 const H: f64 = 2.5e-4;
@@ -61,13 +61,19 @@ struct NativeActuator {
 impl NativeActuator {
     fn new() -> Self {
         let act = Actuator::new(Class::Vertical.params()).expect("vertical preset");
-        NativeActuator { act, state: State::default(), inp: [("cmd", 0.0), ("rod.x", 0.0), ("rod.v", 0.0)].into(), out: [0.0; 5] }
+        NativeActuator {
+            act,
+            state: State::default(),
+            inp: [("cmd", 0.0), ("rod.x", 0.0), ("rod.v", 0.0)].into(),
+            out: [0.0; 5],
+        }
     }
     fn set(&mut self, n: &'static str, x: f64) {
         *self.inp.get_mut(n).unwrap_or_else(|| panic!("no input {n}")) = x;
     }
     fn get(&self, n: &str) -> f64 {
-        let i = ["F", "K", "C", "x_meas", "v_meas"].iter().position(|m| *m == n).unwrap_or_else(|| panic!("no output {n}"));
+        let i =
+            ["F", "K", "C", "x_meas", "v_meas"].iter().position(|m| *m == n).unwrap_or_else(|| panic!("no output {n}"));
         self.out[i]
     }
     fn publish(&mut self, y: f64, v: f64) {
@@ -216,7 +222,10 @@ fn coupled_pair_at_rest_stays_at_rest() {
         assert_eq!(probe.inst.exit_initialization_mode(), Status::Ok);
         let (rest_z, body_z) = (probe.get("rest.z"), probe.get("rest.body.z"));
         let body: Vec<(&str, f64)> =
-            ["body.cp1.z", "body.cp2.z", "body.cp3.z", "body.cp4.z", "body.sbl.z", "body.sbr.z"].iter().map(|n| (*n, body_z)).collect();
+            ["body.cp1.z", "body.cp2.z", "body.cp3.z", "body.cp4.z", "body.sbl.z", "body.sbr.z"]
+                .iter()
+                .map(|n| (*n, body_z))
+                .collect();
         let mut p = Pair::new(&bp, &body, rest_z, Reference::Measured, H);
         let (mut dz, mut df, mut dphi): (f64, f64, f64) = (0.0, 0.0, 0.0);
         for _ in 0..4000 {
@@ -242,7 +251,10 @@ fn floating() -> (Vec<(&'static str, f64)>, Vec<(&'static str, f64)>) {
     let (m, a) = (2500.0, 0.4);
     let bp = vec![("load", 1e-6), ("air.p", (1e-6 + m * G) / (2.0 * a))];
     // Body contact points 50 mm above: every center-plate and side-bearing contact open.
-    let body = ["body.cp1.z", "body.cp2.z", "body.cp3.z", "body.cp4.z", "body.sbl.z", "body.sbr.z"].iter().map(|n| (*n, 0.05)).collect();
+    let body = ["body.cp1.z", "body.cp2.z", "body.cp3.z", "body.cp4.z", "body.sbl.z", "body.sbr.z"]
+        .iter()
+        .map(|n| (*n, 0.05))
+        .collect();
     (bp, body)
 }
 
@@ -289,7 +301,9 @@ fn reference(n: usize, h: f64) -> Vec<f64> {
             let (k3, a3) = acc(&add(&s, dt / 2.0, &k2), z + dt / 2.0 * (v + dt / 2.0 * a1), v + dt / 2.0 * a2, tc);
             let (k4, a4) = acc(&add(&s, dt, &k3), z + dt * (v + dt / 2.0 * a2), v + dt * a3, tc);
             let (x, d1, d2, d3, d4) = (s.to_array(), k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
-            s = actuator::State::from_array(&std::array::from_fn(|i| x[i] + dt / 6.0 * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i])));
+            s = actuator::State::from_array(&std::array::from_fn(|i| {
+                x[i] + dt / 6.0 * (d1[i] + 2.0 * (d2[i] + d3[i]) + d4[i])
+            }));
             // position/velocity of the mass by the RK4 stages (positions from the stage velocities)
             let (v1, v2, v3, v4) = (v, v + dt / 2.0 * a1, v + dt / 2.0 * a2, v + dt * a3);
             z += dt / 6.0 * (v1 + 2.0 * (v2 + v3) + v4);
@@ -346,7 +360,10 @@ fn vertical_step_is_tracked_stable_and_agrees_with_the_monolithic_reference() {
         e / e2
     );
     let e_own = err(&run_step(Reference::Own, n, H, false).expect("own-position reference is stable under Jacobi"), &r);
-    eprintln!("Jacobi, own attachment motion as reference: max |z − monolithic| = {e_own:.3e} m ({:.2e} of the step)", e_own / STEP);
+    eprintln!(
+        "Jacobi, own attachment motion as reference: max |z − monolithic| = {e_own:.3e} m ({:.2e} of the step)",
+        e_own / STEP
+    );
     // Gauss-Seidel, actuators first: F is fresh, evaluated at the predicted end of the step (x_meas). Linearised
     // about x_meas the bolster applies the right force from the start of its step; taken as if at its own
     // position at the step start, the force is off by K·v·h.
@@ -356,11 +373,20 @@ fn vertical_step_is_tracked_stable_and_agrees_with_the_monolithic_reference() {
     eprintln!(
         "Gauss-Seidel (actuators first): x_meas reference {e_gs:.3e} m ({:.2e} of the step), own reference {}",
         e_gs / STEP,
-        match e_gs_own { None => "diverged".into(), Some(x) => format!("{x:.3e} m ({:.2e})", x / STEP) }
+        match e_gs_own {
+            None => "diverged".into(),
+            Some(x) => format!("{x:.3e} m ({:.2e})", x / STEP),
+        }
     );
     let plain = run_step(Reference::Plain, n, H, false);
     let plain_err = plain.as_ref().map(|z| err(z, &r));
-    eprintln!("Jacobi, plain force coupling (K = C = 0): {}", match plain_err { None => "diverged".to_string(), Some(x) => format!("max error {x:.3e} m") });
+    eprintln!(
+        "Jacobi, plain force coupling (K = C = 0): {}",
+        match plain_err {
+            None => "diverged".to_string(),
+            Some(x) => format!("max error {x:.3e} m"),
+        }
+    );
 
     assert!((end - STEP).abs() < 1e-6, "steady-state error {} m", end - STEP);
     assert!(wander < 1e-6, "still moving: {wander} m over the last 0.5 s");
@@ -373,6 +399,9 @@ fn vertical_step_is_tracked_stable_and_agrees_with_the_monolithic_reference() {
     assert!((e_own - e).abs() < 0.2 * e, "Jacobi: x_meas {e} vs own {e_own}");
     // Under Gauss-Seidel the x_meas reference is the consistent one.
     assert!(e_gs < 0.05 * STEP, "Gauss-Seidel, x_meas: {e_gs}");
-    assert!(e_gs_own.is_none_or(|x| x > 1.5 * e_gs), "Gauss-Seidel: own reference {e_gs_own:?} should be clearly worse than x_meas {e_gs}");
+    assert!(
+        e_gs_own.is_none_or(|x| x > 1.5 * e_gs),
+        "Gauss-Seidel: own reference {e_gs_own:?} should be clearly worse than x_meas {e_gs}"
+    );
     assert!(plain_err.is_none_or(|x| x > 0.5 * STEP), "plain force coupling at H·ω ≈ 0.25 should be unstable");
 }

@@ -4,11 +4,11 @@
 //! bolster loop (two vertical actuators on a bolster riding on its air springs) instead of refusing it as an
 //! algebraic loop: a 2 mm displacement command is tracked and stable through the real master and the packaged
 //! shared libraries, with Gauss-Seidel and with Jacobi.
-use modeldesc::ModelDescription;
 use cosim::coupling::InputApprox;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::system::SystemStructure;
 use cosim::time::{Duration, Time};
+use modeldesc::ModelDescription;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -40,7 +40,11 @@ fn packaged_outputs_declare_no_direct_feedthrough_and_pass_both_checkers() {
         assert_eq!(outs.len(), n_outputs, "{id}: outputs listed in ModelStructure");
         for u in outs {
             let name = &md.variable_at(u.index).unwrap().name;
-            assert_eq!(u.dependencies.as_deref(), Some(&[][..]), "{id}: output '{name}' must declare dependencies=\"\"");
+            assert_eq!(
+                u.dependencies.as_deref(),
+                Some(&[][..]),
+                "{id}: output '{name}' must declare dependencies=\"\""
+            );
         }
         let problems = md.check();
         assert!(problems.is_empty(), "{id}: modeldesc rules: {problems:?}");
@@ -107,7 +111,11 @@ fn gauss_seidel_orders_the_actuator_bolster_loop_and_the_pair_tracks_a_step() {
         }
         let end = *tail.last().unwrap();
         let wander = tail.iter().cloned().fold(f64::MIN, f64::max) - tail.iter().cloned().fold(f64::MAX, f64::min);
-        eprintln!("{label}: 2 mm command: peak {:.4} mm, z(4 s) − 2 mm = {:.2e} m, last 0.5 s wander {wander:.1e} m", peak * 1e3, end - STEP);
+        eprintln!(
+            "{label}: 2 mm command: peak {:.4} mm, z(4 s) − 2 mm = {:.2e} m, last 0.5 s wander {wander:.1e} m",
+            peak * 1e3,
+            end - STEP
+        );
         assert!((end - STEP).abs() < 1e-6, "{label}: steady-state error {} m", end - STEP);
         assert!(wander < 1e-7, "{label}: not settled ({wander} m)");
         assert!(peak < 1.3 * STEP, "{label}: overshoot {peak}");

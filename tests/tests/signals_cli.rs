@@ -86,7 +86,11 @@ fn burst_csv(dir: &std::path::Path) -> PathBuf {
     }
     let th = signals::TimeHistory::new(
         0.002,
-        vec![signals::ChannelInfo::new("SZ121", "MPa"), signals::ChannelInfo::new("SH1", "MPa"), signals::ChannelInfo::new("AZN11", "m/s^2")],
+        vec![
+            signals::ChannelInfo::new("SZ121", "MPa"),
+            signals::ChannelInfo::new("SH1", "MPa"),
+            signals::ChannelInfo::new("AZN11", "m/s^2"),
+        ],
         data,
     )
     .unwrap();
@@ -117,7 +121,15 @@ sn = "en1993:56"
     )
     .unwrap();
     let out = dir.path().join("target.rsp");
-    let j = run_json(&["compress", csv.to_str().unwrap(), "--case", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"]);
+    let j = run_json(&[
+        "compress",
+        csv.to_str().unwrap(),
+        "--case",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     let after = j["samples_after"].as_u64().unwrap();
     assert!(after < 6000 && after > 5000, "kept {after} samples for 5 × 1000-sample bursts");
     assert_eq!(j["channels"][0]["sn"], "en1993:56");
@@ -195,15 +207,24 @@ disp_m = 0.075
     assert!(j["preprocess"]["band_taps"].as_u64().unwrap() > 1000);
     assert_eq!(j["preprocess"]["samples_before"].as_u64(), Some(100_000));
     let drv = dir.path().join("noise.drv");
-    let o = Command::new(railrig()).args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap(), "--json"]).output().unwrap();
+    let o = Command::new(railrig())
+        .args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "noise: {}", String::from_utf8_lossy(&o.stderr));
     let (noise, _) = signals::rpc3::read(&drv).unwrap();
     assert_eq!((noise.channels.len(), noise.len()), (2, 10_000));
     // A typo'd table: both commands name it and the known tables.
     std::fs::write(&case, text.replace("[compress]", "[compres]")).unwrap();
     let e = run_err(&["compress", csv.to_str().unwrap(), "--case", case.to_str().unwrap()]);
-    assert!(e.contains("case.toml") && e.contains("[compres] (did you mean [compress]?)") && e.contains("[limits]"), "{e}");
-    let o = Command::new(railrig()).args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap()]).output().unwrap();
+    assert!(
+        e.contains("case.toml") && e.contains("[compres] (did you mean [compress]?)") && e.contains("[limits]"),
+        "{e}"
+    );
+    let o = Command::new(railrig())
+        .args(["noise", "--case", case.to_str().unwrap(), "--out", drv.to_str().unwrap()])
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && e.contains("[compres] (did you mean [compress]?)"), "{e}");
 }
@@ -222,8 +243,18 @@ fn compress_streams_preprocessing_like_the_library() {
     let th = signals::TimeHistory::read(&csv2).unwrap(); // as the CLI sees it (CSV digits)
     let out = dir.path().join("out.csv");
     let j = run_json(&[
-        "compress", csv2.to_str().unwrap(), "--sn", "en1993:71", "--remove-invalid", "--dezero", "static:1", "--band", "0.5,40,2", "--out",
-        out.to_str().unwrap(), "--json",
+        "compress",
+        csv2.to_str().unwrap(),
+        "--sn",
+        "en1993:71",
+        "--remove-invalid",
+        "--dezero",
+        "static:1",
+        "--band",
+        "0.5,40,2",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
     ]);
     let steps = signals::preprocess::Steps {
         invalid: Some(Default::default()),
@@ -238,7 +269,8 @@ fn compress_streams_preprocessing_like_the_library() {
         .iter()
         .map(|s| (s["start"].as_u64().unwrap(), s["end"].as_u64().unwrap(), s["reason"].as_str().unwrap().to_string()))
         .collect();
-    let want: Vec<(u64, u64, String)> = rep.removed.iter().map(|s| (s.start as u64, s.end as u64, s.reason.clone())).collect();
+    let want: Vec<(u64, u64, String)> =
+        rep.removed.iter().map(|s| (s.start as u64, s.end as u64, s.reason.clone())).collect();
     assert_eq!(removed, want);
     assert!(want.iter().any(|w| w.2 == "nan") && want.iter().any(|w| w.2 == "spike"), "{want:?}");
     let curve = SnCurve::parse("en1993:71").unwrap();

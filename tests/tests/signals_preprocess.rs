@@ -26,7 +26,8 @@ fn resample_equals_scipy() {
     assert!(cmd.status().unwrap().success());
     for (k, (&(n, m), x)) in cases.iter().zip(&inputs).enumerate() {
         let fo = dir.path().join(format!("out{k}.f64"));
-        let want: Vec<f64> = std::fs::read(&fo).unwrap().chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap())).collect();
+        let want: Vec<f64> =
+            std::fs::read(&fo).unwrap().chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap())).collect();
         let got = signals::preprocess::resample(x, m);
         assert_eq!(got.len(), want.len());
         let err = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -58,7 +59,9 @@ fn bandpass_equals_scipy() {
     let x: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / fs;
-            nd.sample(&mut rng) + 5.0 * (std::f64::consts::TAU * 0.02 * t).sin() + (std::f64::consts::TAU * 50.0 * t).sin()
+            nd.sample(&mut rng)
+                + 5.0 * (std::f64::consts::TAU * 0.02 * t).sin()
+                + (std::f64::consts::TAU * 50.0 * t).sin()
         })
         .collect();
     let fi = dir.path().join("x.f64");
@@ -105,12 +108,19 @@ fn resample_poly_equals_scipy() {
     let x: Vec<f64> = (0..10_001).map(|_| nd.sample(&mut rng)).collect();
     let fi = dir.path().join("x.f64");
     write_f64(&fi, &x);
-    for &(dt, dt2, up, down) in &[(0.002, 0.005, 2, 5), (0.002, 0.001, 2, 1), (0.002, 0.003, 2, 3), (0.001, 0.002, 1, 2), (0.004, 0.0025, 8, 5)] {
+    for &(dt, dt2, up, down) in
+        &[(0.002, 0.005, 2, 5), (0.002, 0.001, 2, 1), (0.002, 0.003, 2, 3), (0.001, 0.002, 1, 2), (0.004, 0.0025, 8, 5)]
+    {
         let th = signals::TimeHistory::new(dt, vec![signals::ChannelInfo::new("x", "MPa")], vec![x.clone()]).unwrap();
         let (y, rep) = signals::preprocess::Steps { resample_dt: Some(dt2), ..Default::default() }.apply(&th).unwrap();
         assert_eq!(rep.resample, Some((up, down)));
         let fo = dir.path().join("y.f64");
-        let st = Command::new(&py).arg(&script).args(["poly", fi.to_str().unwrap(), &up.to_string(), &down.to_string()]).arg(&fo).status().unwrap();
+        let st = Command::new(&py)
+            .arg(&script)
+            .args(["poly", fi.to_str().unwrap(), &up.to_string(), &down.to_string()])
+            .arg(&fo)
+            .status()
+            .unwrap();
         assert!(st.success());
         let want = read_f64(&fo);
         assert_eq!(y.len(), want.len(), "{up}/{down}");

@@ -33,7 +33,8 @@ fn check(name: &str, x: &[f64]) {
     let script = railrig_tests::workspace_root().join("tests/python/signals_rainflow.py");
     let st = Command::new(&py).arg(&script).arg(&sig).arg(&prefix).status().unwrap();
     assert!(st.success(), "python failed");
-    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(prefix.with_extension("json")).unwrap()).unwrap();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(prefix.with_extension("json")).unwrap()).unwrap();
 
     // rainflow package: the same cycles (range, mean, count, indices), bit for bit.
     let mine = rainflow::count(x, 0.0, Residue::Half);
@@ -71,10 +72,7 @@ fn check(name: &str, x: &[f64]) {
     assert_eq!(rainflow::sum_n_s_m(&rep, 5.0), f64::from_bits(f["sum5"].as_u64().unwrap()), "{name}: fatpack Σ S⁵");
     eprintln!(
         "{name}: {} full + {} half cycles (rainflow), {} closed + {} residue cycles (fatpack)",
-        s.full,
-        s.half,
-        closed,
-        f["residue_cycles"]
+        s.full, s.half, closed, f["residue_cycles"]
     );
 }
 

@@ -50,11 +50,15 @@ fn write_target(path: &Path, p: &linplant::Plant) {
             let mut x: Vec<f64> = (0..n).map(|_| nd.sample(&mut rng)).collect();
             bp.apply(&mut x);
             let r = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
-            x.iter().enumerate().map(|(i, v)| {
-                let d = i.min(n - 1 - i);
-                let w = if d >= nr { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * d as f64 / nr as f64).cos()) };
-                v / r * 1e-3 * w
-            }).collect()
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    let d = i.min(n - 1 - i);
+                    let w =
+                        if d >= nr { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * d as f64 / nr as f64).cos()) };
+                    v / r * 1e-3 * w
+                })
+                .collect()
         })
         .collect();
     let ch = (1..=12).map(|i| ChannelInfo::new(format!("rr_linplant.y{i}"), "m/s^2")).collect();
@@ -65,7 +69,8 @@ fn write_target(path: &Path, p: &linplant::Plant) {
 fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     let root = railrig_tests::workspace_root();
     let out = root.join("target/fmu-test/twr_cli_fmpy");
-    railrig::package::package_selected(&root, &out, Some(&["rr_twr", "rr_linplant"])).expect("packaging rr_twr, rr_linplant");
+    railrig::package::package_selected(&root, &out, Some(&["rr_twr", "rr_linplant"]))
+        .expect("packaging rr_twr, rr_linplant");
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let lin = linplant::Plant::new(linplant::Params::default(), H).unwrap();
@@ -82,16 +87,66 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     let plant_fmu = out.join("rr_linplant.fmu");
     let frf = d.join("h.frf");
     let nfft = NFFT.to_string();
-    railrig(&["identify", s(&plant_fmu), "--noise", s(&noise), "--nfft", &nfft, "--overlap", "0.5", "--estimator", "h1", "--case", s(&case), "--out", s(&frf), "--json"]);
+    railrig(&[
+        "identify",
+        s(&plant_fmu),
+        "--noise",
+        s(&noise),
+        "--nfft",
+        &nfft,
+        "--overlap",
+        "0.5",
+        "--estimator",
+        "h1",
+        "--case",
+        s(&case),
+        "--out",
+        s(&frf),
+        "--json",
+    ]);
     let passes = PASSES.to_string();
     let drive = d.join("drive.csv");
     let r = railrig(&[
-        "iterate", s(&plant_fmu), "--frf", s(&frf), "--target", s(&target), "--iterations", &passes, "--out", s(&drive), "--case", s(&case),
-        "--alpha", "0.7", "--beta", "1.0", "--tol", "0.002", "--backoff-factor", "0.5", "--min-beta", "0.02", "--ramp", "2",
-        "--band", "0.5,30", "--taper", "0.5", "--reg", "tikhonov:1e-4", "--worst-channel", "--json",
+        "iterate",
+        s(&plant_fmu),
+        "--frf",
+        s(&frf),
+        "--target",
+        s(&target),
+        "--iterations",
+        &passes,
+        "--out",
+        s(&drive),
+        "--case",
+        s(&case),
+        "--alpha",
+        "0.7",
+        "--beta",
+        "1.0",
+        "--tol",
+        "0.002",
+        "--backoff-factor",
+        "0.5",
+        "--min-beta",
+        "0.02",
+        "--ramp",
+        "2",
+        "--band",
+        "0.5,30",
+        "--taper",
+        "0.5",
+        "--reg",
+        "tikhonov:1e-4",
+        "--worst-channel",
+        "--json",
     ]);
     let cli_passes = r["passes"].as_array().unwrap();
-    let cli_last: Vec<f64> = cli_passes.last().unwrap()["channels"].as_array().unwrap().iter().map(|c| c["rms_error"].as_f64().unwrap()).collect();
+    let cli_last: Vec<f64> = cli_passes.last().unwrap()["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["rms_error"].as_f64().unwrap())
+        .collect();
     let cli_series: Vec<f64> = cli_passes.iter().map(|p| p["worst_rms_error"].as_f64().unwrap()).collect();
     eprintln!("CLI: {} passes, worst RMS error per pass {cli_series:.6?}", cli_passes.len());
 
@@ -118,7 +173,13 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
     let cfg_path = d.join("settings.json");
     std::fs::write(&cfg_path, cfg.to_string()).unwrap();
     let py = railrig_tests::require_python();
-    let o = Command::new(py).arg(root.join("tests/python/twr_fmpy.py")).arg(out.join("rr_twr.fmu")).arg(&plant_fmu).arg(&cfg_path).output().unwrap();
+    let o = Command::new(py)
+        .arg(root.join("tests/python/twr_fmpy.py"))
+        .arg(out.join("rr_twr.fmu"))
+        .arg(&plant_fmu)
+        .arg(&cfg_path)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "twr_fmpy.py failed:\n{}", String::from_utf8_lossy(&o.stderr));
     let f: Value = serde_json::from_slice(&o.stdout).unwrap();
     let fin = &f["final"];
@@ -130,7 +191,9 @@ fn rr_twr_in_fmpy_ends_with_the_errors_of_railrig_iterate() {
         eprintln!("err{}: rr_twr in fmpy {x:.10}, railrig iterate {e:.10}", i + 1);
         worst = worst.max((x - e).abs() / e);
     }
-    eprintln!("rr_twr (fmpy) vs railrig iterate, last pass: worst relative difference of the per-channel errors {worst:.2e}");
+    eprintln!(
+        "rr_twr (fmpy) vs railrig iterate, last pass: worst relative difference of the per-channel errors {worst:.2e}"
+    );
     // residue ≈ 1e-11 of the response and interpolation ≈ 1e-10 (module docs) enter the errors at that order
     assert!(worst < 1e-8, "per-channel errors differ by {worst:.2e} (relative)");
     assert!((fin["err_max"].as_f64().unwrap() - cli_series.last().unwrap()).abs() < 1e-8 * cli_series.last().unwrap());

@@ -20,7 +20,13 @@ fn main() {
     for k in 0..n {
         let w = 2.0 * std::f64::consts::PI * 5.0;
         let t = k as f64 * h;
-        let inp = StepInputs { y: 2e-3 * (w * t).sin(), v: 2e-3 * w * (w * t).cos(), a: 0.0, r: 2e-3 * (w * t).sin() + 1e-3, rdot: 0.0 };
+        let inp = StepInputs {
+            y: 2e-3 * (w * t).sin(),
+            v: 2e-3 * w * (w * t).cos(),
+            a: 0.0,
+            r: 2e-3 * (w * t).sin() + 1e-3,
+            rdot: 0.0,
+        };
         s = a.advance(black_box(&s), &inp, h);
         let e = inp.at(h);
         f += a.outputs(&s, e.y, e.v).force;

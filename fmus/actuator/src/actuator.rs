@@ -67,7 +67,11 @@ pub struct StepInputs {
 impl StepInputs {
     #[inline]
     pub fn at(&self, tau: f64) -> ActuatorInputs {
-        ActuatorInputs { y: self.y + tau * (self.v + 0.5 * self.a * tau), v: self.v + self.a * tau, r: self.r + self.rdot * tau }
+        ActuatorInputs {
+            y: self.y + tau * (self.v + 0.5 * self.a * tau),
+            v: self.v + self.a * tau,
+            r: self.r + self.rdot * tau,
+        }
     }
 }
 
@@ -205,7 +209,13 @@ impl Actuator {
         let (v1, v2) = self.cyl.volumes(y);
         let vm = self.cyl.v_mid();
         let b = self.cyl.beta;
-        Anchor { yp: self.cyl.piston(y), inv_v1: 1.0 / v1, inv_v2: 1.0 / v2, l1: b * (v1 / vm).ln(), l2: b * (v2 / vm).ln() }
+        Anchor {
+            yp: self.cyl.piston(y),
+            inv_v1: 1.0 / v1,
+            inv_v2: 1.0 / v2,
+            l1: b * (v1 / vm).ln(),
+            l2: b * (v2 / vm).ln(),
+        }
     }
 
     /// Everything a derivative needs at rod position/velocity `d.y`, `d.v`, expanded from the step's anchor:
@@ -217,7 +227,12 @@ impl Actuator {
         let dv = c.area * (c.piston(d.y) - an.yp);
         let (x1, x2) = (dv * an.inv_v1, -dv * an.inv_v2);
         let (l1, l2, inv_v1, inv_v2) = if x1.abs() <= 0.01 && x2.abs() <= 0.01 {
-            (an.l1 + c.beta * ln1p_small(x1), an.l2 + c.beta * ln1p_small(x2), an.inv_v1 / (1.0 + x1), an.inv_v2 / (1.0 + x2))
+            (
+                an.l1 + c.beta * ln1p_small(x1),
+                an.l2 + c.beta * ln1p_small(x2),
+                an.inv_v1 / (1.0 + x1),
+                an.inv_v2 / (1.0 + x2),
+            )
         } else {
             let a = self.anchor(d.y);
             (a.l1, a.l2, a.inv_v1, a.inv_v2)

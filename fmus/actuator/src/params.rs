@@ -77,22 +77,50 @@ pub const VR_CONTROL: u32 = 100;
 pub const PARAMS: &[ParamDecl] = &[
     decl!("A", 101, area, "m2", Positive, "Piston area (double-ended cylinder, both sides)"),
     decl!("stroke", 102, stroke, "m", Positive, "Half stroke: travel is -stroke..+stroke about mid-stroke"),
-    decl!("V_dead", 103, v_dead, "m3", Positive, "Oil volume of a chamber with the piston at its end of stroke (dead stroke, manifold, hose)"),
+    decl!(
+        "V_dead",
+        103,
+        v_dead,
+        "m3",
+        Positive,
+        "Oil volume of a chamber with the piston at its end of stroke (dead stroke, manifold, hose)"
+    ),
     decl!("beta", 104, beta, "Pa", Positive, "Effective bulk modulus (oil, hoses, entrained air)"),
     decl!("p_s", 105, p_s, "Pa", Positive, "Supply pressure"),
     decl!("p_t", 106, p_t, "Pa", NonNegative, "Return (tank) pressure"),
     decl!("C_leak", 107, c_leak, "m3/(s.Pa)", NonNegative, "Cross-port leakage coefficient"),
     decl!("Q_rated", 108, q_rated, "m3/s", Positive, "Valve rated flow at dp_rated"),
-    decl!("dp_rated", 109, dp_rated, "Pa", Positive, "Total valve pressure drop (both metering edges) at which Q_rated is rated"),
+    decl!(
+        "dp_rated",
+        109,
+        dp_rated,
+        "Pa",
+        Positive,
+        "Total valve pressure drop (both metering edges) at which Q_rated is rated"
+    ),
     decl!("f_valve", 110, f_valve, "Hz", Positive, "Spool natural frequency"),
     decl!("zeta_valve", 111, zeta_valve, "1", Positive, "Spool damping ratio"),
-    decl!("dp_eps", 112, dp_eps, "Pa", Positive, "Smoothing pressure of the regularised square root in the orifice law"),
+    decl!(
+        "dp_eps",
+        112,
+        dp_eps,
+        "Pa",
+        Positive,
+        "Smoothing pressure of the regularised square root in the orifice law"
+    ),
     decl!("F_coulomb", 113, f_coulomb, "N", NonNegative, "Coulomb friction (tanh-smoothed)"),
     decl!("b_visc", 114, b_visc, "N.s/m", NonNegative, "Viscous friction"),
     decl!("v_eps", 115, v_eps, "m/s", Positive, "Velocity scale of the Coulomb tanh"),
     decl!("k_stop", 116, k_stop, "N/m", NonNegative, "End stop contact stiffness beyond +-stroke"),
     decl!("c_stop", 117, c_stop, "N.s/m", NonNegative, "End stop contact damping"),
-    decl!("kp", 118, kp, "1/s", NonNegative, "Displacement loop: proportional gain (rod speed per error, in units of v_max)"),
+    decl!(
+        "kp",
+        118,
+        kp,
+        "1/s",
+        NonNegative,
+        "Displacement loop: proportional gain (rod speed per error, in units of v_max)"
+    ),
     decl!("ki", 119, ki, "1/s2", NonNegative, "Displacement loop: integral (reset) gain"),
     decl!("kd", 120, kd, "1", NonNegative, "Displacement loop: derivative (rate) gain"),
     decl!("kff", 121, kff, "1", NonNegative, "Displacement loop: velocity feed-forward (1 = ideal at no load)"),
@@ -103,8 +131,22 @@ pub const PARAMS: &[ParamDecl] = &[
     decl!("f_hp", 126, f_hp, "Hz", Positive, "Corner of the delta-p high pass"),
     decl!("F_limit", 127, f_limit, "N", Positive, "Force limit: alarm bit 1 when |F| exceeds it"),
     decl!("x_limit", 128, x_limit, "m", Positive, "Travel limit: alarm bit 2 when |x_meas| exceeds it"),
-    decl!("h_int", 129, h_int, "s", Positive, "Largest internal integration step (RK4); a communication step is split evenly"),
-    decl!("kvf", 130, kvf, "1", NonNegative, "Force loop: rod-velocity compensation (1 = the flow the rod's motion displaces, at no load)"),
+    decl!(
+        "h_int",
+        129,
+        h_int,
+        "s",
+        Positive,
+        "Largest internal integration step (RK4); a communication step is split evenly"
+    ),
+    decl!(
+        "kvf",
+        130,
+        kvf,
+        "1",
+        NonNegative,
+        "Force loop: rod-velocity compensation (1 = the flow the rod's motion displaces, at no load)"
+    ),
 ];
 
 impl Params {

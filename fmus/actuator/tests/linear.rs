@@ -2,8 +2,8 @@
 //! by hand (Merritt's linearisation about null, mid-stroke): displacement control 0.5–30 Hz and force control
 //! at 5 Hz on a stiff load.
 mod common;
-use common::*;
 use actuator::{Class, Params};
+use common::*;
 use std::f64::consts::PI;
 
 /// Quantities of the linear model shared by both loops.
@@ -40,7 +40,7 @@ fn expected_displacement(p: &Params, m: f64, f: f64) -> Cx {
     let whp = 2.0 * PI * p.f_hp;
     let one = Cx::re(1.0);
     let mech = m * (s * s) + p.b_visc * s; // m s² + b s
-    // Y/Xv from  col·P_L = Kq X_v − A s Y  and  mech·Y = A P_L.
+                                           // Y/Xv from  col·P_L = Kq X_v − A s Y  and  mech·Y = A P_L.
     let gh = Cx::re(kq * a) / (col * mech + (a * a) * s);
     let dfilt = wd * s / (s + Cx::re(wd));
     let c_pid = (1.0 / v_max) * (Cx::re(p.kp) + Cx::re(p.ki) / s + p.kd * dfilt);
@@ -56,9 +56,9 @@ fn expected_force(p: &Params, m: f64, k: f64, f: f64) -> Cx {
     let a = p.area;
     let f_max = (p.p_s - p.p_t) * a;
     let zl = m * (s * s) + Cx::re(k); // load: Z_L·Y = F
-    // F = A P_L − b s Y, Y = F/Z_L, col·P_L = Kq X_v − A s Y, with the spool command
-    // u = C(s)(F_ref − F) + kvf·sY/v_max (rod-velocity compensation, X_v = G_v U):
-    // F·[(1 + b s/Z_L)·col + A² s (1 − ρ kvf G_v)/Z_L + A Kq G_v C] = A Kq G_v C F_ref, ρ = Kq/(A v_max) ≈ 1.
+                                      // F = A P_L − b s Y, Y = F/Z_L, col·P_L = Kq X_v − A s Y, with the spool command
+                                      // u = C(s)(F_ref − F) + kvf·sY/v_max (rod-velocity compensation, X_v = G_v U):
+                                      // F·[(1 + b s/Z_L)·col + A² s (1 − ρ kvf G_v)/Z_L + A Kq G_v C] = A Kq G_v C F_ref, ρ = Kq/(A v_max) ≈ 1.
     let one = Cx::re(1.0);
     let kv = p.q_rated / (0.5 * p.dp_rated).sqrt();
     let v_max = kv * (0.5 * (p.p_s - p.p_t)).sqrt() / a;
@@ -124,7 +124,12 @@ fn force_control_tracks_5hz_on_stiff_load() {
     // With the default (Coulomb) friction: the stated tracking error.
     let mut rig = Rig::new(p, m, k, 0.0);
     let h = measure(&mut rig, f, amp, true);
-    eprintln!("force 5 Hz with friction: |F/F_ref| = {:+.3} dB, phase {:+.2}°, |1 - F/F_ref| = {:.3}", h.db(), h.arg().to_degrees(), (Cx::re(1.0) - h).abs());
+    eprintln!(
+        "force 5 Hz with friction: |F/F_ref| = {:+.3} dB, phase {:+.2}°, |1 - F/F_ref| = {:.3}",
+        h.db(),
+        h.arg().to_degrees(),
+        (Cx::re(1.0) - h).abs()
+    );
     // Stated error: amplitude within 1 dB and phase lag below 10°, i.e. |1 − F/F_ref| < 0.2.
     assert!(h.db().abs() < 1.0, "gain {} dB", h.db());
     assert!(h.arg().to_degrees().abs() < 10.0, "phase {}°", h.arg().to_degrees());
@@ -137,7 +142,13 @@ fn force_control_tracks_5hz_on_stiff_load() {
         let h = measure(&mut rig, f, 5e4, true);
         let e = expected_force(&p, m, k, f);
         let (dg, dph) = (h.db() - e.db(), wrap(h.arg() - e.arg()).to_degrees());
-        eprintln!("force f={f} Hz: sim {:+.3} dB {:+.2}°, linear {:+.3} dB {:+.2}°", h.db(), h.arg().to_degrees(), e.db(), e.arg().to_degrees());
+        eprintln!(
+            "force f={f} Hz: sim {:+.3} dB {:+.2}°, linear {:+.3} dB {:+.2}°",
+            h.db(),
+            h.arg().to_degrees(),
+            e.db(),
+            e.arg().to_degrees()
+        );
         assert!(dg.abs() < 0.5 && dph.abs() < 5.0, "f={f}: Δ {dg} dB {dph}°");
     }
 }
@@ -227,12 +238,19 @@ fn coupler_force_loop_is_stable_with_gain_margin_on_stiff_loads() {
         q.kif *= g;
         q
     };
-    let loads: [(&str, f64, f64); 4] =
-        [("2 t on 5e8 N/m", 2000.0, 5e8), ("450 kg on 1e9 N/m", 450.0, 1e9), ("85 t on 4.5e8 N/m", 85_000.0, 4.5e8), ("blocked rod", 1e30, 0.0)];
+    let loads: [(&str, f64, f64); 4] = [
+        ("2 t on 5e8 N/m", 2000.0, 5e8),
+        ("450 kg on 1e9 N/m", 450.0, 1e9),
+        ("85 t on 4.5e8 N/m", 85_000.0, 4.5e8),
+        ("blocked rod", 1e30, 0.0),
+    ];
     for (label, m, k) in loads {
         for g in [1.0, 2.0] {
             let res = force_residual(scaled(g), m, k, amp);
-            eprintln!("coupler force loop, {label}, gains ×{g}: residual {:.2e} → {:.2e} of the 5 Hz amplitude", res.0, res.1);
+            eprintln!(
+                "coupler force loop, {label}, gains ×{g}: residual {:.2e} → {:.2e} of the 5 Hz amplitude",
+                res.0, res.1
+            );
             assert!(decaying(res), "{label}, gains ×{g}: residual {res:?} (not decaying: unstable)");
         }
     }

@@ -2,8 +2,8 @@
 //! oil-column frequency, energy conservation. Expected numbers are computed here from the formulas of
 //! docs/actuator.md and the parameters, not from the model's code.
 mod common;
-use common::*;
 use actuator::{Class, Mode, Params};
+use common::*;
 use std::f64::consts::PI;
 
 fn vertical() -> Params {
@@ -25,7 +25,12 @@ fn displacement_step_on_free_25t_mass_settles_with_zero_error() {
         }
     }
     let e_end = (rig.y - r0).abs();
-    eprintln!("step 10 mm on 25 t: peak {:.3} mm, |e| per second {:?}, final |e| = {e_end:.3e} m, v = {:.2e}", peak * 1e3, err_at, rig.v);
+    eprintln!(
+        "step 10 mm on 25 t: peak {:.3} mm, |e| per second {:?}, final |e| = {e_end:.3e} m, v = {:.2e}",
+        peak * 1e3,
+        err_at,
+        rig.v
+    );
     // "Zero" steady-state error: below 1e-4 of the step (1 µm) after 6 s and still falling, at rest.
     assert!(e_end < 1e-6, "steady-state error {e_end} m");
     assert!(rig.v.abs() < 1e-5, "still moving: {} m/s", rig.v);

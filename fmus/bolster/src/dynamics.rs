@@ -64,7 +64,12 @@ impl BolsterInputs {
     pub fn resting_on_oil_columns(p: &Params, k: f64, c: f64) -> (BolsterInputs, [f64; 5], [f64; 5]) {
         let r = p.rest();
         let (q, v) = ([0.0, 0.0, r.z, 0.0, 0.0], [0.0; 5]);
-        let mut d = BolsterInputs { cp_z: [r.body_z; 4], sb_z: [r.body_z; 2], xk: attachments(p, &q, &v).0, ..BolsterInputs::default() };
+        let mut d = BolsterInputs {
+            cp_z: [r.body_z; 4],
+            sb_z: [r.body_z; 2],
+            xk: attachments(p, &q, &v).0,
+            ..BolsterInputs::default()
+        };
         for a in [ZL, ZR] {
             d.k[a] = k;
             d.c[a] = c;
@@ -180,8 +185,13 @@ impl Linear {
             self.f0[X] - k[X] * q[X] - self.k_xpsi * q[PSI] - c[X] * v[X] - self.c_xpsi * v[PSI],
             self.f0[Y] - k[Y] * q[Y] - self.k_yphi * q[PHI] - c[Y] * v[Y] - self.c_yphi * v[PHI],
             self.f0[Z] - k[Z] * q[Z] - self.k_zphi * q[PHI] - c[Z] * v[Z] - self.c_zphi * v[PHI],
-            self.f0[PHI] - k[PHI] * q[PHI] - self.k_yphi * q[Y] - self.k_zphi * q[Z]
-                - c[PHI] * v[PHI] - self.c_yphi * v[Y] - self.c_zphi * v[Z],
+            self.f0[PHI]
+                - k[PHI] * q[PHI]
+                - self.k_yphi * q[Y]
+                - self.k_zphi * q[Z]
+                - c[PHI] * v[PHI]
+                - self.c_yphi * v[Y]
+                - self.c_zphi * v[Z],
             self.f0[PSI] - k[PSI] * q[PSI] - self.k_xpsi * q[X] - c[PSI] * v[PSI] - self.c_xpsi * v[X],
         ]
     }
@@ -199,7 +209,15 @@ fn add(qf: &mut [f64; 5], dy: f64, dz: f64, fx: f64, fy: f64, fz: f64) {
 /// Generalized force on the bolster at time `tau` into the step: the affine elements plus the contacts; with
 /// `RECORD` also the contact forces on the body and the contact states (the sub-steps skip that bookkeeping).
 #[inline(always)]
-fn forces<const RECORD: bool>(p: &Params, d: &BolsterInputs, lin: &Linear, q: &[f64; 5], v: &[f64; 5], tau: f64, c: &mut Contacts) -> [f64; 5] {
+fn forces<const RECORD: bool>(
+    p: &Params,
+    d: &BolsterInputs,
+    lin: &Linear,
+    q: &[f64; 5],
+    v: &[f64; 5],
+    tau: f64,
+    c: &mut Contacts,
+) -> [f64; 5] {
     let mut qf = lin.force(q, v);
     // center plate rim points: vertical, unilateral
     for i in 0..4 {
@@ -284,13 +302,20 @@ pub fn stiffness_bound(p: &Params, d: &BolsterInputs) -> (f64, f64) {
     let (r, s, ay, az) = (p.cp_r, p.sb_y, p.air_y, p.air_z);
     let (a, yz, b) = (p.act_z_y, p.act_y_z, p.act_x_y);
     let kz = 4.0 * p.cp_k + 2.0 * p.sb_k2 + 2.0 * p.air_k + d.k[ZL] + d.k[ZR];
-    let kphi = 2.0 * p.cp_k * r * r + 2.0 * p.sb_k2 * s * s + 2.0 * p.air_k * ay * ay + 2.0 * p.air_kh * az * az
-        + (d.k[ZL] + d.k[ZR]) * a * a + d.k[AY] * yz * yz;
+    let kphi = 2.0 * p.cp_k * r * r
+        + 2.0 * p.sb_k2 * s * s
+        + 2.0 * p.air_k * ay * ay
+        + 2.0 * p.air_kh * az * az
+        + (d.k[ZL] + d.k[ZR]) * a * a
+        + d.k[AY] * yz * yz;
     let ky = p.cp_kh + 2.0 * p.air_kh + d.k[AY];
     let kx = p.cp_kh + 2.0 * p.sb_kx + 2.0 * p.air_kh + d.k[XL] + d.k[XR];
     let kpsi = 2.0 * p.sb_kx * s * s + 2.0 * p.air_kh * ay * ay + (d.k[XL] + d.k[XR]) * b * b;
     let cz = 4.0 * p.cp_c + 2.0 * p.sb_c + 2.0 * p.air_c + d.c[ZL] + d.c[ZR];
-    let cphi = 2.0 * p.cp_c * r * r + 2.0 * p.sb_c * s * s + 2.0 * p.air_c * ay * ay + (d.c[ZL] + d.c[ZR]) * a * a
+    let cphi = 2.0 * p.cp_c * r * r
+        + 2.0 * p.sb_c * s * s
+        + 2.0 * p.air_c * ay * ay
+        + (d.c[ZL] + d.c[ZR]) * a * a
         + d.c[AY] * yz * yz;
     let cy = p.cp_ch + d.c[AY];
     let cx = p.cp_ch + d.c[XL] + d.c[XR];
@@ -313,7 +338,14 @@ pub fn substeps(p: &Params, d: &BolsterInputs, h: f64) -> Result<usize, String> 
 /// Advances `(q, v)` over `h` with `n` velocity-Verlet (Störmer–Verlet, kick–drift–kick) sub-steps. Symplectic
 /// for the elastic forces, so with damping off the energy error stays bounded (no drift) through repeated
 /// contact; damping uses the half-step velocity. Returns the end-of-step forces, evaluated with the end velocity.
-pub fn advance(p: &Params, d: &BolsterInputs, q: &mut [f64; 5], v: &mut [f64; 5], h: f64, n: usize) -> ([f64; 5], Contacts) {
+pub fn advance(
+    p: &Params,
+    d: &BolsterInputs,
+    q: &mut [f64; 5],
+    v: &mut [f64; 5],
+    h: f64,
+    n: usize,
+) -> ([f64; 5], Contacts) {
     let im = inv_mass(p);
     let lin = Linear::new(p, d);
     let hs = h / n as f64;
@@ -406,7 +438,13 @@ mod tests {
             advance(&p, &d, &mut q, &mut v, 2.5e-4, n);
         }
         for i in 0..5 {
-            assert!((q[i] - q0[i]).abs() < 1e-9 && v[i].abs() < 1e-6, "coordinate {i}: q {} (rest {}), v {}", q[i], q0[i], v[i]);
+            assert!(
+                (q[i] - q0[i]).abs() < 1e-9 && v[i].abs() < 1e-6,
+                "coordinate {i}: q {} (rest {}), v {}",
+                q[i],
+                q0[i],
+                v[i]
+            );
         }
     }
 

@@ -41,7 +41,13 @@ pub const TABLE: [ParamDef; 31] = [
     p("cp.r", "m", 0.1875, Positive, "Radius of the four center-plate rim points (on the +x, +y, -x, -y axes)"),
     p("cp.k", "N/m", 2.5e8, Positive, "Vertical stiffness of one center-plate rim point"),
     p("cp.c", "N.s/m", 4.0e4, NonNegative, "Vertical damping of one rim point (faded in with contact, never pulls)"),
-    p("cp.clearance", "m", 1.0e-3, NonNegative, "Radial clearance of the upper plate in the bowl (center disc gap; 2 mm as built)"),
+    p(
+        "cp.clearance",
+        "m",
+        1.0e-3,
+        NonNegative,
+        "Radial clearance of the upper plate in the bowl (center disc gap; 2 mm as built)",
+    ),
     p("cp.kh", "N/m", 2.0e8, Positive, "Radial stiffness of the bowl rim once the clearance is closed"),
     p("cp.ch", "N.s/m", 7.0e4, NonNegative, "Radial damping of the bowl rim contact (faded in, never pulls)"),
     p("contact.eps", "m", 2.0e-5, Positive, "Smoothing length of the unilateral contact corners (C1 knee)"),
@@ -56,14 +62,32 @@ pub const TABLE: [ParamDef; 31] = [
     p("air.k", "N/m", 1.0e6, Positive, "Vertical stiffness of one air spring"),
     p("air.kh", "N/m", 5.0e5, NonNegative, "Horizontal (shear) stiffness of one air spring"),
     p("air.c", "N.s/m", 1.0e4, NonNegative, "Vertical damping of one air spring"),
-    p("air.p", "Pa", (LOAD + MASS * G) / (2.0 * AIR_A), NonNegative, "Air spring gauge pressure at the nominal height (default: carries the default load there)"),
+    p(
+        "air.p",
+        "Pa",
+        (LOAD + MASS * G) / (2.0 * AIR_A),
+        NonNegative,
+        "Air spring gauge pressure at the nominal height (default: carries the default load there)",
+    ),
     p("air.A", "m2", AIR_A, Positive, "Effective area of one air spring"),
     p("air.y", "m", 0.8, Positive, "Lateral position of the two air springs (+-)"),
-    p("air.z", "m", -0.3, Any, "Height of the air spring tops below the plate contact plane (lever of their shear force)"),
+    p(
+        "air.z",
+        "m",
+        -0.3,
+        Any,
+        "Height of the air spring tops below the plate contact plane (lever of their shear force)",
+    ),
     p("act.z.y", "m", 1.0, Positive, "Lateral position of the vertical actuators (zl at +y, zr at -y)"),
     p("act.y.z", "m", -0.2, Any, "Height of the lateral actuator attachment"),
     p("act.x.y", "m", 1.0, Positive, "Lateral position of the longitudinal actuators (xl at +y, xr at -y)"),
-    p("acc.z.y", "m", 0.95, Any, "Lateral position of the vertical accelerometers (acc.zl at +y, acc.zr at -y; B1/B2, B4/B5)"),
+    p(
+        "acc.z.y",
+        "m",
+        0.95,
+        Any,
+        "Lateral position of the vertical accelerometers (acc.zl at +y, acc.zr at -y; B1/B2, B4/B5)",
+    ),
     p("solver.omega_h", "1", 0.05, UpTo(0.5), "Largest omega*h of the internal sub-steps (omega: stiffest mode bound)"),
 ];
 
@@ -172,7 +196,10 @@ impl Params {
         }
         use ix::*;
         if v[SB_K2] < v[SB_K1] {
-            return Err(format!("parameter 'sb.k2' = {} must be >= 'sb.k1' = {} (the rollers stiffen the bearing)", v[SB_K2], v[SB_K1]));
+            return Err(format!(
+                "parameter 'sb.k2' = {} must be >= 'sb.k1' = {} (the rollers stiffen the bearing)",
+                v[SB_K2], v[SB_K1]
+            ));
         }
         if v[EPS] >= v[SB_DK] {
             return Err(format!("parameter 'contact.eps' = {} must be < 'sb.d_knee' = {}", v[EPS], v[SB_DK]));

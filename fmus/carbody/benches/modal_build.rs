@@ -11,11 +11,16 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for case in [Case::Loaded, Case::Empty] {
         let opts = BuildOptions::for_case(case);
-        g.bench_function(format!("modal_build_{case:?}").to_lowercase(), |b| b.iter(|| build_modal(&opts, &mut |_| {}).expect("build")));
+        g.bench_function(format!("modal_build_{case:?}").to_lowercase(), |b| {
+            b.iter(|| build_modal(&opts, &mut |_| {}).expect("build"))
+        });
     }
-    let fr = carbody::frame::build(&carbody::frame::FrameParams::default(), &carbody::frame::CargoParams::LOADED).unwrap();
+    let fr =
+        carbody::frame::build(&carbody::frame::FrameParams::default(), &carbody::frame::CargoParams::LOADED).unwrap();
     let (_, m) = carbody::assemble::assemble(&fr.model).unwrap();
-    g.bench_function("peer: dense Cholesky of M (1806 DOF)", |b| b.iter(|| m.llt(faer::Side::Lower).map(|l| l.L()[(0, 0)]).unwrap()));
+    g.bench_function("peer: dense Cholesky of M (1806 DOF)", |b| {
+        b.iter(|| m.llt(faer::Side::Lower).map(|l| l.L()[(0, 0)]).unwrap())
+    });
     g.finish();
 }
 

@@ -16,7 +16,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n_in = sys.n_inputs;
     let mut body = Body::new(sys);
     let h = 2.5e-4;
-    let inputs: Vec<Vec<f64>> = (0..64).map(|k| (0..n_in).map(|i| 1e4 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * h + i as f64).sin()).collect()).collect();
+    let inputs: Vec<Vec<f64>> = (0..64)
+        .map(|k| (0..n_in).map(|i| 1e4 * (2.0 * std::f64::consts::PI * 5.0 * k as f64 * h + i as f64).sin()).collect())
+        .collect();
     body.step(&inputs[0], h);
     for k in 0..steps {
         body.step(black_box(&inputs[(k % 64) as usize]), h);

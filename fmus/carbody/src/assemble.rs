@@ -55,7 +55,8 @@ pub fn assemble(model: &FeModel) -> Result<(Mat<f64>, Mat<f64>), AssembleError> 
         }
     }
     for (index, lm) in model.linked.iter().enumerate() {
-        let rows = lm.translation.iter().map(|r| (r, lm.mass)).chain(lm.rotation.iter().zip(lm.inertia).map(|(r, i)| (r, i)));
+        let rows =
+            lm.translation.iter().map(|r| (r, lm.mass)).chain(lm.rotation.iter().zip(lm.inertia).map(|(r, i)| (r, i)));
         for (row, w) in rows {
             for &(a, ca) in row {
                 if a >= n {

@@ -148,7 +148,15 @@ pub fn bar_stiffness(e: f64, area: f64, p1: [f64; 3], p2: [f64; 3]) -> Result<[[
 /// Row vector r (over the 12 global element DOFs) such that the axial stress at local fibre (y, z) and
 /// fraction `xi` ∈ [0, 1] along the element is σ = r·u_e (Pa): σ = N/A + M_y z/I_y − M_z y/I_z, with N
 /// constant and M linear between the end values recovered from f = K_e T u_e.
-pub fn stress_row(mat: &Material, s: &Section, p1: [f64; 3], p2: [f64; 3], xi: f64, y: f64, z: f64) -> Result<[f64; 12], String> {
+pub fn stress_row(
+    mat: &Material,
+    s: &Section,
+    p1: [f64; 3],
+    p2: [f64; 3],
+    xi: f64,
+    y: f64,
+    z: f64,
+) -> Result<[f64; 12], String> {
     let (lam, l) = local_axes(p1, p2)?;
     let kl = local_stiffness(mat, s, l);
     let t = transform(&lam);

@@ -2,7 +2,9 @@
 //! [`ModalFile`]. One entry point, [`build_modal`], with a progress callback for the CLI.
 use crate::assemble::assemble;
 use crate::classify::{mac_m, reference_field, GlobalShape};
-use crate::eigen::{refine_lowest, rigid_body_properties, rigid_modes, solve_generalized, EigenSolution, RigidBodyProperties};
+use crate::eigen::{
+    refine_lowest, rigid_body_properties, rigid_modes, solve_generalized, EigenSolution, RigidBodyProperties,
+};
 use crate::frame::{self, CargoParams, Frame, FrameParams, PointRole};
 use crate::modal_file::{self, Gauge, ModalFile, Mode, ModeKind, Point, Provenance, Units};
 use crate::reduce::attachment_modes;
@@ -44,11 +46,17 @@ pub enum CargoCorrections {
     None,
     /// A unit load along each of `dofs` (0–2: force along x, y, z at the cargo's centre of gravity; 3–5:
     /// moment about x, y, z) on every cargo element whose index along x is not in `skip`.
-    Points { dofs: Vec<usize>, skip: Vec<usize> },
+    Points {
+        dofs: Vec<usize>,
+        skip: Vec<usize>,
+    },
     /// Distributed loads (Wilson-style load-dependent Ritz vectors): along each of `dofs`, a load on every
     /// cargo element in proportion to its mass times the Legendre polynomial P_k(x / x_end), k = 0..=max_order
     /// — the shapes cargo inertia puts on the floor.
-    Patterns { dofs: Vec<usize>, max_order: usize },
+    Patterns {
+        dofs: Vec<usize>,
+        max_order: usize,
+    },
 }
 
 impl BuildOptions {
@@ -154,7 +162,10 @@ fn cargo_interface_loads(f: &Frame, c: &CargoCorrections) -> Result<Mat<f64>, Bu
         CargoCorrections::None => unreachable!(),
         CargoCorrections::Points { skip, .. } => {
             let ne = cargo.len();
-            (0..ne).filter(|e| !skip.contains(e)).flat_map(|e| dofs.iter().map(move |&d| (d, (0..ne).map(|i| if i == e { 1.0 } else { 0.0 }).collect()))).collect()
+            (0..ne)
+                .filter(|e| !skip.contains(e))
+                .flat_map(|e| dofs.iter().map(move |&d| (d, (0..ne).map(|i| if i == e { 1.0 } else { 0.0 }).collect())))
+                .collect()
         }
         CargoCorrections::Patterns { max_order, .. } => {
             let x_end = cargo.iter().map(|l| l.center[0].abs()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
@@ -200,7 +211,8 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let rb = rigid_body_properties(m.as_ref(), &fr.model.nodes);
     let rigid = rigid_modes(m.as_ref(), &fr.model.nodes, &rb)?;
     let n_rigid = 6;
-    let kept: Vec<usize> = (n_rigid..full.lambda.len()).filter(|&i| full.frequency_hz(i) <= opts.max_frequency_hz).collect();
+    let kept: Vec<usize> =
+        (n_rigid..full.lambda.len()).filter(|&i| full.frequency_hz(i) <= opts.max_frequency_hz).collect();
     if kept.is_empty() {
         return Err(BuildError::Other(format!("no elastic mode below {} Hz", opts.max_frequency_hz)));
     }
@@ -218,8 +230,17 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     uniq.dedup();
     let cargo_loads = cargo_interface_loads(&fr, &opts.cargo_corrections)?;
     let nc = uniq.len();
-    let loads = Mat::from_fn(k.nrows(), nc + cargo_loads.ncols(), |i, j| if j >= nc { cargo_loads[(i, j - nc)] } else if i == uniq[j] { 1.0 } else { 0.0 });
-    let att = attachment_modes(k.as_ref(), m.as_ref(), loads.as_ref(), rigid.as_ref(), phi_e.as_ref(), &support_dofs(&fr))?;
+    let loads = Mat::from_fn(k.nrows(), nc + cargo_loads.ncols(), |i, j| {
+        if j >= nc {
+            cargo_loads[(i, j - nc)]
+        } else if i == uniq[j] {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let att =
+        attachment_modes(k.as_ref(), m.as_ref(), loads.as_ref(), rigid.as_ref(), phi_e.as_ref(), &support_dofs(&fr))?;
     lap("attachment modes", &mut t, &mut timings);
 
     let n_elastic = kept.len();
@@ -247,7 +268,12 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     }
     for &l in &att.lambda {
         let f = l.max(0.0).sqrt() / two_pi;
-        modes.push(Mode { kind: ModeKind::Attachment, frequency_hz: f, damping_ratio: opts.damping_above_band, label: None });
+        modes.push(Mode {
+            kind: ModeKind::Attachment,
+            frequency_hz: f,
+            damping_ratio: opts.damping_above_band,
+            label: None,
+        });
     }
 
     // Name the global modes among the kept elastic ones.
@@ -293,7 +319,10 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let mut gauges = Vec::new();
     for g in &fr.gauges {
         let s = gauge_functional(&fr.model, g).map_err(BuildError::Other)?;
-        let member = serde_json::to_value(fr.model.beams[g.beam].member).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+        let member = serde_json::to_value(fr.model.beams[g.beam].member)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
         gauges.push(Gauge {
             name: g.name.clone(),
             description: g.description.clone(),
@@ -331,5 +360,20 @@ pub fn build_modal(opts: &BuildOptions, progress: &mut dyn FnMut(&str)) -> Resul
     let mut file = file;
     file.provenance.sha256 = file.content_hash().map_err(|e| BuildError::Other(e.to_string()))?;
     lap("stress + file", &mut t, &mut timings);
-    Ok(ModalBuild { n_refined: n_refine, frame: fr, k, m, full, basis, n_rigid, n_elastic, n_attachment: n_att, static_loads: loads, rigid_body: rb, named, file, timings })
+    Ok(ModalBuild {
+        n_refined: n_refine,
+        frame: fr,
+        k,
+        m,
+        full,
+        basis,
+        n_rigid,
+        n_elastic,
+        n_attachment: n_att,
+        static_loads: loads,
+        rigid_body: rb,
+        named,
+        file,
+        timings,
+    })
 }

@@ -13,7 +13,8 @@ pub enum GlobalShape {
 }
 
 impl GlobalShape {
-    pub const ALL: [GlobalShape; 3] = [GlobalShape::FirstTorsion, GlobalShape::FirstVerticalBending, GlobalShape::FirstLateralBending];
+    pub const ALL: [GlobalShape; 3] =
+        [GlobalShape::FirstTorsion, GlobalShape::FirstVerticalBending, GlobalShape::FirstLateralBending];
     pub fn label(self) -> &'static str {
         match self {
             GlobalShape::FirstTorsion => "first torsion",

@@ -13,9 +13,9 @@
 //! modal force −g Φᵀ M e_z = −g c, c the coefficients of the unit vertical translation in the rigid modes (found
 //! from the point shapes and checked against the file's total mass). The contact forces the bolsters return
 //! carry it back: forces are total forces.
+use crate::kernel::{self, flat, flat_mut, lanes, to_lanes, Lane, Portable, Rows, Simd};
 use crate::modal_file::{ModalFile, ModeKind};
 use crate::ports::{acc_ports, check_points, force_ports, motion_ports, LOAD_BAR_POINT};
-use crate::kernel::{self, flat, flat_mut, lanes, to_lanes, Lane, Portable, Rows, Simd};
 use crate::zoh::Zoh;
 use faer::{Mat, Side};
 
@@ -41,7 +41,15 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Settings {
-        Settings { g: 9.80665, load_bar_k: 1.0e9, load_bar_c: 3.0e5, rest_z: DEFAULT_REST_Z, band_hz: 30.0, zeta_above: 0.01, overrides: Vec::new() }
+        Settings {
+            g: 9.80665,
+            load_bar_k: 1.0e9,
+            load_bar_c: 3.0e5,
+            rest_z: DEFAULT_REST_Z,
+            band_hz: 30.0,
+            zeta_above: 0.01,
+            overrides: Vec::new(),
+        }
     }
 }
 
@@ -53,8 +61,10 @@ pub fn parse_overrides(s: &str) -> Result<Vec<(usize, f64)>, String> {
     let mut v = Vec::new();
     for item in s.split([',', ';']).map(str::trim).filter(|t| !t.is_empty()) {
         let (i, z) = item.split_once(':').ok_or_else(|| format!("damping override '{item}' is not 'mode:ratio'"))?;
-        let i: usize = i.trim().parse().map_err(|_| format!("damping override '{item}': mode '{}' is not an index", i.trim()))?;
-        let z: f64 = z.trim().parse().map_err(|_| format!("damping override '{item}': ratio '{}' is not a number", z.trim()))?;
+        let i: usize =
+            i.trim().parse().map_err(|_| format!("damping override '{item}': mode '{}' is not an index", i.trim()))?;
+        let z: f64 =
+            z.trim().parse().map_err(|_| format!("damping override '{item}': ratio '{}' is not a number", z.trim()))?;
         if !(0.0..1.0).contains(&z) {
             return Err(format!("damping override '{item}': ratio {z} outside [0, 1)"));
         }
@@ -98,7 +108,9 @@ fn point<'a>(file: &'a ModalFile, name: &str) -> &'a crate::modal_file::Point {
 impl System {
     pub fn new(file: &ModalFile, s: &Settings) -> Result<System, String> {
         check_points(file)?;
-        for (what, x) in [("g", s.g), ("load_bar.k", s.load_bar_k), ("load_bar.c", s.load_bar_c), ("damping.band", s.band_hz)] {
+        for (what, x) in
+            [("g", s.g), ("load_bar.k", s.load_bar_k), ("load_bar.c", s.load_bar_c), ("damping.band", s.band_hz)]
+        {
             if !(x.is_finite() && x >= 0.0) {
                 return Err(format!("parameter '{what}' = {x} must be finite and >= 0"));
             }
@@ -111,7 +123,11 @@ impl System {
         }
         let n = file.n_modes();
         let two_pi = 2.0 * std::f64::consts::PI;
-        let w2f: Vec<f64> = file.modes.iter().map(|m| if m.kind == ModeKind::Rigid { 0.0 } else { (two_pi * m.frequency_hz).powi(2) }).collect();
+        let w2f: Vec<f64> = file
+            .modes
+            .iter()
+            .map(|m| if m.kind == ModeKind::Rigid { 0.0 } else { (two_pi * m.frequency_hz).powi(2) })
+            .collect();
         let mut zeta_file: Vec<f64> = file
             .modes
             .iter()
@@ -138,7 +154,10 @@ impl System {
             let b = Mat::from_fn(rows, 1, |r, _| if r % 3 == 2 { 1.0 } else { 0.0 });
             let ata = a.transpose() * &a;
             let atb = a.transpose() * &b;
-            let llt = ata.llt(Side::Lower).map_err(|_| "modal file: the rigid modes' shapes at the points are linearly dependent (cannot place the weight)".to_string())?;
+            let llt = ata.llt(Side::Lower).map_err(|_| {
+                "modal file: the rigid modes' shapes at the points are linearly dependent (cannot place the weight)"
+                    .to_string()
+            })?;
             let x = faer::linalg::solvers::Solve::solve(&llt, &atb);
             let resid = (&a * &x - &b).norm_max();
             if resid > 1e-6 {
@@ -157,7 +176,8 @@ impl System {
         // Load bar: diag(ω²) + k φ φᵀ = V Λ Vᵀ.
         let phi_lb = &point(file, LOAD_BAR_POINT).shape[0];
         let (lambda, v) = if s.load_bar_k > 0.0 {
-            let kh = Mat::from_fn(n, n, |i, j| s.load_bar_k * phi_lb[i] * phi_lb[j] + if i == j { w2f[i] } else { 0.0 });
+            let kh =
+                Mat::from_fn(n, n, |i, j| s.load_bar_k * phi_lb[i] * phi_lb[j] + if i == j { w2f[i] } else { 0.0 });
             symmetric_evd(&kh)?
         } else {
             (w2f.clone(), (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect())
@@ -186,8 +206,13 @@ impl System {
                 None => Err(format!("motion port '{}' has no force port at its point and axis", m.name)),
             })
             .collect::<Result<Vec<_>, String>>()?;
-        let gauge_rows: Vec<Vec<f64>> = file.gauges.iter().map(|g| proj(&g.stress_coefficients.iter().map(|x| x * g.calibration_factor * 1e-6).collect::<Vec<_>>())).collect();
-        let acc_rows: Vec<Vec<f64>> = acc_ports(file).iter().map(|a| proj(&point(file, &a.point).shape[a.dir])).collect();
+        let gauge_rows: Vec<Vec<f64>> = file
+            .gauges
+            .iter()
+            .map(|g| proj(&g.stress_coefficients.iter().map(|x| x * g.calibration_factor * 1e-6).collect::<Vec<_>>()))
+            .collect();
+        let acc_rows: Vec<Vec<f64>> =
+            acc_ports(file).iter().map(|a| proj(&point(file, &a.point).shape[a.dir])).collect();
         let rows = |r: &[Vec<f64>]| Rows::new(chunks, r.iter().map(|x| x.as_slice()));
         Ok(System {
             n,
@@ -231,9 +256,17 @@ fn symmetric_evd(a: &Mat<f64>) -> Result<(Vec<f64>, Vec<f64>), String> {
     let mut s = faer::Col::<f64>::zeros(n);
     let mut u = Mat::<f64>::zeros(n, n);
     let par = faer::Par::Seq;
-    let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default()));
-    evd::self_adjoint_evd(a.as_ref(), s.as_mut().as_diagonal_mut(), Some(u.as_mut()), par, MemStack::new(&mut buf), Default::default())
-        .map_err(|e| format!("eigen solution of the body on its load bar failed: {e:?}"))?;
+    let mut buf =
+        MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default()));
+    evd::self_adjoint_evd(
+        a.as_ref(),
+        s.as_mut().as_diagonal_mut(),
+        Some(u.as_mut()),
+        par,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(|e| format!("eigen solution of the body on its load bar failed: {e:?}"))?;
     let lambda = (0..n).map(|i| s[i]).collect();
     let v = (0..n * n).map(|k| u[(k / n, k % n)]).collect();
     Ok((lambda, v))
@@ -325,12 +358,21 @@ impl Body {
 
     fn modal_force(&mut self, u: &[f64]) {
         // SAFETY: Portable needs no CPU feature.
-        unsafe { kernel::project::<Portable>(&self.sys.ports, &u[..self.sys.n_inputs.min(u.len())], &self.sys.f_grav, &mut self.f) };
+        unsafe {
+            kernel::project::<Portable>(
+                &self.sys.ports,
+                &u[..self.sys.n_inputs.min(u.len())],
+                &self.sys.f_grav,
+                &mut self.f,
+            )
+        };
     }
 
     fn accelerations(&mut self) {
         let [.., c, w2] = &self.zoh;
-        for ((((a, f), v), p), (c, w2)) in self.pa.iter_mut().zip(&self.f).zip(&self.pv).zip(&self.p).zip(c.iter().zip(w2)) {
+        for ((((a, f), v), p), (c, w2)) in
+            self.pa.iter_mut().zip(&self.f).zip(&self.pv).zip(&self.p).zip(c.iter().zip(w2))
+        {
             for l in 0..kernel::W {
                 a.0[l] = f.0[l] - c.0[l] * v.0[l] - w2.0[l] * p.0[l];
             }
@@ -376,16 +418,26 @@ impl Body {
             .map(|(k, p)| (k, if p.dir == 2 { sys.settings.rest_z } else { 0.0 }))
             .collect();
         let fmax = targets.iter().filter(|(k, _)| ports[*k].dir == 2).map(|(k, _)| u[*k].abs()).fold(0.0, f64::max);
-        let row_w: Vec<f64> = targets
-            .iter()
-            .map(|(k, _)| if ports[*k].dir == 2 { (if fmax > 0.0 { u[*k].abs() / fmax } else { 1.0 }).max(1e-6) } else { 1.0 })
-            .collect();
+        let row_w: Vec<f64> =
+            targets
+                .iter()
+                .map(|(k, _)| {
+                    if ports[*k].dir == 2 {
+                        (if fmax > 0.0 { u[*k].abs() / fmax } else { 1.0 }).max(1e-6)
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
         if !rig.is_empty() {
-            let a = Mat::from_fn(targets.len(), rig.len(), |r, j| row_w[r].sqrt() * sys.input_row(targets[r].0)[rig[j]]);
-            let b = Mat::from_fn(targets.len(), 1, |r, _| row_w[r].sqrt() * (targets[r].1 - dot(sys.input_row(targets[r].0), p)));
-            let llt = (a.transpose() * &a)
-                .llt(Side::Lower)
-                .map_err(|_| "the contact points do not fix the rigid-body position (modal file shapes degenerate)".to_string())?;
+            let a =
+                Mat::from_fn(targets.len(), rig.len(), |r, j| row_w[r].sqrt() * sys.input_row(targets[r].0)[rig[j]]);
+            let b = Mat::from_fn(targets.len(), 1, |r, _| {
+                row_w[r].sqrt() * (targets[r].1 - dot(sys.input_row(targets[r].0), p))
+            });
+            let llt = (a.transpose() * &a).llt(Side::Lower).map_err(|_| {
+                "the contact points do not fix the rigid-body position (modal file shapes degenerate)".to_string()
+            })?;
             let x = faer::linalg::solvers::Solve::solve(&llt, &(a.transpose() * &b));
             for (j, &m) in rig.iter().enumerate() {
                 p[m] = x[(j, 0)];
@@ -412,7 +464,9 @@ impl Body {
             let s = &self.sys;
             for j in 0..s.n {
                 let z = Zoh::new(s.omega2[j], s.c[j], h);
-                for (k, x) in [z.phi[0][0], z.phi[0][1], z.phi[1][0], z.phi[1][1], z.gamma[0], z.gamma[1]].into_iter().enumerate() {
+                for (k, x) in
+                    [z.phi[0][0], z.phi[0][1], z.phi[1][0], z.phi[1][1], z.gamma[0], z.gamma[1]].into_iter().enumerate()
+                {
                     flat_mut(&mut self.zoh[k])[j] = x;
                 }
             }
@@ -446,7 +500,8 @@ impl Body {
         let n = s.chunks;
         let (p, v, f, pa) = (&mut self.p[..n], &mut self.pv[..n], &self.f[..n], &mut self.pa[..n]);
         let [a11, a12, a21, a22, b1, b2, c, w2] = &self.zoh;
-        let (a11, a12, a21, a22, b1, b2, c, w2) = (&a11[..n], &a12[..n], &a21[..n], &a22[..n], &b1[..n], &b2[..n], &c[..n], &w2[..n]);
+        let (a11, a12, a21, a22, b1, b2, c, w2) =
+            (&a11[..n], &a12[..n], &a21[..n], &a22[..n], &b1[..n], &b2[..n], &c[..n], &w2[..n]);
         for i in 0..n {
             let (pp, vv, ff) = (S::load(&p[i]), S::load(&v[i]), S::load(&f[i]));
             let pn = S::load(&a11[i]).mul(pp).add(S::load(&a12[i]).mul(vv)).add(S::load(&b1[i]).mul(ff));
@@ -492,7 +547,12 @@ impl Body {
     pub fn set_state(&mut self, p: &[f64], pv: &[f64], f: &[f64]) -> Result<(), String> {
         let n = self.sys.n;
         if p.len() != n || pv.len() != n || f.len() != n {
-            return Err(format!("state has {} / {} / {} modal values, the body has {n} modes", p.len(), pv.len(), f.len()));
+            return Err(format!(
+                "state has {} / {} / {} modal values, the body has {n} modes",
+                p.len(),
+                pv.len(),
+                f.len()
+            ));
         }
         flat_mut(&mut self.p)[..n].copy_from_slice(p);
         flat_mut(&mut self.pv)[..n].copy_from_slice(pv);

@@ -50,7 +50,13 @@ pub fn solve_generalized(k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Result<Eigen
 /// transform's eigenvector error scales with the *largest* eigenvalue (short stiff elements, small rotary
 /// masses), which leaves residuals around 1e-7 for the low modes; a few refinement steps bring them to
 /// round-off. Modes near the top of the block converge slowest: refine more than you keep.
-pub fn refine_lowest(k: MatRef<'_, f64>, m: MatRef<'_, f64>, sol: &mut EigenSolution, count: usize, iterations: usize) -> Result<(), EigenError> {
+pub fn refine_lowest(
+    k: MatRef<'_, f64>,
+    m: MatRef<'_, f64>,
+    sol: &mut EigenSolution,
+    count: usize,
+    iterations: usize,
+) -> Result<(), EigenError> {
     use faer::linalg::solvers::Solve;
     let n = k.nrows();
     let count = count.min(n);
@@ -148,7 +154,11 @@ pub fn rigid_body_properties(m: MatRef<'_, f64>, nodes: &[[f64; 3]]) -> RigidBod
 
 /// Six exactly rigid, M-orthonormal modes: translations through the CG scaled by 1/√m and rotations about
 /// the principal axes through the CG scaled by 1/√I. They replace the numerically computed rigid subspace.
-pub fn rigid_modes(m: MatRef<'_, f64>, nodes: &[[f64; 3]], props: &RigidBodyProperties) -> Result<Mat<f64>, EigenError> {
+pub fn rigid_modes(
+    m: MatRef<'_, f64>,
+    nodes: &[[f64; 3]],
+    props: &RigidBodyProperties,
+) -> Result<Mat<f64>, EigenError> {
     let i3 = Mat::from_fn(3, 3, |a, b| props.inertia_about_cg[a][b]);
     let evd = i3.self_adjoint_eigen(Side::Lower).map_err(|e| EigenError::Evd(format!("{e:?}")))?;
     let axes = evd.U();

@@ -299,7 +299,8 @@ mod tests {
         for n in [1usize, 7, 8, 9, 31, 198] {
             let chunks = lanes(n);
             for rows in [1usize, 2, 3, 4, 5, 21] {
-                let m: Vec<Vec<f64>> = (0..rows).map(|r| (0..n).map(|j| ((r * 31 + j * 7) as f64 * 0.37).sin()).collect()).collect();
+                let m: Vec<Vec<f64>> =
+                    (0..rows).map(|r| (0..n).map(|j| ((r * 31 + j * 7) as f64 * 0.37).sin()).collect()).collect();
                 let a = Rows::new(chunks, m.iter().map(|r| r.as_slice()));
                 let x: Vec<f64> = (0..n).map(|j| (j as f64 * 0.11).cos()).collect();
                 let v: Vec<f64> = (0..n).map(|j| 1.0 + j as f64).collect();
@@ -319,7 +320,11 @@ mod tests {
                         matvec::<Avx>(&a, &xl, &mut y1a);
                     }
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                    assert_eq!((bits(&ya), bits(&za), bits(&y1a)), (bits(&y), bits(&z), bits(&y1)), "AVX and portable kernels differ");
+                    assert_eq!(
+                        (bits(&ya), bits(&za), bits(&y1a)),
+                        (bits(&y), bits(&z), bits(&y1)),
+                        "AVX and portable kernels differ"
+                    );
                 }
                 for r in 0..rows {
                     let (ey, ez) = (naive_dot(&m[r], &x), naive_dot(&m[r], &v));

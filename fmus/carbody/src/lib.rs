@@ -3,14 +3,14 @@
 //! SI units throughout (m, kg, s, N, Pa, rad).
 pub mod assemble;
 pub mod beam;
-pub mod eigen;
-pub mod frame;
-pub mod kernel;
-pub mod model;
 pub mod build;
 pub mod classify;
 pub mod dynamics;
+pub mod eigen;
+pub mod frame;
+pub mod kernel;
 pub mod modal_file;
+pub mod model;
 pub mod ports;
 pub mod reduce;
 pub mod reduction_check;

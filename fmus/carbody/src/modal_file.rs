@@ -29,7 +29,14 @@ pub struct Units {
 
 impl Units {
     pub fn si() -> Units {
-        Units { length: "m".into(), mass: "kg".into(), time: "s".into(), angle: "rad".into(), frequency: "Hz".into(), stress: "Pa".into() }
+        Units {
+            length: "m".into(),
+            mass: "kg".into(),
+            time: "s".into(),
+            angle: "rad".into(),
+            frequency: "Hz".into(),
+            stress: "Pa".into(),
+        }
     }
 }
 
@@ -136,13 +143,17 @@ pub enum ModalFileError {
     RigidFrequency { mode: usize, value: f64 },
     #[error("mode {mode}: damping ratio {value} outside [0, 1)")]
     Damping { mode: usize, value: f64 },
-    #[error("modes are not mass-orthonormal: generalized_mass[{i}][{j}] = {value} (expected {expected}, tolerance 1e-6)")]
+    #[error(
+        "modes are not mass-orthonormal: generalized_mass[{i}][{j}] = {value} (expected {expected}, tolerance 1e-6)"
+    )]
     NotOrthonormal { i: usize, j: usize, value: f64, expected: f64 },
     #[error("generalized_stiffness[{i}][{j}] = {value} does not match the frequencies (expected {expected})")]
     Stiffness { i: usize, j: usize, value: f64, expected: f64 },
     #[error("{0}")]
     Invalid(String),
-    #[error("content hash mismatch: provenance.sha256 is {stored}, content hashes to {computed} (file edited or corrupt)")]
+    #[error(
+        "content hash mismatch: provenance.sha256 is {stored}, content hashes to {computed} (file edited or corrupt)"
+    )]
     Hash { stored: String, computed: String },
 }
 
@@ -153,7 +164,8 @@ impl ModalFile {
 
     /// Reads and validates a modal file.
     pub fn read(path: &Path) -> Result<ModalFile, ModalFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModalFileError::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ModalFileError::Io { path: path.display().to_string(), source })?;
         Self::from_json(&text)
     }
 
@@ -210,7 +222,8 @@ impl ModalFile {
         if n == 0 {
             return Err(E::Invalid("the file has no modes".into()));
         }
-        let finite = |v: f64, what: &dyn Fn() -> String| if v.is_finite() { Ok(()) } else { Err(E::NotFinite { what: what() }) };
+        let finite =
+            |v: f64, what: &dyn Fn() -> String| if v.is_finite() { Ok(()) } else { Err(E::NotFinite { what: what() }) };
         for (i, m) in self.modes.iter().enumerate() {
             finite(m.frequency_hz, &|| format!("modes[{i}].frequency_hz"))?;
             finite(m.damping_ratio, &|| format!("modes[{i}].damping_ratio"))?;
@@ -249,7 +262,8 @@ impl ModalFile {
                 }
             }
         }
-        let omega2: Vec<f64> = self.modes.iter().map(|m| (2.0 * std::f64::consts::PI * m.frequency_hz).powi(2)).collect();
+        let omega2: Vec<f64> =
+            self.modes.iter().map(|m| (2.0 * std::f64::consts::PI * m.frequency_hz).powi(2)).collect();
         let scale = omega2.iter().cloned().fold(1.0, f64::max);
         for i in 0..n {
             for j in 0..n {
@@ -270,7 +284,10 @@ impl ModalFile {
             }
             for d in &pt.load_directions {
                 if !matches!(d.as_str(), "x" | "y" | "z") {
-                    return Err(E::Invalid(format!("points[{p}] ({}): load direction {d:?} is not x, y or z", pt.name)));
+                    return Err(E::Invalid(format!(
+                        "points[{p}] ({}): load direction {d:?} is not x, y or z",
+                        pt.name
+                    )));
                 }
             }
             if let Some(d) = &pt.direction {
@@ -281,7 +298,11 @@ impl ModalFile {
             for (d, row) in pt.shape.iter().enumerate() {
                 let axis = ["x", "y", "z"][d];
                 if row.len() != n {
-                    return Err(E::Dimension { what: format!("points[{p}] ({}).shape.{axis}", pt.name), expected: n, found: row.len() });
+                    return Err(E::Dimension {
+                        what: format!("points[{p}] ({}).shape.{axis}", pt.name),
+                        expected: n,
+                        found: row.len(),
+                    });
                 }
                 for (i, v) in row.iter().enumerate() {
                     finite(*v, &|| format!("points[{p}] ({}).shape.{axis}[{i}]", pt.name))?;
@@ -290,16 +311,26 @@ impl ModalFile {
         }
         for (g, ga) in self.gauges.iter().enumerate() {
             if ga.name.is_empty() || !names.insert(ga.name.clone()) {
-                return Err(E::Invalid(format!("gauges[{g}]: name {:?} is empty or not unique among points and gauges", ga.name)));
+                return Err(E::Invalid(format!(
+                    "gauges[{g}]: name {:?} is empty or not unique among points and gauges",
+                    ga.name
+                )));
             }
             if ga.stress_coefficients.len() != n {
-                return Err(E::Dimension { what: format!("gauges[{g}] ({}).stress_coefficients", ga.name), expected: n, found: ga.stress_coefficients.len() });
+                return Err(E::Dimension {
+                    what: format!("gauges[{g}] ({}).stress_coefficients", ga.name),
+                    expected: n,
+                    found: ga.stress_coefficients.len(),
+                });
             }
             for (i, v) in ga.stress_coefficients.iter().enumerate() {
                 finite(*v, &|| format!("gauges[{g}] ({}).stress_coefficients[{i}]", ga.name))?;
             }
             if !(ga.calibration_factor.is_finite() && ga.calibration_factor > 0.0) {
-                return Err(E::Invalid(format!("gauges[{g}] ({}): calibration_factor {} must be finite and > 0", ga.name, ga.calibration_factor)));
+                return Err(E::Invalid(format!(
+                    "gauges[{g}] ({}): calibration_factor {} must be finite and > 0",
+                    ga.name, ga.calibration_factor
+                )));
             }
         }
         let rb = &self.rigid_body;
@@ -309,7 +340,10 @@ impl ModalFile {
         for a in 0..3 {
             finite(rb.center_of_gravity[a], &|| format!("rigid_body.center_of_gravity[{a}]"))?;
             if !(rb.inertia_about_cg[a][a] > 0.0) {
-                return Err(E::Invalid(format!("rigid_body.inertia_about_cg[{a}][{a}] = {} must be > 0", rb.inertia_about_cg[a][a])));
+                return Err(E::Invalid(format!(
+                    "rigid_body.inertia_about_cg[{a}][{a}] = {} must be > 0",
+                    rb.inertia_about_cg[a][a]
+                )));
             }
             for b in 0..3 {
                 let (x, y) = (rb.inertia_about_cg[a][b], rb.inertia_about_cg[b][a]);

@@ -60,7 +60,11 @@ pub fn force_ports() -> Vec<ForcePort> {
             let point = format!("{e}.{p}");
             v.push(ForcePort {
                 name: format!("{point}.F{}", AXES[dir]),
-                description: format!("{}: force on the car body along {} (total, weight included)", where_(&point), AXES[dir]),
+                description: format!(
+                    "{}: force on the car body along {} (total, weight included)",
+                    where_(&point),
+                    AXES[dir]
+                ),
                 point,
                 dir,
             });
@@ -75,7 +79,12 @@ pub fn force_ports() -> Vec<ForcePort> {
             add(sb, 0);
         }
     }
-    v.push(ForcePort { name: "coupler.F".into(), point: "coupler".into(), dir: 0, description: "Coupler force on the car body at the A-end coupler, along x".into() });
+    v.push(ForcePort {
+        name: "coupler.F".into(),
+        point: "coupler".into(),
+        dir: 0,
+        description: "Coupler force on the car body at the A-end coupler, along x".into(),
+    });
     v
 }
 

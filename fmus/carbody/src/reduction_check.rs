@@ -7,8 +7,8 @@
 //! a load lies outside the static span of the loads a basis was built from, so a check can show that its
 //! load is not one of the basis' own correction loads.
 use crate::frame::Frame;
-use crate::model::MassKind;
 use crate::modal_file::ModalFile;
+use crate::model::MassKind;
 use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef};
 
@@ -60,7 +60,14 @@ pub type Response = Vec<Vec<Vec<c64>>>;
 
 /// Direct solution of the full model, one dense complex LU per frequency shared by all loads. `gauges`: the
 /// stress functionals s (σ = sᵀ u) in the order of the result.
-pub fn direct_response(k: MatRef<'_, f64>, m: MatRef<'_, f64>, gauges: &[Vec<f64>], loads: &[HarmonicLoad], freqs_hz: &[f64], eta: f64) -> Response {
+pub fn direct_response(
+    k: MatRef<'_, f64>,
+    m: MatRef<'_, f64>,
+    gauges: &[Vec<f64>],
+    loads: &[HarmonicLoad],
+    freqs_hz: &[f64],
+    eta: f64,
+) -> Response {
     let n = k.nrows();
     let rhs = Mat::<c64>::from_fn(n, loads.len(), |i, j| c64::new(loads[j].force[i], 0.0));
     let mut out = vec![vec![Vec::new(); freqs_hz.len()]; loads.len()];
@@ -69,7 +76,8 @@ pub fn direct_response(k: MatRef<'_, f64>, m: MatRef<'_, f64>, gauges: &[Vec<f64
         let a = Mat::<c64>::from_fn(n, n, |i, j| c64::new(k[(i, j)] - w2 * m[(i, j)], eta * k[(i, j)]));
         let u = a.partial_piv_lu().solve(&rhs);
         for (li, row) in out.iter_mut().enumerate() {
-            row[fi] = gauges.iter().map(|s| (0..n).fold(c64::new(0.0, 0.0), |acc, i| acc + u[(i, li)] * s[i])).collect();
+            row[fi] =
+                gauges.iter().map(|s| (0..n).fold(c64::new(0.0, 0.0), |acc, i| acc + u[(i, li)] * s[i])).collect();
         }
     }
     out
@@ -77,7 +85,13 @@ pub fn direct_response(k: MatRef<'_, f64>, m: MatRef<'_, f64>, gauges: &[Vec<f64
 
 /// The reduced model's response from the modal file's frequencies and stress coefficients; `basis` (DOF ×
 /// modes, the file's mode order) gives the modal forces φᵀ f. Gauges in the file's order.
-pub fn modal_response(file: &ModalFile, basis: MatRef<'_, f64>, loads: &[HarmonicLoad], freqs_hz: &[f64], eta: f64) -> Response {
+pub fn modal_response(
+    file: &ModalFile,
+    basis: MatRef<'_, f64>,
+    loads: &[HarmonicLoad],
+    freqs_hz: &[f64],
+    eta: f64,
+) -> Response {
     let n = basis.nrows();
     let two_pi = 2.0 * std::f64::consts::PI;
     loads
@@ -88,11 +102,21 @@ pub fn modal_response(file: &ModalFile, basis: MatRef<'_, f64>, loads: &[Harmoni
                 .iter()
                 .map(|&hz| {
                     let w2 = (two_pi * hz).powi(2);
-                    let q: Vec<c64> = file.modes.iter().zip(&fm).map(|(md, &f)| {
-                        let lam = (two_pi * md.frequency_hz).powi(2);
-                        c64::new(f, 0.0) / c64::new(lam - w2, eta * lam)
-                    }).collect();
-                    file.gauges.iter().map(|g| g.stress_coefficients.iter().zip(&q).fold(c64::new(0.0, 0.0), |acc, (s, q)| acc + q * *s)).collect()
+                    let q: Vec<c64> = file
+                        .modes
+                        .iter()
+                        .zip(&fm)
+                        .map(|(md, &f)| {
+                            let lam = (two_pi * md.frequency_hz).powi(2);
+                            c64::new(f, 0.0) / c64::new(lam - w2, eta * lam)
+                        })
+                        .collect();
+                    file.gauges
+                        .iter()
+                        .map(|g| {
+                            g.stress_coefficients.iter().zip(&q).fold(c64::new(0.0, 0.0), |acc, (s, q)| acc + q * *s)
+                        })
+                        .collect()
                 })
                 .collect()
         })
@@ -127,6 +151,11 @@ pub fn span_residual(span: MatRef<'_, f64>, f: &[f64]) -> f64 {
 pub fn relative_errors(full: &Response, reduced: &Response) -> Vec<Vec<Vec<f64>>> {
     full.iter()
         .zip(reduced)
-        .map(|(fl, rl)| fl.iter().zip(rl).map(|(ff, rf)| ff.iter().zip(rf).map(|(a, b)| (b - a).norm() / a.norm()).collect()).collect())
+        .map(|(fl, rl)| {
+            fl.iter()
+                .zip(rl)
+                .map(|(ff, rf)| ff.iter().zip(rf).map(|(a, b)| (b - a).norm() / a.norm()).collect())
+                .collect()
+        })
         .collect()
 }

@@ -11,7 +11,15 @@ pub fn gauge_functional(model: &FeModel, g: &GaugeDef) -> Result<Col<f64>, Strin
     if !(0.0..=1.0).contains(&g.xi) {
         return Err(format!("gauge {}: position {} along the element is outside [0, 1]", g.name, g.xi));
     }
-    let row = crate::beam::stress_row(&b.material, &b.section, model.nodes[b.n1], model.nodes[b.n2], g.xi, g.fiber[0], g.fiber[1])?;
+    let row = crate::beam::stress_row(
+        &b.material,
+        &b.section,
+        model.nodes[b.n1],
+        model.nodes[b.n2],
+        g.xi,
+        g.fiber[0],
+        g.fiber[1],
+    )?;
     let mut s = Col::<f64>::zeros(model.ndof());
     for (i, d) in beam_dofs(b.n1, b.n2).into_iter().enumerate() {
         s[d] += row[i];

@@ -83,7 +83,9 @@ mod tests {
 
     #[test]
     fn matches_the_closed_form_across_regimes() {
-        for (f_hz, zeta, h) in [(2.7, 0.02, 2.5e-4), (200.0, 0.01, 2.5e-4), (5000.0, 0.01, 2.5e-4), (20.0, 0.3, 1e-2), (0.5, 0.0, 1e-3)] {
+        for (f_hz, zeta, h) in
+            [(2.7, 0.02, 2.5e-4), (200.0, 0.01, 2.5e-4), (5000.0, 0.01, 2.5e-4), (20.0, 0.3, 1e-2), (0.5, 0.0, 1e-3)]
+        {
             let w2 = (2.0 * std::f64::consts::PI * f_hz as f64).powi(2);
             let z = Zoh::new(w2, 2.0 * zeta * w2.sqrt(), h);
             let (q0, v0, f) = (1e-3, -0.2, 3.0);

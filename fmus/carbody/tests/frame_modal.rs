@@ -1,12 +1,12 @@
 //! The default C70E frame: eigen solution quality, rigid modes, mass bookkeeping, calibrated mass and the
 //! plausible frequency windows (docs/carbody.md, "Frequencies").
 mod common;
-use common::{empty, loaded, print_table};
-use faer::Mat;
 use carbody::classify::GlobalShape;
 use carbody::eigen::relative_residual;
 use carbody::model::MassKind;
 use carbody::ModalBuild;
+use common::{empty, loaded, print_table};
+use faer::Mat;
 
 fn named(b: &ModalBuild, s: GlobalShape) -> f64 {
     b.named.iter().find(|n| n.shape == s).unwrap().frequency_hz
@@ -16,7 +16,21 @@ fn named(b: &ModalBuild, s: GlobalShape) -> f64 {
 fn frame_has_every_member_and_fine_stations() {
     use carbody::model::Member::*;
     let b = loaded();
-    for member in [CenterSill, SideSill, FloorStringer, BodyBolster, LargeCrossbeam, SmallCrossbeam, EndSill, Pillar, CornerPost, TopChord, EndPost, EndBelt, EndTopChord] {
+    for member in [
+        CenterSill,
+        SideSill,
+        FloorStringer,
+        BodyBolster,
+        LargeCrossbeam,
+        SmallCrossbeam,
+        EndSill,
+        Pillar,
+        CornerPost,
+        TopChord,
+        EndPost,
+        EndBelt,
+        EndTopChord,
+    ] {
         assert!(b.frame.model.beams.iter().any(|e| e.member == member), "{member:?} missing");
     }
     let xs = &b.frame.stations;
@@ -46,13 +60,19 @@ fn eigen_residuals_and_mass_orthonormality() {
         let one = relative_residual(b.k.as_ref(), b.m.as_ref(), phi.col(6).as_mat(), b.full.lambda[6]);
         assert!(one <= 1e-10);
         let g = phi.transpose() * (&b.m * phi);
-        let dev = (0..nr).flat_map(|i| (0..nr).map(move |j| (i, j))).map(|(i, j)| (g[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs()).fold(0.0, f64::max);
+        let dev = (0..nr)
+            .flat_map(|i| (0..nr).map(move |j| (i, j)))
+            .map(|(i, j)| (g[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs())
+            .fold(0.0, f64::max);
         println!("{name}: max |ΦᵀMΦ − I| over the refined modes = {dev:.2e} ({n} DOF)");
         assert!(dev <= 1e-10, "{name}: ΦᵀMΦ deviates by {dev:e}");
         // The reduced basis written to the modal file is M-orthonormal too.
         let nb = b.basis.ncols();
         let gb = b.basis.transpose() * (&b.m * &b.basis);
-        let devb = (0..nb).flat_map(|i| (0..nb).map(move |j| (i, j))).map(|(i, j)| (gb[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs()).fold(0.0, f64::max);
+        let devb = (0..nb)
+            .flat_map(|i| (0..nb).map(move |j| (i, j)))
+            .map(|(i, j)| (gb[(i, j)] - if i == j { 1.0 } else { 0.0 }).abs())
+            .fold(0.0, f64::max);
         println!("{name}: max |ΨᵀMΨ − I| (reduced basis, {nb} modes) = {devb:.2e}");
         assert!(devb <= 1e-10);
     }
@@ -76,7 +96,10 @@ fn mass_and_cg_equal_sums_of_element_masses() {
     for (name, b) in [("empty", empty()), ("loaded", loaded())] {
         let sum = b.frame.model.mass_sum();
         let rb = &b.rigid_body;
-        println!("{name}: M gives {:.3} kg at {:?}; elements sum {:.3} kg at {:?}", rb.mass, rb.center_of_gravity, sum.mass, sum.center_of_gravity);
+        println!(
+            "{name}: M gives {:.3} kg at {:?}; elements sum {:.3} kg at {:?}",
+            rb.mass, rb.center_of_gravity, sum.mass, sum.center_of_gravity
+        );
         assert!((rb.mass - sum.mass).abs() <= 1e-9 * sum.mass);
         for k in 0..3 {
             assert!((rb.center_of_gravity[k] - sum.center_of_gravity[k]).abs() <= 1e-9, "{name}: CG[{k}]");
@@ -100,7 +123,10 @@ fn body_mass_is_calibrated_to_14_8_t_and_cargo_to_70_t() {
     assert!((l.rigid_body.mass - 84_800.0).abs() < 1e-6 * 84_800.0);
     // Cargo centre of gravity 1 m above the floor raises the loaded CG well above the empty one.
     assert!(l.rigid_body.center_of_gravity[2] > e.rigid_body.center_of_gravity[2] + 0.3);
-    println!("steel {:.0} kg, non-structural {:.0} kg; CG empty {:?}, loaded {:?}", e.frame.steel_mass, e.frame.non_structural_mass, e.rigid_body.center_of_gravity, l.rigid_body.center_of_gravity);
+    println!(
+        "steel {:.0} kg, non-structural {:.0} kg; CG empty {:?}, loaded {:?}",
+        e.frame.steel_mass, e.frame.non_structural_mass, e.rigid_body.center_of_gravity, l.rigid_body.center_of_gravity
+    );
 }
 
 #[test]

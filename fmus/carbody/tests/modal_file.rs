@@ -1,7 +1,7 @@
 //! The modal file: exact round trip, physical content, and every rejection the reader promises.
 mod common;
+use carbody::modal_file::{ModalFile, ModalFileError, ModeKind};
 use common::loaded;
-use carbody::modal_file::{ModeKind, ModalFile, ModalFileError};
 use serde_json::Value;
 
 fn json() -> Value {
@@ -66,13 +66,16 @@ fn content_is_physical() {
         }
     }
     // Every port of docs/ports.md (rr_carbody) and every gauge and measuring point is present.
-    let names: Vec<&str> = f.points.iter().map(|p| p.name.as_str()).chain(f.gauges.iter().map(|g| g.name.as_str())).collect();
+    let names: Vec<&str> =
+        f.points.iter().map(|p| p.name.as_str()).chain(f.gauges.iter().map(|g| g.name.as_str())).collect();
     for e in ["a", "b"] {
         for p in ["cp1", "cp2", "cp3", "cp4", "cp", "sbl", "sbr"] {
             assert!(names.contains(&format!("{e}.{p}").as_str()), "{e}.{p}");
         }
     }
-    for p in ["coupler", "load_bar", "AZN11", "AZN12", "AZN21", "AZN22", "AYN1", "AYN2", "SH1", "SZ02", "SZ121", "SZ122"] {
+    for p in
+        ["coupler", "load_bar", "AZN11", "AZN12", "AZN21", "AZN22", "AYN1", "AYN2", "SH1", "SZ02", "SZ121", "SZ122"]
+    {
         assert!(names.contains(&p), "{p}");
     }
     // The centre-plate points sit at radius 0.1875 m around x = ±4.605 m.

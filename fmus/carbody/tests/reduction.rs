@@ -10,7 +10,9 @@
 //! Both lie outside the basis' static span (asserted), so the check sees the truncation the shipped basis has
 //! for a load between its correction points.
 mod common;
-use carbody::reduction_check::{cargo_load, direct_response, modal_response, relative_errors, span_residual, HarmonicLoad, Response};
+use carbody::reduction_check::{
+    cargo_load, direct_response, modal_response, relative_errors, span_residual, HarmonicLoad, Response,
+};
 use carbody::stress::gauge_functional;
 use carbody::{build_modal, BuildOptions, CargoCorrections, Case, ModalBuild};
 use common::loaded;
@@ -50,7 +52,12 @@ fn reference() -> &'static Reference {
                 keys.push((x, d));
             }
         }
-        let gauges: Vec<Vec<f64>> = b.frame.gauges.iter().map(|g| gauge_functional(&b.frame.model, g).map(|c| (0..c.nrows()).map(|i| c[i]).collect()).unwrap()).collect();
+        let gauges: Vec<Vec<f64>> = b
+            .frame
+            .gauges
+            .iter()
+            .map(|g| gauge_functional(&b.frame.model, g).map(|c| (0..c.nrows()).map(|i| c[i]).collect()).unwrap())
+            .collect();
         let full = direct_response(b.k.as_ref(), b.m.as_ref(), &gauges, &loads, &FREQS, ETA);
         Reference { loads, keys, full }
     })
@@ -90,7 +97,11 @@ fn check(b: &ModalBuild, label: &str, xs: &[f64]) -> (f64, f64, f64) {
             for (g, name) in names.iter().enumerate() {
                 let (f, e) = (full[li][fi][g].norm(), err[li][fi][g]);
                 if d == 1 && *name == "SZ02" {
-                    assert!(f <= 1e-9 * largest && reduced[li][fi][g].norm() <= 1e-9 * largest, "SZ02 under a lateral load on the centre line: {f} / {} Pa/N", reduced[li][fi][g].norm());
+                    assert!(
+                        f <= 1e-9 * largest && reduced[li][fi][g].norm() <= 1e-9 * largest,
+                        "SZ02 under a lateral load on the centre line: {f} / {} Pa/N",
+                        reduced[li][fi][g].norm()
+                    );
                     row += &format!("  {name} 0 (symmetry)");
                     continue;
                 }
@@ -118,7 +129,11 @@ fn loads_between_the_correction_points_match_the_full_direct_response() {
     let xs = stations();
     let b = build(CargoCorrections::Points { dofs: vec![1, 2], skip: vec![m - 1, m] });
     // The mid-length cargo node and the point between it and its B-side neighbour: both elements uncorrected.
-    let (vertical, lateral, span) = check(&b, "corrections of the mid-length element and its B-side neighbour removed", &[xs[m], 0.5 * (xs[m - 1] + xs[m])]);
+    let (vertical, lateral, span) = check(
+        &b,
+        "corrections of the mid-length element and its B-side neighbour removed",
+        &[xs[m], 0.5 * (xs[m - 1] + xs[m])],
+    );
     // A load in the span gives a residual at round-off (< 1e-8, the shipped-basis test); these are 0.23–0.74.
     assert!(span > 0.1, "a test load lies (almost) in the basis' static span: residual {span:.3}");
     assert!(vertical <= 0.05, "worst vertical gauge error {:.2} %", 100.0 * vertical);
@@ -139,7 +154,12 @@ fn shipped_basis_in_its_static_span_leaves_only_the_dynamic_truncation() {
     for l in &r.loads {
         assert!(span_residual(span.as_ref(), &l.force) < 1e-8, "{} is in the shipped basis' static span", l.name);
     }
-    assert!(vertical <= 1e-3 && lateral <= 1e-3, "dynamic truncation {:.3} / {:.3} %", 100.0 * vertical, 100.0 * lateral);
+    assert!(
+        vertical <= 1e-3 && lateral <= 1e-3,
+        "dynamic truncation {:.3} / {:.3} %",
+        100.0 * vertical,
+        100.0 * lateral
+    );
 }
 
 /// The check sees truncation: without any cargo correction the same 200 Hz basis misses the lateral response

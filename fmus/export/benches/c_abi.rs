@@ -44,7 +44,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("rr_msd step");
 
     g.bench_function("C ABI: SetReal 3, DoStep, GetReal 3", |b| {
-        let mut fmu = Fmu::initialized::<Msd>(&api, Some(rr_msd::resources_dir().as_path()), |_| Ok(())).expect("rr_msd initialised");
+        let mut fmu = Fmu::initialized::<Msd>(&api, Some(rr_msd::resources_dir().as_path()), |_| Ok(()))
+            .expect("rr_msd initialised");
         let (mut n, mut out) = (0u64, [0.0f64; 3]);
         b.iter(|| {
             let f = force(n);

@@ -1,1 +1,3 @@
-fn main(){ print!("{}", fmi_export::state::markdown_table()); }
+fn main() {
+    print!("{}", fmi_export::state::markdown_table());
+}

@@ -45,7 +45,9 @@ impl HostLogger {
         let cat = cstring_lossy(category);
         let msg = cstring_lossy(message);
         // SAFETY: host-provided logger; the format is our own "%s" with one C-string argument, never user text.
-        unsafe { (self.f)(self.env, self.name.as_ptr(), status as fmi2Status, cat.as_ptr(), c"%s".as_ptr(), msg.as_ptr()) }
+        unsafe {
+            (self.f)(self.env, self.name.as_ptr(), status as fmi2Status, cat.as_ptr(), c"%s".as_ptr(), msg.as_ptr())
+        }
     }
 }
 
@@ -195,7 +197,12 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(move || drop(b)));
 }
 
-pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    cats: *const fmi2String,
+) -> fmi2Status {
     with::<M>(c, Call::SetDebugLogging, |comp| {
         let Some(cats) = slice(cats, n) else { return null_arg(comp, Call::SetDebugLogging, "categories") };
         let mut names = Vec::with_capacity(n);
@@ -219,7 +226,11 @@ pub unsafe fn setup_experiment<M: Model>(
     stop: f64,
 ) -> fmi2Status {
     with::<M>(c, Call::SetupExperiment, |comp| {
-        comp.inst.setup_experiment((tolerance_defined != 0).then_some(tolerance), start, (stop_defined != 0).then_some(stop))
+        comp.inst.setup_experiment(
+            (tolerance_defined != 0).then_some(tolerance),
+            start,
+            (stop_defined != 0).then_some(stop),
+        )
     })
 }
 
@@ -282,14 +293,24 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, val
         comp.inst.set_real(vrs, vals)
     })
 }
-pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     with::<M>(c, Call::SetInteger, |comp| {
         let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::SetInteger, "vr[]") };
         let Some(vals) = slice(value, n) else { return null_arg(comp, Call::SetInteger, "value[]") };
         comp.inst.set_integer(vrs, vals)
     })
 }
-pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     with::<M>(c, Call::SetBoolean, |comp| {
         let Some(vrs) = slice(vr, n) else { return null_arg(comp, Call::SetBoolean, "vr[]") };
         let Some(vals) = slice(value, n) else { return null_arg(comp, Call::SetBoolean, "value[]") };
@@ -385,7 +406,11 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     })
 }
 
-pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     with::<M>(c, Call::SerializedFmuStateSize, |comp| {
         if let Err(s) = comp.inst.begin(Call::SerializedFmuStateSize) {
             return s;
@@ -403,7 +428,12 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2F
     })
 }
 
-pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     with::<M>(c, Call::SerializeFmuState, |comp| {
         if let Err(s) = comp.inst.begin(Call::SerializeFmuState) {
             return s;
@@ -423,7 +453,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstat
     })
 }
 
-pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     with::<M>(c, Call::DeSerializeFmuState, |comp| {
         if let Err(s) = comp.inst.begin(Call::DeSerializeFmuState) {
             return s;
@@ -440,7 +475,9 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fm
         match handle(*state) {
             Some(h) => h.bytes = b.to_vec(),
             None if (*state).is_null() => *state = new_handle(b.to_vec()),
-            None => return comp.inst.fail(Call::DeSerializeFmuState, "*FMUstate is neither NULL nor a state of this FMU"),
+            None => {
+                return comp.inst.fail(Call::DeSerializeFmuState, "*FMUstate is neither NULL nor a state of this FMU")
+            }
         }
         Status::Ok
     })
@@ -489,7 +526,13 @@ pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     with::<M>(c, Call::CancelStep, |comp| comp.inst.cancel_step())
 }
 
-unsafe fn status_call<M: Model, T>(c: fmi2Component, call: Call, kind: fmi2StatusKind, out: *mut T, put: impl FnOnce(*mut T, StatusValue)) -> fmi2Status {
+unsafe fn status_call<M: Model, T>(
+    c: fmi2Component,
+    call: Call,
+    kind: fmi2StatusKind,
+    out: *mut T,
+    put: impl FnOnce(*mut T, StatusValue),
+) -> fmi2Status {
     with::<M>(c, call, |comp| {
         if let Err(s) = comp.inst.begin(call) {
             return s;
@@ -515,10 +558,18 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, 
         }
     })
 }
-pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, out: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Integer,
+) -> fmi2Status {
     status_call::<M, fmi2Integer>(c, Call::GetIntegerStatus, kind, out, |_, _| {})
 }
-pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, out: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Boolean,
+) -> fmi2Status {
     status_call::<M, fmi2Boolean>(c, Call::GetBooleanStatus, kind, out, |p, v| {
         if let StatusValue::Boolean(b) = v {
             *p = b as fmi2Boolean
@@ -555,4 +606,3 @@ pub unsafe fn describe<M: Model>(resources_dir: *const c_char, buf: *mut u8, cap
     }
     code
 }
-

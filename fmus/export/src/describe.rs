@@ -5,8 +5,7 @@ use crate::model::{Model, ModelError, ModelInfo};
 use crate::resources::Resources;
 use crate::var::{validate, Var};
 use modeldesc::{
-    BaseUnit, CoSimulation, DefaultExperiment, LogCategory, ModelDescription, ModelStructure, NamingConvention,
-    Unit,
+    BaseUnit, CoSimulation, DefaultExperiment, LogCategory, ModelDescription, ModelStructure, NamingConvention, Unit,
 };
 
 /// Log categories every FMU built on this layer has, before the model's own.
@@ -107,7 +106,10 @@ pub fn model_description<M: Model>(resources: &Resources) -> Result<ModelDescrip
             can_run_asynchronuously: Some(false),
             source_files: Vec::new(),
         }),
-        unit_definitions: units.into_iter().map(|n| Unit { base_unit: base_unit(&n), name: n, display_units: vec![] }).collect(),
+        unit_definitions: units
+            .into_iter()
+            .map(|n| Unit { base_unit: base_unit(&n), name: n, display_units: vec![] })
+            .collect(),
         type_definitions: Vec::new(),
         log_categories,
         default_experiment: info.default_experiment.map(|d| DefaultExperiment {
@@ -139,7 +141,9 @@ fn model_structure(vars: &[Var], model_variables: &[modeldesc::ScalarVariable]) 
     };
     for (i, v) in vars.iter().enumerate() {
         let at = i as u32 + 1;
-        for (list, unknowns) in [(&v.dependencies, &mut ms.outputs), (&v.initial_dependencies, &mut ms.initial_unknowns)] {
+        for (list, unknowns) in
+            [(&v.dependencies, &mut ms.outputs), (&v.initial_dependencies, &mut ms.initial_unknowns)]
+        {
             let Some(list) = list else { continue };
             if let Some(u) = unknowns.iter_mut().find(|u| u.index == at) {
                 let (deps, kinds) = encode(list);

@@ -66,7 +66,10 @@ impl<M: Model> Instance<M> {
             return fail(&mut log, "instanceName must not be empty".into());
         }
         if M::INFO.needs_resources && resources.dir().is_none() {
-            return fail(&mut log, format!("{} needs its resources but no resource location was given", M::INFO.identifier));
+            return fail(
+                &mut log,
+                format!("{} needs its resources but no resource location was given", M::INFO.identifier),
+            );
         }
         let vars = match describe::variables::<M>(&resources) {
             Ok(v) => v,
@@ -75,7 +78,12 @@ impl<M: Model> Instance<M> {
         let my_guid = describe::guid(&M::INFO, &vars);
         if let Some(g) = guid {
             if g != my_guid {
-                return fail(&mut log, format!("GUID {g} does not match this binary's {my_guid} (FMU and resources from different builds?)"));
+                return fail(
+                    &mut log,
+                    format!(
+                        "GUID {g} does not match this binary's {my_guid} (FMU and resources from different builds?)"
+                    ),
+                );
             }
         }
         let table = Arc::new(VarTable::new(vars));
@@ -157,7 +165,11 @@ impl<M: Model> Instance<M> {
     #[inline(never)]
     fn refuse(&mut self, call: Call) -> Status {
         let ok: Vec<&str> = call.allowed_states().into_iter().map(State::name).collect();
-        let msg = format!("illegal call sequence: not allowed in state {} (allowed in: {})", self.state.name(), ok.join(", "));
+        let msg = format!(
+            "illegal call sequence: not allowed in state {} (allowed in: {})",
+            self.state.name(),
+            ok.join(", ")
+        );
         if self.state == State::Fatal {
             // No transition out of Fatal, and nothing more to report than the refusal.
             self.log.report_error(&format!("{}: {msg}", call.name()));
@@ -180,7 +192,10 @@ impl<M: Model> Instance<M> {
         if unknown.is_empty() {
             Status::Ok
         } else {
-            self.log.report_warning(&format!("fmi2SetDebugLogging: unknown log categories ignored: {}", unknown.join(", ")));
+            self.log.report_warning(&format!(
+                "fmi2SetDebugLogging: unknown log categories ignored: {}",
+                unknown.join(", ")
+            ));
             Status::Warning
         }
     }
@@ -190,8 +205,12 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.trace(|| format!("fmi2SetupExperiment(tolerance={tolerance:?}, startTime={start}, stopTime={stop:?})"));
-        if !start.is_finite() || stop.is_some_and(|s| !s.is_finite()) || tolerance.is_some_and(|t| !t.is_finite() || t <= 0.0) {
-            return self.fail(Call::SetupExperiment, "startTime, stopTime and tolerance must be finite (tolerance > 0)");
+        if !start.is_finite()
+            || stop.is_some_and(|s| !s.is_finite())
+            || tolerance.is_some_and(|t| !t.is_finite() || t <= 0.0)
+        {
+            return self
+                .fail(Call::SetupExperiment, "startTime, stopTime and tolerance must be finite (tolerance > 0)");
         }
         if let Some(s) = stop {
             if s < start {
@@ -243,7 +262,8 @@ impl<M: Model> Instance<M> {
         match self.log.take_raised() {
             Status::Ok => Ok(Status::Ok),
             Status::Warning => Ok(Status::Warning),
-            _ => Err(self.fail(call, "the model logged an error (see above) but did not fail the call; treated as fmi2Error")),
+            _ => Err(self
+                .fail(call, "the model logged an error (see above) but did not fail the call; treated as fmi2Error")),
         }
     }
 
@@ -336,7 +356,14 @@ impl<M: Model> Instance<M> {
 
     /// Reads `vrs` of `kind` into `out` (same length, checked), converting with `read(io, slot)`. On an unknown
     /// value reference `out` is left partly written (values are undefined after fmi2Error).
-    fn get_into<T>(&mut self, call: Call, kind: Kind, vrs: &[u32], out: &mut [T], read: impl Fn(&Io, usize) -> T) -> Status {
+    fn get_into<T>(
+        &mut self,
+        call: Call,
+        kind: Kind,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&Io, usize) -> T,
+    ) -> Status {
         let status = match self.before_get(call, vrs.len(), out.len()) {
             Ok(s) => s,
             Err(s) => return s,
@@ -463,20 +490,48 @@ impl<M: Model> Instance<M> {
         })
     }
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.set_with(Call::SetInteger, Kind::Integer, vrs, values.len(), |_| Ok(()), |io, s, i| io.integer[s] = values[i])
+        self.set_with(
+            Call::SetInteger,
+            Kind::Integer,
+            vrs,
+            values.len(),
+            |_| Ok(()),
+            |io, s, i| io.integer[s] = values[i],
+        )
     }
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        self.set_with(Call::SetBoolean, Kind::Boolean, vrs, values.len(), |_| Ok(()), |io, s, i| io.boolean[s] = values[i])
+        self.set_with(
+            Call::SetBoolean,
+            Kind::Boolean,
+            vrs,
+            values.len(),
+            |_| Ok(()),
+            |io, s, i| io.boolean[s] = values[i],
+        )
     }
     /// fmi2SetBoolean straight from the C array (any non-zero int is true), without a temporary.
     pub fn set_boolean_c(&mut self, vrs: &[u32], values: &[crate::ffi::fmi2Boolean]) -> Status {
-        self.set_with(Call::SetBoolean, Kind::Boolean, vrs, values.len(), |_| Ok(()), |io, s, i| io.boolean[s] = values[i] != 0)
+        self.set_with(
+            Call::SetBoolean,
+            Kind::Boolean,
+            vrs,
+            values.len(),
+            |_| Ok(()),
+            |io, s, i| io.boolean[s] = values[i] != 0,
+        )
     }
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Status {
-        self.set_with(Call::SetString, Kind::String, vrs, values.len(), |_| Ok(()), |io, s, i| {
-            io.string[s].clear();
-            io.string[s].push_str(values[i]);
-        })
+        self.set_with(
+            Call::SetString,
+            Kind::String,
+            vrs,
+            values.len(),
+            |_| Ok(()),
+            |io, s, i| {
+                io.string[s].clear();
+                io.string[s].push_str(values[i]);
+            },
+        )
     }
 
     // ---- input / output derivatives -------------------------------------------------------------------------
@@ -574,7 +629,8 @@ impl<M: Model> Instance<M> {
             return self.fail(call, &format!("communicationStepSize {h} must be > 0"));
         }
         if !close(t, self.io.time) {
-            return self.fail(call, &format!("currentCommunicationPoint {t} is not the instance's time {}", self.io.time));
+            return self
+                .fail(call, &format!("currentCommunicationPoint {t} is not the instance's time {}", self.io.time));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop && !close(t + h, stop) {
@@ -635,7 +691,9 @@ impl<M: Model> Instance<M> {
             return (self.fail(call, &format!("unknown fmi2StatusKind {kind}")), StatusValue::None);
         }
         match (call, kind) {
-            (Call::GetRealStatus, FMI2_LAST_SUCCESSFUL_TIME) => (Status::Ok, StatusValue::Real(self.last_successful_time)),
+            (Call::GetRealStatus, FMI2_LAST_SUCCESSFUL_TIME) => {
+                (Status::Ok, StatusValue::Real(self.last_successful_time))
+            }
             (Call::GetBooleanStatus, FMI2_TERMINATED) => (Status::Ok, StatusValue::Boolean(self.terminated)),
             (Call::GetStatus, FMI2_DO_STEP_STATUS | FMI2_PENDING_STATUS) => (Status::Discard, StatusValue::None),
             _ => (Status::Discard, StatusValue::None),

@@ -249,7 +249,8 @@ mod tests {
     use super::*;
 
     fn io(order: usize) -> Io {
-        let vars = vec![Var::time(0), Var::real("u", 1).input(0.0), Var::real("w", 2).input(0.0), Var::real("y", 3).output()];
+        let vars =
+            vec![Var::time(0), Var::real("u", 1).input(0.0), Var::real("w", 2).input(0.0), Var::real("y", 3).output()];
         Io::from_starts(Arc::new(VarTable::new(vars)), order)
     }
 

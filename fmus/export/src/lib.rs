@@ -35,10 +35,10 @@ pub use ffi::Status;
 pub use instance::Instance;
 pub use io::Io;
 pub use model::{DefaultExperiment, Log, Model, ModelError, ModelInfo, StepOutcome};
+pub use modeldesc::DependencyKind;
 pub use resources::Resources;
 pub use state::{Call, State};
-pub use modeldesc::DependencyKind;
-pub use var::{Dependency, Known, Kind, Value, Var};
+pub use var::{Dependency, Kind, Known, Value, Var};
 
 /// Re-exported so FMU crates need no direct dependency.
 pub use modeldesc;
@@ -93,7 +93,12 @@ macro_rules! export_fmu {
                 abi::get_version()
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { abi::set_debug_logging::<M>(c, on, n, cats) }
             }
             #[unsafe(no_mangle)]
@@ -113,7 +118,14 @@ macro_rules! export_fmu {
                 unsafe { abi::free_instance::<M>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: f64, t0: f64, sd: fmi2Boolean, t1: f64) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                td: fmi2Boolean,
+                tol: f64,
+                t0: f64,
+                sd: fmi2Boolean,
+                t1: f64,
+            ) -> fmi2Status {
                 unsafe { abi::setup_experiment::<M>(c, td, tol, t0, sd, t1) }
             }
             #[unsafe(no_mangle)]
@@ -133,35 +145,75 @@ macro_rules! export_fmu {
                 unsafe { abi::reset::<M>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut f64,
+            ) -> fmi2Status {
                 unsafe { abi::get_real::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const u32, n: usize, v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { abi::get_integer::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const u32, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { abi::get_boolean::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const u32, n: usize, v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { abi::get_string::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const f64,
+            ) -> fmi2Status {
                 unsafe { abi::set_real::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const u32, n: usize, v: *const fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { abi::set_integer::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const u32, n: usize, v: *const fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { abi::set_boolean::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const u32, n: usize, v: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { abi::set_string::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -177,15 +229,29 @@ macro_rules! export_fmu {
                 unsafe { abi::free_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
                 unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                b: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
                 unsafe { abi::serialize_fmu_state::<M>(c, s, b, size) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                b: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
                 unsafe { abi::deserialize_fmu_state::<M>(c, b, size, s) }
             }
             #[unsafe(no_mangle)]
@@ -201,11 +267,23 @@ macro_rules! export_fmu {
                 unsafe { abi::get_directional_derivative::<M>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, vr: *const u32, n: usize, o: *const fmi2Integer, v: *const f64) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                o: *const fmi2Integer,
+                v: *const f64,
+            ) -> fmi2Status {
                 unsafe { abi::set_real_input_derivatives::<M>(c, vr, n, o, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, vr: *const u32, n: usize, o: *const fmi2Integer, v: *mut f64) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                vr: *const u32,
+                n: usize,
+                o: *const fmi2Integer,
+                v: *mut f64,
+            ) -> fmi2Status {
                 unsafe { abi::get_real_output_derivatives::<M>(c, vr, n, o, v) }
             }
             #[unsafe(no_mangle)]
@@ -217,7 +295,11 @@ macro_rules! export_fmu {
                 unsafe { abi::cancel_step::<M>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Status,
+            ) -> fmi2Status {
                 unsafe { abi::get_status::<M>(c, k, v) }
             }
             #[unsafe(no_mangle)]
@@ -225,19 +307,36 @@ macro_rules! export_fmu {
                 unsafe { abi::get_real_status::<M>(c, k, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { abi::get_integer_status::<M>(c, k, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { abi::get_boolean_status::<M>(c, k, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { abi::get_string_status::<M>(c, k, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn railrig_fmu_describe(res: *const c_char, buf: *mut u8, cap: usize, len: *mut usize) -> c_int {
+            pub unsafe extern "C" fn railrig_fmu_describe(
+                res: *const c_char,
+                buf: *mut u8,
+                cap: usize,
+                len: *mut usize,
+            ) -> c_int {
                 unsafe { abi::describe::<M>(res, buf, cap, len) }
             }
         }

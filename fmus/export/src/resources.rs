@@ -46,9 +46,7 @@ impl Resources {
 /// Resource location URI → directory path. Accepts `file:///abs`, `file:/abs` and `file://localhost/abs`, with
 /// percent-decoding (`%20` etc.); a trailing slash is optional. Other hosts and schemes are refused.
 pub fn uri_to_path(uri: &str) -> Result<PathBuf, String> {
-    let rest = uri
-        .strip_prefix("file:")
-        .ok_or_else(|| format!("resource location '{uri}' is not a file: URI"))?;
+    let rest = uri.strip_prefix("file:").ok_or_else(|| format!("resource location '{uri}' is not a file: URI"))?;
     let path = if let Some(after) = rest.strip_prefix("//") {
         // authority form: file://<host>/path, host empty or localhost
         let slash = after.find('/').ok_or_else(|| format!("resource location '{uri}' has no path"))?;

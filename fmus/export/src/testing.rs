@@ -68,11 +68,14 @@ pub struct Api {
     pub FreeFMUstate: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
     pub SerializedFMUstateSize: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
     pub SerializeFMUstate: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    pub DeSerializeFMUstate: unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
+    pub DeSerializeFMUstate:
+        unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
     pub GetDirectionalDerivative:
         unsafe extern "C" fn(fmi2Component, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> fmi2Status,
-    pub SetRealInputDerivatives: unsafe extern "C" fn(fmi2Component, *const u32, usize, *const fmi2Integer, *const f64) -> fmi2Status,
-    pub GetRealOutputDerivatives: unsafe extern "C" fn(fmi2Component, *const u32, usize, *const fmi2Integer, *mut f64) -> fmi2Status,
+    pub SetRealInputDerivatives:
+        unsafe extern "C" fn(fmi2Component, *const u32, usize, *const fmi2Integer, *const f64) -> fmi2Status,
+    pub GetRealOutputDerivatives:
+        unsafe extern "C" fn(fmi2Component, *const u32, usize, *const fmi2Integer, *mut f64) -> fmi2Status,
     pub DoStep: unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status,
     pub CancelStep: FnC,
     pub GetStatus: FnStatus<fmi2Status>,
@@ -135,7 +138,8 @@ impl Api {
     /// The library's initialisers run, and the symbols must have the FMI 2.0 signatures (true for any FMU
     /// built with `export_fmu!`).
     pub unsafe fn load(path: &Path) -> Result<Api, String> {
-        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| format!("cannot load {}: {e}", path.display()))?;
+        let lib =
+            unsafe { libloading::Library::new(path) }.map_err(|e| format!("cannot load {}: {e}", path.display()))?;
         macro_rules! sym {
             ($n:literal) => {
                 *unsafe { lib.get(concat!($n, "\0").as_bytes()) }
@@ -216,7 +220,8 @@ impl<'a> Fmu<'a> {
     /// `resources` (the crate's `resources/` folder, or `None`).
     pub fn instantiate<M: Model>(api: &'a Api, resources: Option<&Path>) -> Result<Fmu<'a>, String> {
         let res = resources.map(Resources::at).unwrap_or_else(Resources::none);
-        let vars = describe::variables::<M>(&res).map_err(|e| format!("{}: declarations: {}", M::INFO.identifier, e.0))?;
+        let vars =
+            describe::variables::<M>(&res).map_err(|e| format!("{}: declarations: {}", M::INFO.identifier, e.0))?;
         let guid = CString::new(describe::guid(&M::INFO, &vars)).expect("GUID has no NUL");
         let uri = resources.map(|d| CString::new(file_uri(d)).expect("percent-encoded"));
         let name = c"bench";
@@ -229,7 +234,9 @@ impl<'a> Fmu<'a> {
         };
         let uri_ptr = uri.as_ref().map_or(std::ptr::null(), |u| u.as_ptr());
         // SAFETY: every pointer is valid for the call; the FMU copies what it keeps.
-        let comp = unsafe { (api.Instantiate)(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), uri_ptr, &cb, FMI2_FALSE, FMI2_FALSE) };
+        let comp = unsafe {
+            (api.Instantiate)(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), uri_ptr, &cb, FMI2_FALSE, FMI2_FALSE)
+        };
         if comp.is_null() {
             let why = match Instance::<M>::new("bench", None, res, None, false) {
                 Err(e) => e,
@@ -305,7 +312,15 @@ impl<'a> Fmu<'a> {
     }
     /// What a master does per FMU and step: set the inputs, step, read the outputs. Returns the worst status.
     #[inline]
-    pub fn master_step(&mut self, in_vr: &[u32], inputs: &[f64], t: f64, h: f64, out_vr: &[u32], out: &mut [f64]) -> fmi2Status {
+    pub fn master_step(
+        &mut self,
+        in_vr: &[u32],
+        inputs: &[f64],
+        t: f64,
+        h: f64,
+        out_vr: &[u32],
+        out: &mut [f64],
+    ) -> fmi2Status {
         let s1 = self.set_real(in_vr, inputs);
         let s2 = self.do_step(t, h);
         let s3 = self.get_real(out_vr, out);

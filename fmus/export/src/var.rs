@@ -378,7 +378,12 @@ pub fn validate(vars: &[Var]) -> Result<(), String> {
         }
         if let Some(s) = &v.start {
             if s.kind() != v.kind {
-                return Err(format!("'{}': start value of type {} on a {}", v.name, s.kind().as_str(), v.kind.as_str()));
+                return Err(format!(
+                    "'{}': start value of type {} on a {}",
+                    v.name,
+                    s.kind().as_str(),
+                    v.kind.as_str()
+                ));
             }
             if let Value::Real(x) = s {
                 if !x.is_finite() {
@@ -386,8 +391,8 @@ pub fn validate(vars: &[Var]) -> Result<(), String> {
                 }
             }
         }
-        let needs_start = v.causality == Causality::Input
-            || matches!(v.effective_initial(), Some(Initial::Exact | Initial::Approx));
+        let needs_start =
+            v.causality == Causality::Input || matches!(v.effective_initial(), Some(Initial::Exact | Initial::Approx));
         if needs_start && v.start.is_none() {
             return Err(format!("'{}' needs a start value", v.name));
         }
@@ -409,12 +414,16 @@ fn validate_dependencies(vars: &[Var]) -> Result<(), String> {
     use std::collections::HashMap;
     let by_ref: HashMap<(Kind, u32), &Var> = vars.iter().map(|v| ((v.kind, v.vr), v)).collect();
     for v in vars {
-        let lists = [("dependencies", "an output", &v.dependencies), ("initial dependencies", "an initial unknown", &v.initial_dependencies)];
+        let lists = [
+            ("dependencies", "an output", &v.dependencies),
+            ("initial dependencies", "an initial unknown", &v.initial_dependencies),
+        ];
         for (what, needs, list) in lists {
             let Some(list) = list else { continue };
             let initial = what == "initial dependencies";
             let eligible = if initial {
-                (v.causality == Causality::Output && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)))
+                (v.causality == Causality::Output
+                    && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)))
                     || v.causality == Causality::CalculatedParameter
             } else {
                 v.causality == Causality::Output
@@ -434,7 +443,11 @@ fn validate_dependencies(vars: &[Var]) -> Result<(), String> {
             for d in list {
                 let Known { kind, vr } = d.on;
                 let Some(k) = by_ref.get(&(kind, vr)) else {
-                    return Err(format!("'{}' {what}: no {} variable with value reference {vr} is declared", v.name, kind.as_str()));
+                    return Err(format!(
+                        "'{}' {what}: no {} variable with value reference {vr} is declared",
+                        v.name,
+                        kind.as_str()
+                    ));
                 };
                 if (k.kind, k.vr) == (v.kind, v.vr) {
                     return Err(format!("'{}' {what}: a variable cannot depend on itself", v.name));

@@ -2,7 +2,9 @@
 //! what reaches ModelStructure, and the declaration errors the layer reports instead of writing a wrong file.
 use fmi_export::describe::model_description;
 use fmi_export::modeldesc::{DependencyKind, ModelDescription, Unknown};
-use fmi_export::{DefaultExperiment, Instance, Io, Known, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{
+    DefaultExperiment, Instance, Io, Known, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
+};
 use std::sync::Mutex;
 
 /// A test model whose variable list is swapped per test (the trait's `variables` is an associated function).
@@ -22,7 +24,12 @@ impl Model for T {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: None }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: None,
+        }),
         log_categories: &[],
     };
     fn variables(_: &Resources) -> Result<Vec<Var>, ModelError> {
@@ -46,12 +53,7 @@ fn describe(vars: fn() -> Vec<Var>) -> Result<ModelDescription, ModelError> {
 
 /// Index 1 time, 2 u1, 3 k, 4 u2 (Integer, vr 2 like u1's Real vr), 5.. per test.
 fn base() -> Vec<Var> {
-    vec![
-        Var::time(0),
-        Var::real("u1", 1).input(0.0),
-        Var::real("k", 2).parameter(3.0),
-        Var::integer("u2", 1).input(0),
-    ]
+    vec![Var::time(0), Var::real("u1", 1).input(0.0), Var::real("k", 2).parameter(3.0), Var::integer("u2", 1).input(0)]
 }
 
 fn with(extra: Vec<Var>) -> Vec<Var> {
@@ -87,7 +89,10 @@ fn declared_dependencies_reach_model_structure_in_ascending_index_order() {
     assert_eq!(unknown(&ms.outputs, 6).dependencies, Some(vec![]));
     assert_eq!(unknown(&ms.initial_unknowns, 6).dependencies, Some(vec![]));
     let w = unknown(&ms.outputs, 7);
-    assert_eq!((w.dependencies.clone(), w.dependencies_kind.clone()), (Some(vec![2]), Some(vec![DependencyKind::Fixed])));
+    assert_eq!(
+        (w.dependencies.clone(), w.dependencies_kind.clone()),
+        (Some(vec![2]), Some(vec![DependencyKind::Fixed]))
+    );
     // not declared: absent, i.e. "depends on every known" (what every output meant before)
     assert_eq!(unknown(&ms.outputs, 8).dependencies, None);
     assert_eq!(unknown(&ms.initial_unknowns, 7).dependencies, None);
@@ -122,14 +127,28 @@ fn error_of(vars: fn() -> Vec<Var>) -> String {
 fn declaration_errors_name_the_variable_and_the_problem() {
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let cases: [(fn() -> Vec<Var>, &str); 11] = [
-        (|| with(vec![Var::real("y", 5).output().depends_on(&[99])]), "'y' dependencies: no Real variable with value reference 99 is declared"),
-        (|| with(vec![Var::real("y", 5).output().depends_on(&[Known::boolean(1)])]), "no Boolean variable with value reference 1"),
+        (
+            || with(vec![Var::real("y", 5).output().depends_on(&[99])]),
+            "'y' dependencies: no Real variable with value reference 99 is declared",
+        ),
+        (
+            || with(vec![Var::real("y", 5).output().depends_on(&[Known::boolean(1)])]),
+            "no Boolean variable with value reference 1",
+        ),
         (|| with(vec![Var::real("y", 5).output().depends_on(&[2])]), "'k' (causality parameter) is not a known here"),
         (|| with(vec![Var::real("y", 5).output().depends_on(&[5])]), "cannot depend on itself"),
         (|| with(vec![Var::real("y", 5).output().depends_on(&[1, 1])]), "'u1' is listed twice"),
-        (|| with(vec![Var::real("y", 5).parameter(1.0).depends_on(&[1])]), "'y' (causality parameter) declares dependencies but is not an output"),
         (
-            || with(vec![Var::real("y", 5).output().depends_on(&[1]).depends_on_as(&[(Known::integer(1), DependencyKind::Dependent)])]),
+            || with(vec![Var::real("y", 5).parameter(1.0).depends_on(&[1])]),
+            "'y' (causality parameter) declares dependencies but is not an output",
+        ),
+        (
+            || {
+                with(vec![Var::real("y", 5)
+                    .output()
+                    .depends_on(&[1])
+                    .depends_on_as(&[(Known::integer(1), DependencyKind::Dependent)])])
+            },
             "for every entry or for none",
         ),
         (
@@ -141,8 +160,14 @@ fn declaration_errors_name_the_variable_and_the_problem() {
             "needs a Real unknown and a Real known",
         ),
         // an initial unknown's knowns: inputs and exact/approx variables, not other calculated outputs
-        (|| with(vec![Var::real("y", 5).output(), Var::real("z", 6).output().initial_depends_on(&[5])]), "'y' (causality output) is not a known here"),
-        (|| with(vec![Var::real("y", 5).initial_depends_on(&[1])]), "declares initial dependencies but is not an initial unknown"),
+        (
+            || with(vec![Var::real("y", 5).output(), Var::real("z", 6).output().initial_depends_on(&[5])]),
+            "'y' (causality output) is not a known here",
+        ),
+        (
+            || with(vec![Var::real("y", 5).initial_depends_on(&[1])]),
+            "declares initial dependencies but is not an initial unknown",
+        ),
     ];
     for (vars, want) in cases {
         let e = error_of(vars);

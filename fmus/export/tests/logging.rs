@@ -43,15 +43,16 @@ impl Model for T {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: None }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: None,
+        }),
         log_categories: &[("logModel", "model messages")],
     };
     fn variables(_: &Resources) -> Result<Vec<Var>, ModelError> {
-        Ok(vec![
-            Var::time(0),
-            Var::integer("what", vr::WHAT).input(0),
-            Var::real("y", vr::Y).output().no_feedthrough(),
-        ])
+        Ok(vec![Var::time(0), Var::integer("what", vr::WHAT).input(0), Var::real("y", vr::Y).output().no_feedthrough()])
     }
     fn new(_: &Resources, _: &Io) -> Result<Self, ModelError> {
         Ok(T)
@@ -93,7 +94,11 @@ fn a_model_warning_is_an_fmi2warning_message_and_the_call_returns_fmi2warning() 
         // delivered with debug logging off too: loggingOn switches debug logging, not status reports
         for on in [true, false] {
             let (init, step, msgs, state) = run(what, on);
-            assert_eq!((init, step, state), (Status::Warning, Status::Warning, State::StepComplete), "what={what} on={on}");
+            assert_eq!(
+                (init, step, state),
+                (Status::Warning, Status::Warning, State::StepComplete),
+                "what={what} on={on}"
+            );
             let want = [
                 (Status::Warning, "logStatusWarning".to_string(), "init: careful".to_string()),
                 (Status::Warning, "logStatusWarning".to_string(), "step: careful".to_string()),
@@ -122,7 +127,10 @@ fn a_model_error_is_an_fmi2error_message_and_fails_the_call() {
 fn other_categories_are_ok_messages_and_do_not_change_the_status() {
     let (init, step, msgs, _) = run(5, true);
     assert_eq!((init, step), (Status::Ok, Status::Ok));
-    assert_eq!(msgs, [(Status::Ok, "logModel".into(), "init: info".into()), (Status::Ok, "logModel".into(), "step: info".into())]);
+    assert_eq!(
+        msgs,
+        [(Status::Ok, "logModel".into(), "init: info".into()), (Status::Ok, "logModel".into(), "step: info".into())]
+    );
     // a debug category is silent with logging off
     let (_, _, msgs, _) = run(5, false);
     assert!(msgs.is_empty(), "{msgs:?}");

@@ -73,8 +73,10 @@ pub fn read_parameters(text: &str) -> Result<Vec<(String, f64)>, String> {
         if line.is_empty() {
             continue;
         }
-        let (k, v) = line.split_once('=').ok_or_else(|| format!("parameters.txt line {}: expected 'name = value'", i + 1))?;
-        let x: f64 = v.trim().parse().map_err(|_| format!("parameters.txt line {}: '{}' is not a number", i + 1, v.trim()))?;
+        let (k, v) =
+            line.split_once('=').ok_or_else(|| format!("parameters.txt line {}: expected 'name = value'", i + 1))?;
+        let x: f64 =
+            v.trim().parse().map_err(|_| format!("parameters.txt line {}: '{}' is not a number", i + 1, v.trim()))?;
         if !x.is_finite() {
             return Err(format!("parameters.txt line {}: {x} is not finite", i + 1));
         }
@@ -87,7 +89,10 @@ pub fn read_parameters(text: &str) -> Result<Vec<(String, f64)>, String> {
 pub fn defaults(res: &Resources) -> Result<[f64; 5], ModelError> {
     let list = read_parameters(&res.read_to_string("parameters.txt")?)?;
     let get = |n: &str| {
-        list.iter().find(|(k, _)| k == n).map(|(_, v)| *v).ok_or_else(|| ModelError(format!("parameters.txt lacks '{n}'")))
+        list.iter()
+            .find(|(k, _)| k == n)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| ModelError(format!("parameters.txt lacks '{n}'")))
     };
     Ok([get("m")?, get("k")?, get("c")?, get("x0")?, get("v0")?])
 }
@@ -133,7 +138,12 @@ impl Model for Msd {
         input_derivative_order: 1,
         max_output_derivative_order: 2,
         needs_resources: true,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 2.0, tolerance: None, step_size: Some(1e-3) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 2.0,
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
         log_categories: &[("logModel", "One line per step: label, time, x, v")],
     };
 

@@ -36,7 +36,10 @@ fn resource_file(res: &Resources) -> Result<PathBuf, ModelError> {
     let found: Vec<PathBuf> = RESOURCE_NAMES.iter().filter_map(|n| res.path(n).ok()).filter(|p| p.is_file()).collect();
     match found.as_slice() {
         [one] => Ok(one.clone()),
-        [] => Err(ModelError(format!("rr_player: no drive in the FMU's resources (expected one of {})", RESOURCE_NAMES.join(", ")))),
+        [] => Err(ModelError(format!(
+            "rr_player: no drive in the FMU's resources (expected one of {})",
+            RESOURCE_NAMES.join(", ")
+        ))),
         _ => Err(ModelError(format!("rr_player: more than one drive in the FMU's resources: {found:?}"))),
     }
 }
@@ -48,7 +51,12 @@ fn read(path: &Path) -> Result<TimeHistory, ModelError> {
     }
     for (c, d) in th.data.iter().enumerate() {
         if let Some(i) = d.iter().position(|x| !x.is_finite()) {
-            return Err(ModelError(format!("rr_player: {}: channel '{}' sample {i} is {} (a drive must be finite)", path.display(), th.channels[c].name, d[i])));
+            return Err(ModelError(format!(
+                "rr_player: {}: channel '{}' sample {i} is {} (a drive must be finite)",
+                path.display(),
+                th.channels[c].name,
+                d[i]
+            )));
         }
     }
     Ok(th)
@@ -58,9 +66,17 @@ fn read(path: &Path) -> Result<TimeHistory, ModelError> {
 fn channels(path: &Path) -> Result<Vec<ChannelInfo>, ModelError> {
     let th = read(path)?;
     for (i, c) in th.channels.iter().enumerate() {
-        let bad = c.name.is_empty() || c.name.contains(['\0', '\n']) || RESERVED.contains(&c.name.as_str()) || c.name.ends_with(".scale") || c.name.ends_with(".offset");
+        let bad = c.name.is_empty()
+            || c.name.contains(['\0', '\n'])
+            || RESERVED.contains(&c.name.as_str())
+            || c.name.ends_with(".scale")
+            || c.name.ends_with(".offset");
         if bad || th.channels[..i].iter().any(|o| o.name == c.name) {
-            return Err(ModelError(format!("rr_player: {}: channel name '{}' cannot name an output (empty, reserved or repeated)", path.display(), c.name)));
+            return Err(ModelError(format!(
+                "rr_player: {}: channel name '{}' cannot name an output (empty, reserved or repeated)",
+                path.display(),
+                c.name
+            )));
         }
     }
     Ok(th.channels)
@@ -88,7 +104,10 @@ impl Player {
             })?;
             let unit = &th.channels[k].unit;
             if !c.unit.is_empty() && !unit.is_empty() && *unit != c.unit {
-                return Err(ModelError(format!("rr_player: parameter 'file' = '{file}': channel '{}' is in '{unit}', the FMU plays it in '{}'", c.name, c.unit)));
+                return Err(ModelError(format!(
+                    "rr_player: parameter 'file' = '{file}': channel '{}' is in '{unit}', the FMU plays it in '{}'",
+                    c.name, c.unit
+                )));
             }
             record.push(std::mem::take(&mut th.data[k]));
         }
@@ -96,7 +115,12 @@ impl Player {
     }
 
     fn schedule(&self, io: &Io) -> Schedule {
-        Schedule { dt: self.dt, samples: self.record[0].len(), start: io.real(vr::START), repeats: io.integer(vr::REPEATS).max(0) as u64 }
+        Schedule {
+            dt: self.dt,
+            samples: self.record[0].len(),
+            start: io.real(vr::START),
+            repeats: io.integer(vr::REPEATS).max(0) as u64,
+        }
     }
 
     /// Re-reads the record when `file` names another file than the one loaded (set before initialization, or a
@@ -110,12 +134,20 @@ impl Player {
 
     fn write_outputs(&self, io: &mut Io, t: f64) -> Result<(), ModelError> {
         let sched = self.schedule(io);
-        let how = Interpolation::from_code(io.integer(vr::INTERPOLATION)).ok_or_else(|| ModelError(format!("rr_player: parameter 'interpolation' = {} (0 hold, 1 linear)", io.integer(vr::INTERPOLATION))))?;
+        let how = Interpolation::from_code(io.integer(vr::INTERPOLATION)).ok_or_else(|| {
+            ModelError(format!(
+                "rr_player: parameter 'interpolation' = {} (0 hold, 1 linear)",
+                io.integer(vr::INTERPOLATION)
+            ))
+        })?;
         for (c, rec) in self.record.iter().enumerate() {
             let (scale, offset) = (io.real(vr::SCALE0 + 2 * c as u32), io.real(vr::SCALE0 + 2 * c as u32 + 1));
             let y = scale * sched.value(rec, t, how) + offset;
             if !y.is_finite() {
-                return Err(ModelError(format!("rr_player: output '{}' would be {y} at t = {t} s (scale {scale}, offset {offset})", self.channels[c].name)));
+                return Err(ModelError(format!(
+                    "rr_player: output '{}' would be {y} at t = {t} s (scale {scale}, offset {offset})",
+                    self.channels[c].name
+                )));
             }
             io.set_real(vr::OUT0 + c as u32, y);
         }
@@ -137,7 +169,12 @@ impl Model for Player {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: true,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(2.5e-4) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: Some(2.5e-4),
+        }),
         log_categories: &[("logModel", "Initialization: the file played, its channels and length")],
     };
 
@@ -156,14 +193,27 @@ impl Model for Player {
         ];
         for (c, ch) in channels.iter().enumerate() {
             let c = c as u32;
-            let mut out = Var::real(&ch.name, vr::OUT0 + c).output().no_feedthrough().describe(&format!("Channel '{}' of the drive, scaled and offset", ch.name));
-            let mut offset = Var::real(&format!("{}.offset", ch.name), vr::SCALE0 + 2 * c + 1).parameter(0.0).min(-1e12).max(1e12).describe(&format!("Added to channel '{}' after scaling", ch.name));
+            let mut out = Var::real(&ch.name, vr::OUT0 + c)
+                .output()
+                .no_feedthrough()
+                .describe(&format!("Channel '{}' of the drive, scaled and offset", ch.name));
+            let mut offset = Var::real(&format!("{}.offset", ch.name), vr::SCALE0 + 2 * c + 1)
+                .parameter(0.0)
+                .min(-1e12)
+                .max(1e12)
+                .describe(&format!("Added to channel '{}' after scaling", ch.name));
             if !ch.unit.is_empty() {
                 out = out.unit(&ch.unit);
                 offset = offset.unit(&ch.unit);
             }
             v.push(out);
-            v.push(Var::real(&format!("{}.scale", ch.name), vr::SCALE0 + 2 * c).parameter(1.0).min(-1e6).max(1e6).describe(&format!("Factor on channel '{}'", ch.name)));
+            v.push(
+                Var::real(&format!("{}.scale", ch.name), vr::SCALE0 + 2 * c)
+                    .parameter(1.0)
+                    .min(-1e6)
+                    .max(1e6)
+                    .describe(&format!("Factor on channel '{}'", ch.name)),
+            );
             v.push(offset);
         }
         Ok(v)
@@ -181,15 +231,28 @@ impl Model for Player {
             return Err(ModelError(format!("rr_player: parameter 'start' = {} is not finite", io.real(vr::START))));
         }
         if io.integer(vr::REPEATS) < 0 {
-            return Err(ModelError(format!("rr_player: parameter 'repeats' = {} (0: without end, else the number of passes)", io.integer(vr::REPEATS))));
+            return Err(ModelError(format!(
+                "rr_player: parameter 'repeats' = {} (0: without end, else the number of passes)",
+                io.integer(vr::REPEATS)
+            )));
         }
         let sched = self.schedule(io);
         io.set_real(vr::PASS_LENGTH, sched.pass_length());
         io.set_real(vr::DT, self.dt);
         self.write_outputs(io, io.time())?;
         if log.enabled("logModel") {
-            let file = if self.loaded_for.is_empty() { self.resource.display().to_string() } else { self.loaded_for.clone() };
-            log.log("logModel", &format!("{file}: {} channels, {} samples at {} s ({} s per pass)", self.channels.len(), sched.samples, self.dt, sched.pass_length()));
+            let file =
+                if self.loaded_for.is_empty() { self.resource.display().to_string() } else { self.loaded_for.clone() };
+            log.log(
+                "logModel",
+                &format!(
+                    "{file}: {} channels, {} samples at {} s ({} s per pass)",
+                    self.channels.len(),
+                    sched.samples,
+                    self.dt,
+                    sched.pass_length()
+                ),
+            );
         }
         Ok(())
     }

@@ -73,7 +73,12 @@ impl Schedule {
         let pass = k / n + 1;
         if self.repeats > 0 && (pass > self.repeats || (pass == self.repeats && k % n == n - 1)) {
             // Past the last sample of the last pass: hold it.
-            return Position { pass: if pass > self.repeats { self.repeats + 1 } else { pass }, index: last, fraction: 0.0, next: None };
+            return Position {
+                pass: if pass > self.repeats { self.repeats + 1 } else { pass },
+                index: last,
+                fraction: 0.0,
+                next: None,
+            };
         }
         let index = (k % n) as usize;
         let next = if index < last { Some(index + 1) } else { Some(0) };
@@ -84,7 +89,9 @@ impl Schedule {
     pub fn value(&self, record: &[f64], t: f64, how: Interpolation) -> f64 {
         let p = self.position(t);
         match (how, p.next) {
-            (Interpolation::Linear, Some(j)) if p.fraction > 0.0 => record[p.index] + p.fraction * (record[j] - record[p.index]),
+            (Interpolation::Linear, Some(j)) if p.fraction > 0.0 => {
+                record[p.index] + p.fraction * (record[j] - record[p.index])
+            }
             _ => record[p.index],
         }
     }

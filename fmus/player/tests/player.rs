@@ -119,7 +119,12 @@ fn another_file_with_the_same_channels_plays_by_parameter() {
     i.get_real(&(0..7).map(|c| vr::OUT0 + c).collect::<Vec<_>>(), &mut y);
     for c in 0..7 {
         // float32 file: equal to its rounding
-        assert!((y[c] - th.data[c][3]).abs() <= 1e-6 * th.data[c][3].abs().max(1e-9), "channel {c}: {} vs {}", y[c], th.data[c][3]);
+        assert!(
+            (y[c] - th.data[c][3]).abs() <= 1e-6 * th.data[c][3].abs().max(1e-9),
+            "channel {c}: {} vs {}",
+            y[c],
+            th.data[c][3]
+        );
     }
 }
 
@@ -136,7 +141,11 @@ fn bad_files_and_settings_are_fmi2error_naming_the_cause() {
     th.channels[2].unit = "mm".into();
     th.write(&unit).unwrap();
     let nan = dir.path().join("nan.csv");
-    std::fs::write(&nan, "time [s],u1 [m],u2 [m],u3 [m],u4 [m],u5 [m],u6 [m],u7 [N]\n0,1,1,1,1,1,1,1\n0.002,1,NaN,1,1,1,1,1\n").unwrap();
+    std::fs::write(
+        &nan,
+        "time [s],u1 [m],u2 [m],u3 [m],u4 [m],u5 [m],u6 [m],u7 [N]\n0,1,1,1,1,1,1,1\n0.002,1,NaN,1,1,1,1,1\n",
+    )
+    .unwrap();
     for (path, want) in [
         (&missing, "nowhere.csv"),
         (&corrupt, "corrupt.drv"),

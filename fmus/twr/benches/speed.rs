@@ -5,17 +5,27 @@
 //! forward + inverse whole-record FFT of the 16 responses (what the simplest FFT filter would cost).
 //! Run on one core: taskset -c 0 cargo bench -p twr --bench speed -- --warm-up-time 1 --measurement-time 3
 use criterion::{criterion_group, criterion_main, Criterion};
+use rustfft::{num_complex::Complex, FftPlanner};
+use std::time::Duration;
 use twr::excitation::{noise, NoiseSettings};
 use twr::frf::{estimate, WelchSettings};
 use twr::inverse::{invert, Applier, InverseSettings};
 use twr::plant::ModalPlant;
-use rustfft::{num_complex::Complex, FftPlanner};
-use std::time::Duration;
 
 fn setup() -> (ModalPlant, Vec<Vec<f64>>, Vec<Vec<f64>>, f64) {
     let dt = 1.0 / 500.0;
     let p = ModalPlant::random(dt, 6, 16, 12, 1.5, 40.0, 0.03, 1);
-    let s = NoiseSettings { dt, duration_s: 1800.0, rms: vec![1e-3; 6], f_lo: 0.3, f_hi: 60.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed: 5 };
+    let s = NoiseSettings {
+        dt,
+        duration_s: 1800.0,
+        rms: vec![1e-3; 6],
+        f_lo: 0.3,
+        f_hi: 60.0,
+        edge_hz: 2.0,
+        pink_fraction: 0.5,
+        ramp_s: 2.0,
+        seed: 5,
+    };
     let u = noise(&s, None).unwrap().drives;
     let y = p.simulate(&u);
     (p, u, y, dt)

@@ -5,11 +5,11 @@
 //! normalised error z (≈ 1 and ≈ the Gaussian extreme if the prediction is right), and how many elements
 //! the 2 % can apply to (k·σ/|Ĥ| ≤ 2 %, k the two-sided 1 %-family-wise normal quantile for N elements).
 //! Run: cargo run --release -p twr --example frf_noise_study -- [h1|lpm] NFFT RECORD_S NOISE [SEED]
+use rand::{rngs::StdRng, SeedableRng};
+use rand_distr::{Distribution, Normal};
 use twr::excitation::{noise, NoiseSettings};
 use twr::frf::{estimate, Estimator, WelchSettings, Window};
 use twr::plant::ModalPlant;
-use rand::{rngs::StdRng, SeedableRng};
-use rand_distr::{Distribution, Normal};
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -20,7 +20,17 @@ fn main() {
     let seed: u64 = a.get(4).map_or(11, |s| s.parse().unwrap());
     let dt = 1.0 / 200.0;
     let p = ModalPlant::random(dt, 6, 12, 10, 1.5, 30.0, 0.03, 7);
-    let s = NoiseSettings { dt, duration_s: dur, rms: vec![1e-3; 6], f_lo: 0.3, f_hi: 45.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed };
+    let s = NoiseSettings {
+        dt,
+        duration_s: dur,
+        rms: vec![1e-3; 6],
+        f_lo: 0.3,
+        f_hi: 45.0,
+        edge_hz: 2.0,
+        pink_fraction: 0.5,
+        ramp_s: 2.0,
+        seed,
+    };
     let u = noise(&s, None).unwrap().drives;
     let mut y = p.simulate(&u);
     let mut rng = StdRng::seed_from_u64(seed + 1000);
@@ -53,6 +63,9 @@ fn main() {
     let mut worst: Vec<_> = rows.iter().filter(|r| r.4.abs() > 4.0).collect();
     worst.sort_by(|a, b| b.4.abs().total_cmp(&a.4.abs()));
     for r in worst.iter().take(8) {
-        println!("  f {:.4} o {} i {} err {:.4} z {:.2} σ/|Ĥ| {:.4} |H|/max {:.3} γ² {:.5}", r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7);
+        println!(
+            "  f {:.4} o {} i {} err {:.4} z {:.2} σ/|Ĥ| {:.4} |H|/max {:.3} γ² {:.5}",
+            r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7
+        );
     }
 }

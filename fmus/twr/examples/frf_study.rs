@@ -20,7 +20,17 @@ fn main() {
     };
     for (nfft, avg) in cases {
         let dur = ((avg + 1) * nfft / 2) as f64 * dt;
-        let s = NoiseSettings { dt, duration_s: dur, rms: vec![1e-3; 6], f_lo: 0.3, f_hi: 45.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed: 21 };
+        let s = NoiseSettings {
+            dt,
+            duration_s: dur,
+            rms: vec![1e-3; 6],
+            f_lo: 0.3,
+            f_hi: 45.0,
+            edge_hz: 2.0,
+            pink_fraction: 0.5,
+            ramp_s: 2.0,
+            seed: 21,
+        };
         let u = noise(&s, None).unwrap().drives;
         let y = p.simulate(&u);
         for est in [Estimator::H1, Estimator::H2, Estimator::Hv, Estimator::Lpm] {

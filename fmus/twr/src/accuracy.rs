@@ -63,7 +63,13 @@ pub struct Element {
 
 /// Every element of `frf` on the excited lines in `[f_lo, f_hi]` and the outputs with coherence >
 /// `coherence_min`, beside the exact `h(f)` (row-major n_out × n_in), line by line, output-major.
-pub fn coherent_elements(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coherence_min: f64) -> Vec<Element> {
+pub fn coherent_elements(
+    frf: &Frf,
+    h: impl Fn(f64) -> Vec<C64>,
+    f_lo: f64,
+    f_hi: f64,
+    coherence_min: f64,
+) -> Vec<Element> {
     let (n_in, n_out) = (frf.n_in, frf.n_out);
     let mut out = Vec::new();
     for k in 0..frf.n_lines() {
@@ -91,19 +97,46 @@ pub fn coherent_elements(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi
 /// Compares `frf` with the exact `h(f)` (row-major n_out × n_in) on the excited lines in `[f_lo, f_hi]` and the
 /// outputs with coherence > `coherence_min`; `tol` is the relative accuracy asked (0.02), `alpha` the
 /// family-wise false-alarm probability (0.01).
-pub fn compare(frf: &Frf, h: impl Fn(f64) -> Vec<C64>, f_lo: f64, f_hi: f64, coherence_min: f64, tol: f64, alpha: f64) -> Accuracy {
+pub fn compare(
+    frf: &Frf,
+    h: impl Fn(f64) -> Vec<C64>,
+    f_lo: f64,
+    f_hi: f64,
+    coherence_min: f64,
+    tol: f64,
+    alpha: f64,
+) -> Accuracy {
     // (relative error, z, σ/|Ĥ|, weak, σ/|H|)
     let rows: Vec<(f64, f64, f64, bool, f64)> = coherent_elements(frf, h, f_lo, f_hi, coherence_min)
         .iter()
         .map(|el| {
             let (a, e, sd) = (el.exact, el.estimate, el.std_err);
-            let z = if sd > 0.0 { (e - a) / sd } else if e == a { 0.0 } else { f64::INFINITY };
+            let z = if sd > 0.0 {
+                (e - a) / sd
+            } else if e == a {
+                0.0
+            } else {
+                f64::INFINITY
+            };
             ((e - a) / a, z, if e > 0.0 { sd / e } else { f64::INFINITY }, a < 0.25 * el.row_max, sd / a)
         })
         .collect();
     let n = rows.len();
     let kq = family_quantile(n, alpha);
-    let mut acc = Accuracy { n, over: 0, k: kq, applicable: 0, applicable_over: 0, applicable_worst: 0.0, expected_over: 0.0, z_rms: 0.0, z_max: 0.0, z_mean: 0.0, excluded: 0, excluded_weak: 0 };
+    let mut acc = Accuracy {
+        n,
+        over: 0,
+        k: kq,
+        applicable: 0,
+        applicable_over: 0,
+        applicable_worst: 0.0,
+        expected_over: 0.0,
+        z_rms: 0.0,
+        z_max: 0.0,
+        z_mean: 0.0,
+        excluded: 0,
+        excluded_weak: 0,
+    };
     let (mut z2, mut zs) = (0.0, 0.0);
     for &(rel, z, sr, weak, sa) in &rows {
         acc.over += (rel.abs() > tol) as usize;
@@ -157,10 +190,16 @@ impl Accuracy {
     pub fn verdict(&self) -> Vec<String> {
         let mut f = Vec::new();
         if self.applicable_over > 0 {
-            f.push(format!("{} applicable elements over the tolerance (worst {:.4})", self.applicable_over, self.applicable_worst));
+            f.push(format!(
+                "{} applicable elements over the tolerance (worst {:.4})",
+                self.applicable_over, self.applicable_worst
+            ));
         }
         if !(0.85..1.1).contains(&self.z_rms) || self.z_max > self.k || self.z_mean.abs() > 0.05 {
-            f.push(format!("predicted error not calibrated: z rms {:.3}, mean {:.4}, max {:.2} (k {:.2})", self.z_rms, self.z_mean, self.z_max, self.k));
+            f.push(format!(
+                "predicted error not calibrated: z rms {:.3}, mean {:.4}, max {:.2} (k {:.2})",
+                self.z_rms, self.z_mean, self.z_max, self.k
+            ));
         }
         if 2 * self.applicable < self.n {
             f.push(format!("only {} of {} elements applicable", self.applicable, self.n));

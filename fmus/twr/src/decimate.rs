@@ -30,7 +30,16 @@ impl Decimator {
         let down = down.max(1);
         let half = if down == 1 { 0 } else { 10 * down };
         let taps = if down == 1 { vec![1.0] } else { firwin(2 * half + 1, &[(0.0, 1.0 / down as f64)], 5.0) };
-        Decimator { down, half, taps, buf: vec![Vec::new(); channels], base: 0, seen: 0, next: 0, out: vec![Vec::new(); channels] }
+        Decimator {
+            down,
+            half,
+            taps,
+            buf: vec![Vec::new(); channels],
+            base: 0,
+            seen: 0,
+            next: 0,
+            out: vec![Vec::new(); channels],
+        }
     }
 
     pub fn factor(&self) -> usize {
@@ -125,10 +134,16 @@ mod tests {
         (0..x.len().div_ceil(down))
             .map(|m| {
                 let c = (m * down) as isize;
-                (0..h.len()).map(|j| {
-                    let i = c - half as isize + j as isize;
-                    if i >= 0 && (i as usize) < x.len() { h[j] * x[i as usize] } else { 0.0 }
-                }).sum()
+                (0..h.len())
+                    .map(|j| {
+                        let i = c - half as isize + j as isize;
+                        if i >= 0 && (i as usize) < x.len() {
+                            h[j] * x[i as usize]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum()
             })
             .collect()
     }

@@ -46,7 +46,10 @@ pub fn noise(s: &NoiseSettings, limits: Option<&DriveLimits>) -> Result<Excitati
     }
     let nyq = 0.5 / s.dt;
     if !(s.f_lo > 0.0 && s.f_hi > s.f_lo && s.f_hi + s.edge_hz <= nyq && s.edge_hz >= 0.0) {
-        return input(format!("noise: band {}–{} Hz (+{} Hz edges) must lie in (0, {nyq}] Hz", s.f_lo, s.f_hi, s.edge_hz));
+        return input(format!(
+            "noise: band {}–{} Hz (+{} Hz edges) must lie in (0, {nyq}] Hz",
+            s.f_lo, s.f_hi, s.edge_hz
+        ));
     }
     if !(0.0..=1.0).contains(&s.pink_fraction) {
         return input("noise: pink_fraction must be within 0…1");
@@ -63,10 +66,16 @@ pub fn noise(s: &NoiseSettings, limits: Option<&DriveLimits>) -> Result<Excitati
     let df = 1.0 / (n as f64 * s.dt);
     // Amplitude shape: white and pink parts each normalised to unit power in band, then mixed.
     let white: Vec<f64> = (0..n).map(|k| band_gain(k.min(n - k) as f64 * df, s.f_lo, s.f_hi, s.edge_hz)).collect();
-    let pink: Vec<f64> = (0..n).map(|k| {
-        let f = k.min(n - k) as f64 * df;
-        if f > 0.0 { white[k] * (s.f_lo / f).sqrt() } else { 0.0 }
-    }).collect();
+    let pink: Vec<f64> = (0..n)
+        .map(|k| {
+            let f = k.min(n - k) as f64 * df;
+            if f > 0.0 {
+                white[k] * (s.f_lo / f).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let pw: f64 = white.iter().map(|a| a * a).sum();
     let pp: f64 = pink.iter().map(|a| a * a).sum();
     let shape: Vec<f64> = white

@@ -92,11 +92,14 @@ fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
     }
     line.clear();
     r.read_line(&mut line).map_err(|e| io_err(path, e))?;
-    let h: FrfHeader = serde_json::from_str(line.trim_end()).map_err(|e| fmt_err(path, format!("line 2: header JSON: {e}")))?;
+    let h: FrfHeader =
+        serde_json::from_str(line.trim_end()).map_err(|e| fmt_err(path, format!("line 2: header JSON: {e}")))?;
     if h.n_in == 0 || h.n_out == 0 || h.nfft < 2 || h.nfft % 2 != 0 || !(h.dt > 0.0 && h.dt.is_finite()) {
         return Err(fmt_err(path, "line 2: need n_in, n_out ≥ 1, even nfft ≥ 2 and dt > 0"));
     }
-    if (!h.in_names.is_empty() && h.in_names.len() != h.n_in) || (!h.out_names.is_empty() && h.out_names.len() != h.n_out) {
+    if (!h.in_names.is_empty() && h.in_names.len() != h.n_in)
+        || (!h.out_names.is_empty() && h.out_names.len() != h.n_out)
+    {
         return Err(fmt_err(path, "line 2: channel names do not match n_in / n_out"));
     }
     let nl = h.nfft / 2 + 1;
@@ -107,7 +110,8 @@ fn read_frf_from(mut r: impl BufRead, path: &Path) -> Result<Frf, TwrError> {
     if body.len() != want {
         return Err(fmt_err(path, format!("binary body has {} bytes, the header implies {want}", body.len())));
     }
-    let f64s = |b: &[u8]| -> Vec<f64> { b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect() };
+    let f64s =
+        |b: &[u8]| -> Vec<f64> { b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect() };
     let hv = f64s(&body[..nh * 16]);
     let hc: Vec<C64> = hv.chunks_exact(2).map(|p| C64::new(p[0], p[1])).collect();
     let o1 = nh * 16;

@@ -143,7 +143,11 @@ fn cond_of(h: &[C64], r: usize, c: usize) -> f64 {
     match la::svd(h, r, c) {
         Some((_, s, _)) => {
             let (a, b) = (s[0], *s.last().unwrap());
-            if b > 0.0 { a / b } else { f64::INFINITY }
+            if b > 0.0 {
+                a / b
+            } else {
+                f64::INFINITY
+            }
         }
         None => f64::INFINITY,
     }
@@ -301,9 +305,7 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
             }
         }
     }
-    let max_tr = (0..nl)
-        .map(|k| (0..m).map(|p| acc[k * stride + p * m + p].re).sum::<f64>())
-        .fold(0.0f64, f64::max);
+    let max_tr = (0..nl).map(|k| (0..m).map(|p| acc[k * stride + p * m + p].re).sum::<f64>()).fold(0.0f64, f64::max);
     let df = 1.0 / (nfft as f64 * dt);
     let mut h = vec![C64::default(); nl * n * m];
     let mut coherence = vec![0.0; nl * n];
@@ -320,12 +322,16 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
             continue;
         }
         let f_hz = k as f64 * df;
-        let (lam, vec) = la::herm_eig(guu, m).ok_or_else(|| TwrError::Linalg { f_hz, what: "eigen-decomposition of Guu".into() })?;
+        let (lam, vec) =
+            la::herm_eig(guu, m).ok_or_else(|| TwrError::Linalg { f_hz, what: "eigen-decomposition of Guu".into() })?;
         let (lmin, lmax) = (lam[0], lam[m - 1]);
         if !(lmin > GUU_RCOND * lmax) {
             return Err(TwrError::Singular {
                 f_hz,
-                what: format!("drive spectral matrix Guu has λmin/λmax = {:.1e}: the drives are correlated or one is silent", lmin / lmax),
+                what: format!(
+                    "drive spectral matrix Guu has λmin/λmax = {:.1e}: the drives are correlated or one is silent",
+                    lmin / lmax
+                ),
             });
         }
         excited[k] = true;
@@ -361,11 +367,14 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
             Estimator::H2 => {
                 // H2 = Gyy · pinv(Gyuᴴ)
                 let guy: Vec<C64> = (0..m * n).map(|idx| gyu[(idx % n) * m + idx / n].conj()).collect();
-                let (pi, _) = la::pinv(&guy, m, n, 1e-12).ok_or_else(|| TwrError::Linalg { f_hz, what: "SVD of Gyuᴴ".into() })?;
-                (0..n * m).map(|idx| {
-                    let (o, q) = (idx / m, idx % m);
-                    (0..n).map(|p| gyy[o * n + p] * pi[p * m + q]).sum()
-                }).collect()
+                let (pi, _) = la::pinv(&guy, m, n, 1e-12)
+                    .ok_or_else(|| TwrError::Linalg { f_hz, what: "SVD of Gyuᴴ".into() })?;
+                (0..n * m)
+                    .map(|idx| {
+                        let (o, q) = (idx / m, idx % m);
+                        (0..n).map(|p| gyy[o * n + p] * pi[p * m + q]).sum()
+                    })
+                    .collect()
             }
             Estimator::Lpm => unreachable!("LPM returns before the Welch averaging"),
             Estimator::Hv => {
@@ -381,11 +390,15 @@ pub fn estimate(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &WelchSettings) -> R
                         mat[p * d + m] = gyu[o * m + p].conj();
                     }
                     mat[m * d + m] = gyy[o];
-                    let (_, v) = la::herm_eig(&mat, d).ok_or_else(|| TwrError::Linalg { f_hz, what: "eigen-decomposition for Hv".into() })?;
+                    let (_, v) = la::herm_eig(&mat, d)
+                        .ok_or_else(|| TwrError::Linalg { f_hz, what: "eigen-decomposition for Hv".into() })?;
                     // smallest eigenvector w ∝ [hᴴ; −1]
                     let last = v[m * d];
                     if last.norm() == 0.0 {
-                        return Err(TwrError::Singular { f_hz, what: format!("Hv: output {o} is not determined by the drives") });
+                        return Err(TwrError::Singular {
+                            f_hz,
+                            what: format!("Hv: output {o} is not determined by the drives"),
+                        });
                     }
                     for p in 0..m {
                         out[o * m + p] = (v[p * d] * (-1.0 / last)).conj();
@@ -465,10 +478,20 @@ pub fn family_quantile(n: usize, alpha: f64) -> f64 {
 pub fn erfc(x: f64) -> f64 {
     let z = x.abs();
     let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t * (-z * z - 1.26551223
-        + t * (1.00002368 + t * (0.37409196 + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-        .exp();
-    if x >= 0.0 { r } else { 2.0 - r }
+    let r = t
+        * (-z * z - 1.26551223
+            + t * (1.00002368
+                + t * (0.37409196
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+            .exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
 }
 
 #[cfg(test)]

@@ -37,7 +37,13 @@ pub struct InverseSettings {
 
 impl Default for InverseSettings {
     fn default() -> Self {
-        InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-3 }, f_lo: ControlBand::default().f_lo, f_hi: ControlBand::default().f_hi, taper_hz: ControlBand::default().edge_hz, weights: Vec::new() }
+        InverseSettings {
+            reg: Regularisation::Tikhonov { eps: 1e-3 },
+            f_lo: ControlBand::default().f_lo,
+            f_hi: ControlBand::default().f_hi,
+            taper_hz: ControlBand::default().edge_hz,
+            weights: Vec::new(),
+        }
     }
 }
 
@@ -92,7 +98,8 @@ pub fn invert(frf: &Frf, s: &InverseSettings) -> Result<Inverse, TwrError> {
                 hw[o * m + i] = line[o * m + i] * sw[o];
             }
         }
-        let (u, sv, v) = la::svd(&hw, n, m).ok_or_else(|| TwrError::Linalg { f_hz: f, what: "SVD of the weighted FRF".into() })?;
+        let (u, sv, v) =
+            la::svd(&hw, n, m).ok_or_else(|| TwrError::Linalg { f_hz: f, what: "SVD of the weighted FRF".into() })?;
         let smax = sv[0];
         let smin = sv[k_dim - 1];
         cond[k] = if smin > 0.0 { smax / smin } else { f64::INFINITY };
@@ -104,13 +111,18 @@ pub fn invert(frf: &Frf, s: &InverseSettings) -> Result<Inverse, TwrError> {
                 if !(cond[k] <= COND_SINGULAR) {
                     return Err(TwrError::Singular {
                         f_hz: f,
-                        what: format!("FRF has condition number {:.2e}; use Tikhonov or truncation regularisation", cond[k]),
+                        what: format!(
+                            "FRF has condition number {:.2e}; use Tikhonov or truncation regularisation",
+                            cond[k]
+                        ),
                     });
                 }
                 sv.iter().map(|x| 1.0 / x).collect()
             }
             Regularisation::Tikhonov { eps } => sv.iter().map(|x| x / (x * x + eps * smax * smax)).collect(),
-            Regularisation::Truncation { kappa } => sv.iter().map(|x| if *x >= smax / kappa { 1.0 / x } else { 0.0 }).collect(),
+            Regularisation::Truncation { kappa } => {
+                sv.iter().map(|x| if *x >= smax / kappa { 1.0 / x } else { 0.0 }).collect()
+            }
         };
         rank[k] = phi.iter().filter(|p| **p != 0.0).count();
         let out = &mut hp[k * m * n..(k + 1) * m * n];
@@ -153,7 +165,8 @@ impl Applier {
         let ifft_l = planner.plan_fft_inverse(l);
         let fwd = planner.plan_fft_forward(block);
         let binv = planner.plan_fft_inverse(block);
-        let scratch_len = fwd.get_inplace_scratch_len().max(binv.get_inplace_scratch_len()).max(ifft_l.get_inplace_scratch_len());
+        let scratch_len =
+            fwd.get_inplace_scratch_len().max(binv.get_inplace_scratch_len()).max(ifft_l.get_inplace_scratch_len());
         let mut scratch = vec![C64::default(); scratch_len];
         let win = tukey(l, 0.5);
         let nb = block / 2 + 1;
@@ -210,7 +223,11 @@ impl Applier {
     pub fn apply(&mut self, e: &[Vec<f64>], out: &mut [Vec<f64>]) -> Result<(), TwrError> {
         let (m, n, l, b) = (self.n_in, self.n_out, self.taps, self.block);
         if e.len() != n || out.len() != m {
-            return input(format!("inverse: {} response channels and {} drive outputs, expected {n} and {m}", e.len(), out.len()));
+            return input(format!(
+                "inverse: {} response channels and {} drive outputs, expected {n} and {m}",
+                e.len(),
+                out.len()
+            ));
         }
         let len = e[0].len();
         if e.iter().any(|c| c.len() != len) {
@@ -318,7 +335,9 @@ mod tests {
         let (m, n, nfft) = (3, 5, 64);
         let a: Vec<f64> = (0..m * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let len = 1000;
-        let e: Vec<Vec<f64>> = (0..n).map(|o| (0..len).map(|t| ((t * (o + 3)) as f64 * 0.013).sin() + (t % 7) as f64 * 0.1).collect()).collect();
+        let e: Vec<Vec<f64>> = (0..n)
+            .map(|o| (0..len).map(|t| ((t * (o + 3)) as f64 * 0.013).sin() + (t % 7) as f64 * 0.1).collect())
+            .collect();
         for lag in [0usize, 5] {
             let inv = flat(m, n, nfft, &a, lag as f64);
             let mut ap = Applier::new(&inv);

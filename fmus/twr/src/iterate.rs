@@ -98,7 +98,20 @@ pub struct IterSettings {
 
 impl Default for IterSettings {
     fn default() -> Self {
-        IterSettings { alpha: 0.7, beta: 0.8, passes: 10, tol: 0.01, backoff: true, backoff_factor: 0.5, min_beta: 0.02, ramp_s: 1.0, weights: Vec::new(), limits: None, band: ControlBand::default(), per_channel: false }
+        IterSettings {
+            alpha: 0.7,
+            beta: 0.8,
+            passes: 10,
+            tol: 0.01,
+            backoff: true,
+            backoff_factor: 0.5,
+            min_beta: 0.02,
+            ramp_s: 1.0,
+            weights: Vec::new(),
+            limits: None,
+            band: ControlBand::default(),
+            per_channel: false,
+        }
     }
 }
 
@@ -218,7 +231,12 @@ impl Iteration {
     /// checked against the limits with back-off, exactly as after the first pass of [`Iteration::new`]
     /// (β = `s.beta`). This is one offline TWR step. The drive must have the inverse's drive count and the
     /// (resampled) target's length; it is not checked against the limits (it has been played).
-    pub fn from_drive(inv: &Inverse, target: &TimeHistory, s: IterSettings, drive: Vec<Vec<f64>>) -> Result<Self, TwrError> {
+    pub fn from_drive(
+        inv: &Inverse,
+        target: &TimeHistory,
+        s: IterSettings,
+        drive: Vec<Vec<f64>>,
+    ) -> Result<Self, TwrError> {
         let mut it = Self::build(inv, target, s)?;
         let len = it.target[0].len();
         if drive.len() != inv.n_in || drive.iter().any(|d| d.len() != len) {
@@ -262,7 +280,12 @@ impl Iteration {
         }
         if let Some(l) = &s.limits {
             if l.disp.len() != inv.n_in || l.vel.len() != inv.n_in {
-                return input(format!("iteration: limits for {}/{} drives, the FRF has {}", l.disp.len(), l.vel.len(), inv.n_in));
+                return input(format!(
+                    "iteration: limits for {}/{} drives, the FRF has {}",
+                    l.disp.len(),
+                    l.vel.len(),
+                    inv.n_in
+                ));
             }
             if let Some((c, _)) = l.force.iter().find(|(c, _)| *c >= n) {
                 return input(format!("iteration: force limit on response {c}, there are {n}"));
@@ -272,7 +295,12 @@ impl Iteration {
         let rel = (target.dt - inv.dt).abs() / inv.dt;
         let data = if rel > 1e-9 {
             let len = (target.len() as f64 * target.dt / inv.dt).round() as usize;
-            notes.push(format!("target resampled from {:.6} Hz to {:.6} Hz ({} → {len} samples)", 1.0 / target.dt, 1.0 / inv.dt, target.len()));
+            notes.push(format!(
+                "target resampled from {:.6} Hz to {:.6} Hz ({} → {len} samples)",
+                1.0 / target.dt,
+                1.0 / inv.dt,
+                target.len()
+            ));
             target.data.iter().map(|c| signals::preprocess::resample(c, len)).collect()
         } else {
             target.data.clone()
@@ -377,7 +405,13 @@ impl Iteration {
             return Ok(());
         }
         if frf.n_in != self.drive.len() || frf.n_out != self.target.len() {
-            return input(format!("force model: FRF is {}×{}, the iteration {}×{}", frf.n_out, frf.n_in, self.target.len(), self.drive.len()));
+            return input(format!(
+                "force model: FRF is {}×{}, the iteration {}×{}",
+                frf.n_out,
+                frf.n_in,
+                self.target.len(),
+                self.drive.len()
+            ));
         }
         if (frf.dt - self.dt).abs() > 1e-9 * self.dt {
             return input(format!("force model: FRF at dt {} s, drives at {} s", frf.dt, self.dt));
@@ -392,13 +426,16 @@ impl Iteration {
                 }
             }
         }
-        let fwd = Inverse { dt: frf.dt, nfft: frf.nfft, n_in: nf, n_out: m, hp, rank: vec![m; nl], cond: vec![1.0; nl] };
+        let fwd =
+            Inverse { dt: frf.dt, nfft: frf.nfft, n_in: nf, n_out: m, hp, rank: vec![m; nl], cond: vec![1.0; nl] };
         self.forces = Some((Applier::new(&fwd), vec![Vec::new(); nf]));
         let d = std::mem::take(&mut self.drive);
         let v = self.force_violation(&d);
         self.drive = d;
         match v? {
-            Some(ev) => Err(TwrError::Limit(format!("first drive (α = {}): {ev}; lower α or the target", self.s.alpha))),
+            Some(ev) => {
+                Err(TwrError::Limit(format!("first drive (α = {}): {ev}; lower α or the target", self.s.alpha)))
+            }
             None => Ok(()),
         }
     }
@@ -448,7 +485,11 @@ impl Iteration {
         let n = self.target.len();
         let len = self.target[0].len();
         if y.len() != n || y.iter().any(|c| c.len() != len) {
-            return input(format!("response has {} channels of {} samples, expected {n} of {len}", y.len(), y.first().map_or(0, Vec::len)));
+            return input(format!(
+                "response has {} channels of {} samples, expected {n} of {len}",
+                y.len(),
+                y.first().map_or(0, Vec::len)
+            ));
         }
         let pass = self.history.len() + 1;
         let mut notes = Vec::new();
@@ -458,7 +499,8 @@ impl Iteration {
         if !finite {
             notes.push(format!("pass {pass}: response holds NaN or infinite samples; pass rejected"));
         }
-        let met: Option<Vec<ChannelMetrics>> = finite.then(|| self.target.iter().zip(y).map(|(t, r)| metrics::channel(t, r, self.dt, &self.s.band)).collect());
+        let met: Option<Vec<ChannelMetrics>> = finite
+            .then(|| self.target.iter().zip(y).map(|(t, r)| metrics::channel(t, r, self.dt, &self.s.band)).collect());
         let mut score = f64::INFINITY;
         // convergence is every weighted channel under tol, whichever score judges the pass
         let mut worst = f64::INFINITY;
@@ -477,7 +519,13 @@ impl Iteration {
                         self.channel_best[i] = c.rms_error;
                     } else if self.channel_best[i].is_finite() {
                         self.channel_gain[i] *= self.s.backoff_factor;
-                        notes.push(format!("pass {pass}: channel {} error {:.4} ≥ its best {:.4}; its gain → {:.4}", i + 1, c.rms_error, self.channel_best[i], self.channel_gain[i]));
+                        notes.push(format!(
+                            "pass {pass}: channel {} error {:.4} ≥ its best {:.4}; its gain → {:.4}",
+                            i + 1,
+                            c.rms_error,
+                            self.channel_best[i],
+                            self.channel_gain[i]
+                        ));
                     }
                 }
             }
@@ -514,12 +562,27 @@ impl Iteration {
             self.best = Some(b);
             action = Action::Improved;
         } else if self.best.is_none() {
-            self.history.push(PassRecord { pass, gain: self.gain, metrics: met, worst_rms_error: worst, score, action: Action::Reverted, next_beta: self.beta, drive_peak: self.drive.iter().map(|d| peak(d)).collect(), notes: notes.clone(), limits });
+            self.history.push(PassRecord {
+                pass,
+                gain: self.gain,
+                metrics: met,
+                worst_rms_error: worst,
+                score,
+                action: Action::Reverted,
+                next_beta: self.beta,
+                drive_peak: self.drive.iter().map(|d| peak(d)).collect(),
+                notes: notes.clone(),
+                limits,
+            });
             self.notes.extend(notes);
             return Err(TwrError::NonFinite(format!("pass {pass}: the response to the first drive is unusable (NaN or a force limit); no drive to return to")));
         } else if self.s.backoff || failed {
             self.beta *= self.s.backoff_factor;
-            notes.push(format!("pass {pass}: worst error {score:.4} ≥ best {:.4}; back to the best drive, β → {:.4}", self.best.as_ref().unwrap().score, self.beta));
+            notes.push(format!(
+                "pass {pass}: worst error {score:.4} ≥ best {:.4}; back to the best drive, β → {:.4}",
+                self.best.as_ref().unwrap().score,
+                self.beta
+            ));
             action = Action::Reverted;
         } else {
             for (((w, t), r), &g) in self.work.iter_mut().zip(&self.target).zip(y).zip(&self.channel_gain) {
@@ -575,9 +638,18 @@ impl Iteration {
                         }
                         if action == Action::Continued {
                             // Undo this attempt: rebuild from the drive just played.
-                            let played: Vec<Vec<f64>> = self.drive.iter().zip(&self.delta).map(|(d, x)| {
-                                d.iter().zip(x).zip(&self.ramp).map(|((v, dx), r)| v - self.beta / self.s.backoff_factor * r * dx).collect()
-                            }).collect();
+                            let played: Vec<Vec<f64>> = self
+                                .drive
+                                .iter()
+                                .zip(&self.delta)
+                                .map(|(d, x)| {
+                                    d.iter()
+                                        .zip(x)
+                                        .zip(&self.ramp)
+                                        .map(|((v, dx), r)| v - self.beta / self.s.backoff_factor * r * dx)
+                                        .collect()
+                                })
+                                .collect();
                             self.drive = played;
                         }
                     }
@@ -585,7 +657,18 @@ impl Iteration {
             }
             self.gain = self.beta;
         }
-        self.history.push(PassRecord { pass, gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) }, metrics: met, worst_rms_error: worst, score, action, next_beta: self.beta, drive_peak, notes: notes.clone(), limits });
+        self.history.push(PassRecord {
+            pass,
+            gain: if pass == 1 { self.s.alpha } else { self.history.last().map_or(self.s.alpha, |h| h.next_beta) },
+            metrics: met,
+            worst_rms_error: worst,
+            score,
+            action,
+            next_beta: self.beta,
+            drive_peak,
+            notes: notes.clone(),
+            limits,
+        });
         self.notes.extend(notes);
         self.done = stop;
         Ok(stop)

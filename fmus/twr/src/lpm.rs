@@ -131,16 +131,24 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
             }
         }
         let f_hz = kg as f64 / (s.nfft as f64 * dt);
-        let (pinv, rank) = la::pinv(&kmat, w, p, 1e-12).ok_or_else(|| TwrError::Linalg { f_hz, what: "LPM regression SVD".into() })?;
+        let (pinv, rank) =
+            la::pinv(&kmat, w, p, 1e-12).ok_or_else(|| TwrError::Linalg { f_hz, what: "LPM regression SVD".into() })?;
         if rank < p {
-            return Err(TwrError::Singular { f_hz, what: format!("LPM: local regression has rank {rank} < {p}: the drives are correlated or one is silent") });
+            return Err(TwrError::Singular {
+                f_hz,
+                what: format!(
+                    "LPM: local regression has rank {rank} < {p}: the drives are correlated or one is silent"
+                ),
+            });
         }
         excited[kg] = true;
         let pw0: Vec<f64> = (0..=d).map(|q| rho0.powi(q as i32)).collect();
         // Var Ĝ_i(ρ₀) = σ̂²·Σ_j |Σ_q ρ₀^q·K⁺[(i, q), j]|² (the LS covariance σ̂²·K⁺K⁺ᴴ along the evaluation
         // vector); |Ĝ| takes half of it.
         let gain: Vec<f64> = (0..m)
-            .map(|i| (0..w).map(|j| (0..=d).map(|q| pinv[(i * (d + 1) + q) * w + j] * pw0[q]).sum::<C64>().norm_sqr()).sum())
+            .map(|i| {
+                (0..w).map(|j| (0..=d).map(|q| pinv[(i * (d + 1) + q) * w + j] * pw0[q]).sum::<C64>().norm_sqr()).sum()
+            })
             .collect();
         for o in 0..n {
             let yo: Vec<C64> = lines.clone().map(|k| sy[o][k]).collect();
@@ -148,7 +156,8 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
             for i in 0..m {
                 h[(kg * n + o) * m + i] = (0..=d).map(|q| theta[i * (d + 1) + q] * pw0[q]).sum();
             }
-            let res: f64 = (0..w).map(|j| (yo[j] - (0..p).map(|a| kmat[j * p + a] * theta[a]).sum::<C64>()).norm_sqr()).sum();
+            let res: f64 =
+                (0..w).map(|j| (yo[j] - (0..p).map(|a| kmat[j * p + a] * theta[a]).sum::<C64>()).norm_sqr()).sum();
             let sig2 = res / (w - p) as f64;
             for (i, g) in gain.iter().enumerate() {
                 std_err[(kg * n + o) * m + i] = (sig2 * g / 2.0).sqrt();
@@ -162,5 +171,20 @@ pub fn estimate_lpm(u: &[Vec<f64>], y: &[Vec<f64>], dt: f64, s: &LpmSettings) ->
             _ => f64::INFINITY,
         };
     }
-    Ok(Frf { dt, nfft: s.nfft, n_in: m, n_out: n, estimator: Estimator::Lpm, averages: 1, skipped: 0, h, coherence, std_err, cond, excited, in_names: Vec::new(), out_names: Vec::new() })
+    Ok(Frf {
+        dt,
+        nfft: s.nfft,
+        n_in: m,
+        n_out: n,
+        estimator: Estimator::Lpm,
+        averages: 1,
+        skipped: 0,
+        h,
+        coherence,
+        std_err,
+        cond,
+        excited,
+        in_names: Vec::new(),
+        out_names: Vec::new(),
+    })
 }

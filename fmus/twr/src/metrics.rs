@@ -30,7 +30,10 @@ impl Default for ControlBand {
 impl ControlBand {
     pub fn check(&self) -> Result<(), String> {
         if !(self.f_lo >= 0.0 && self.f_hi > self.f_lo && self.edge_hz >= 0.0 && self.f_hi.is_finite()) {
-            return Err(format!("control band {}–{} Hz (edges {} Hz): need 0 ≤ f_lo < f_hi and edges ≥ 0", self.f_lo, self.f_hi, self.edge_hz));
+            return Err(format!(
+                "control band {}–{} Hz (edges {} Hz): need 0 ≤ f_lo < f_hi and edges ≥ 0",
+                self.f_lo, self.f_hi, self.edge_hz
+            ));
         }
         Ok(())
     }
@@ -105,7 +108,11 @@ mod tests {
         let tau = std::f64::consts::TAU;
         let yt: Vec<f64> = (0..n).map(|i| 5.0 + (tau * 3.0 * t(i)).sin()).collect();
         // same 3 Hz motion, another offset, plus 100 Hz "impact" content and a 10 % error at 10 Hz
-        let y: Vec<f64> = (0..n).map(|i| -2.0 + (tau * 3.0 * t(i)).sin() + 0.5 * (tau * 100.0 * t(i)).sin() + 0.1 * (tau * 10.0 * t(i)).sin()).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|i| {
+                -2.0 + (tau * 3.0 * t(i)).sin() + 0.5 * (tau * 100.0 * t(i)).sin() + 0.1 * (tau * 10.0 * t(i)).sin()
+            })
+            .collect();
         let m = channel(&yt, &y, dt, &ControlBand::default());
         // in band: only the 10 Hz error, rms 0.1/√2 against the target's 1/√2
         assert!((m.rms_error - 0.1).abs() < 1e-9, "{}", m.rms_error);

@@ -39,9 +39,13 @@ pub fn ls_residual(y: &[Vec<f64>], dt: f64, n_in: usize, h: impl Fn(f64) -> Vec<
         let f = k as f64 / (len as f64 * dt);
         let hk = h(f);
         if hk.len() != n_out * n_in {
-            return input(format!("least-squares optimum: H({f} Hz) has {} entries, expected {n_out}×{n_in}", hk.len()));
+            return input(format!(
+                "least-squares optimum: H({f} Hz) has {} entries, expected {n_out}×{n_in}",
+                hk.len()
+            ));
         }
-        let (pinv, _) = la::pinv(&hk, n_out, n_in, 1e-12).ok_or_else(|| TwrError::Linalg { f_hz: f, what: "SVD of H".into() })?;
+        let (pinv, _) =
+            la::pinv(&hk, n_out, n_in, 1e-12).ok_or_else(|| TwrError::Linalg { f_hz: f, what: "SVD of H".into() })?;
         let yk: Vec<C64> = spec.iter().map(|s| s[k]).collect();
         let u: Vec<C64> = (0..n_in).map(|i| (0..n_out).map(|o| pinv[i * n_out + o] * yk[o]).sum()).collect();
         for o in 0..n_out {
@@ -77,7 +81,10 @@ mod tests {
         let n = 256;
         let a: Vec<f64> = (0..n).map(|k| (0.3 * k as f64).sin() + 0.1 * (k % 7) as f64).collect();
         let b: Vec<f64> = (0..n).map(|k| (0.05 * k as f64).cos()).collect();
-        let sq = ls_residual(&[a.clone(), b], 0.01, 2, |f| vec![C64::new(1.0, f), C64::new(0.5, 0.0), C64::new(0.0, 0.2), C64::new(2.0, -f)]).unwrap();
+        let sq = ls_residual(&[a.clone(), b], 0.01, 2, |f| {
+            vec![C64::new(1.0, f), C64::new(0.5, 0.0), C64::new(0.0, 0.2), C64::new(2.0, -f)]
+        })
+        .unwrap();
         assert!(sq.iter().all(|r| *r < 1e-12), "{sq:?}");
         let neg: Vec<f64> = a.iter().map(|v| -v).collect();
         let orth = ls_residual(&[a, neg], 0.01, 1, |_| vec![C64::new(1.0, 0.0); 2]).unwrap();

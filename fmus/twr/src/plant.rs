@@ -118,7 +118,9 @@ impl ModalPlant {
     /// The direct feedthrough `D = Σ_r c_ir·b_rj`, row-major `n_out × n_in`.
     pub fn feedthrough(&self) -> Vec<C64> {
         let (n, m) = (self.n_out(), self.n_in());
-        (0..n * m).map(|idx| C64::from((0..self.modes.len()).map(|r| self.c[idx / m][r] * self.b[r][idx % m]).sum::<f64>())).collect()
+        (0..n * m)
+            .map(|idx| C64::from((0..self.modes.len()).map(|r| self.c[idx / m][r] * self.b[r][idx % m]).sum::<f64>()))
+            .collect()
     }
 
     /// Frequency response in the end-of-interval convention of a co-simulation step ([`PlantState::step_end`]):
@@ -196,7 +198,10 @@ impl PlantState {
         for (r, d) in p.disc.iter().enumerate() {
             let x = self.x[r];
             let f = self.f[r];
-            self.x[r] = [d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f, d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f];
+            self.x[r] = [
+                d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f,
+                d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f,
+            ];
         }
     }
 
@@ -206,7 +211,10 @@ impl PlantState {
         for (r, d) in p.disc.iter().enumerate() {
             let f: f64 = p.b[r].iter().zip(u).map(|(b, u)| b * u).sum();
             let x = self.x[r];
-            let xn = [d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f, d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f];
+            let xn = [
+                d.ad[0][0] * x[0] + d.ad[0][1] * x[1] + d.bd[0] * f,
+                d.ad[1][0] * x[0] + d.ad[1][1] * x[1] + d.bd[1] * f,
+            ];
             self.x[r] = xn;
             self.acc[r] = d.cr[0] * xn[0] + d.cr[1] * xn[1] + f;
         }

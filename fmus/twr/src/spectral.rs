@@ -13,7 +13,11 @@ pub fn tukey(n: usize, frac: f64) -> Vec<f64> {
         .map(|i| {
             let x = i as f64;
             let d = x.min(n as f64 - 1.0 - x);
-            if w <= 0.0 || d >= w { 1.0 } else { 0.5 * (1.0 - (PI * d / w).cos()) }
+            if w <= 0.0 || d >= w {
+                1.0
+            } else {
+                0.5 * (1.0 - (PI * d / w).cos())
+            }
         })
         .collect()
 }
@@ -38,7 +42,11 @@ pub fn ramp(n: usize, nr: usize) -> Vec<f64> {
     (0..n)
         .map(|i| {
             let d = i.min(n - 1 - i);
-            if d >= nr { 1.0 } else { 0.5 * (1.0 - (PI * d as f64 / nr as f64).cos()) }
+            if d >= nr {
+                1.0
+            } else {
+                0.5 * (1.0 - (PI * d as f64 / nr as f64).cos())
+            }
         })
         .collect()
 }

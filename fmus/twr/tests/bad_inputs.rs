@@ -9,7 +9,8 @@ use twr::{TwrError, C64};
 
 fn exact_inverse(p: &ModalPlant) -> twr::Inverse {
     let frf = Frf::from_fn(DT, 4096, 6, 12, |f| p.frf(f));
-    invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-6 }, ..InverseSettings::default() }).unwrap()
+    invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-6 }, ..InverseSettings::default() })
+        .unwrap()
 }
 
 #[test]
@@ -31,7 +32,9 @@ fn target_at_another_rate_is_resampled_and_noted() {
     let y2: Vec<Vec<f64>> = y.iter().map(|c| signals::preprocess::resample(c, 80_000)).collect();
     let ch = (0..12).map(|i| signals::ChannelInfo::new(format!("y{i}"), "m/s^2")).collect();
     let t = signals::TimeHistory::new(DT / 2.0, ch, y2).unwrap();
-    let mut it = Iteration::new(&inv, &t, IterSettings { passes: 3, beta: 1.0, ramp_s: 2.0, ..IterSettings::default() }).unwrap();
+    let mut it =
+        Iteration::new(&inv, &t, IterSettings { passes: 3, beta: 1.0, ramp_s: 2.0, ..IterSettings::default() })
+            .unwrap();
     assert!(it.notes.iter().any(|n| n.contains("resampled from 400")), "{:?}", it.notes);
     assert_eq!(it.target()[0].len(), 40_000);
     struct E<'a>(&'a ModalPlant);
@@ -55,9 +58,13 @@ fn singular_frf_is_refused_unregularised_and_handled_regularised() {
         }
         h
     });
-    let e = invert(&frf, &InverseSettings { reg: Regularisation::None, ..InverseSettings::default() }).err().expect("must fail");
+    let e = invert(&frf, &InverseSettings { reg: Regularisation::None, ..InverseSettings::default() })
+        .err()
+        .expect("must fail");
     assert!(matches!(e, TwrError::Singular { .. }) && e.to_string().contains("regularisation"), "{e}");
-    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Truncation { kappa: 1e6 }, ..InverseSettings::default() }).unwrap();
+    let inv =
+        invert(&frf, &InverseSettings { reg: Regularisation::Truncation { kappa: 1e6 }, ..InverseSettings::default() })
+            .unwrap();
     let k = (5.0 / frf.df()) as usize;
     assert_eq!(inv.rank[k], 5);
     assert!(inv.hp.iter().all(|z: &C64| z.re.is_finite() && z.im.is_finite()));

@@ -21,10 +21,21 @@ fn run(backoff: bool) -> Vec<f64> {
     let w = welch();
     let u = noise(&noise_settings(30.0 * w.nfft as f64 * DT, 3e-4, 3), None).unwrap().drives;
     let frf = estimate(&u, &cp.simulate(&u), DT, &w).unwrap();
-    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 40.0, taper_hz: 0.5, weights: vec![] }).unwrap();
+    let inv = invert(
+        &frf,
+        &InverseSettings {
+            reg: Regularisation::Tikhonov { eps: 1e-4 },
+            f_lo: 0.5,
+            f_hi: 40.0,
+            taper_hz: 0.5,
+            weights: vec![],
+        },
+    )
+    .unwrap();
     let n = (300.0 * FS) as usize;
     let target = history(cp.simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 9)));
-    let s = IterSettings { alpha: 0.7, beta: 1.0, passes: 12, tol: 0.0, ramp_s: 2.0, backoff, ..IterSettings::default() };
+    let s =
+        IterSettings { alpha: 0.7, beta: 1.0, passes: 12, tol: 0.0, ramp_s: 2.0, backoff, ..IterSettings::default() };
     let mut it = Iteration::new(&inv, &target, s).unwrap();
     it.run(&mut P(cp), |_| {}).unwrap();
     let e: Vec<f64> = it.history.iter().map(|r| r.worst_rms_error).collect();

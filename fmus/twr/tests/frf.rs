@@ -39,7 +39,10 @@ fn records() -> &'static (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
 fn frame_length_meets_resolution_rule() {
     let w = welch();
     let df = FS / w.nfft as f64;
-    assert!(df <= ZETA * F_MIN / 2.0 && 2.0 * df > ZETA * F_MIN / 2.0, "shortest power of two with Δf ≤ ζ·f_min/2: Δf = {df}");
+    assert!(
+        df <= ZETA * F_MIN / 2.0 && 2.0 * df > ZETA * F_MIN / 2.0,
+        "shortest power of two with Δf ≤ ζ·f_min/2: Δf = {df}"
+    );
 }
 
 /// H1, H2, Hv and the LPM on the same record, noise-free and (H1, LPM) with 1 % output noise; one test so

@@ -15,7 +15,13 @@ impl Plant for Exact<'_> {
 }
 
 fn inverse_settings() -> InverseSettings {
-    InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-4 }, f_lo: 0.5, f_hi: 40.0, taper_hz: 0.5, weights: vec![] }
+    InverseSettings {
+        reg: Regularisation::Tikhonov { eps: 1e-4 },
+        f_lo: 0.5,
+        f_hi: 40.0,
+        taper_hz: 0.5,
+        weights: vec![],
+    }
 }
 
 #[test]
@@ -28,7 +34,11 @@ fn reachable_target_below_one_percent_in_four_passes() {
     let target = history(p.simulate(&u_ref));
     let s = IterSettings { alpha: 0.7, beta: 1.0, passes: 4, tol: 0.01, ramp_s: 2.0, ..IterSettings::default() };
     let mut it = Iteration::new(&inv, &target, s).unwrap();
-    let stop = it.run(&mut Exact(&p), |r| eprintln!("pass {}: worst RMS error {:.5} ({:?})", r.pass, r.worst_rms_error, r.action)).unwrap();
+    let stop = it
+        .run(&mut Exact(&p), |r| {
+            eprintln!("pass {}: worst RMS error {:.5} ({:?})", r.pass, r.worst_rms_error, r.action)
+        })
+        .unwrap();
     assert_eq!(stop, Stop::Converged, "stopped with {stop:?}");
     let last = it.history.last().unwrap();
     assert!(it.history.len() <= 4);
@@ -54,8 +64,14 @@ fn unreachable_target_reaches_least_squares_optimum() {
     let target = history(yt);
     let s = IterSettings { alpha: 0.7, beta: 0.8, passes: 10, tol: 0.0, ramp_s: 2.0, ..IterSettings::default() };
     let mut it = Iteration::new(&inv, &target, s).unwrap();
-    it.run(&mut Exact(&p), |r| eprintln!("pass {}: worst RMS error {:.5} ({:?})", r.pass, r.worst_rms_error, r.action)).unwrap();
-    let best = it.history.iter().filter(|r| r.metrics.is_some()).min_by(|a, b| a.worst_rms_error.partial_cmp(&b.worst_rms_error).unwrap()).unwrap();
+    it.run(&mut Exact(&p), |r| eprintln!("pass {}: worst RMS error {:.5} ({:?})", r.pass, r.worst_rms_error, r.action))
+        .unwrap();
+    let best = it
+        .history
+        .iter()
+        .filter(|r| r.metrics.is_some())
+        .min_by(|a, b| a.worst_rms_error.partial_cmp(&b.worst_rms_error).unwrap())
+        .unwrap();
     for (c, (m, o)) in best.metrics.as_ref().unwrap().iter().zip(&opt).enumerate() {
         eprintln!("channel {c}: iterated {:.4}, optimum {:.4}", m.rms_error, o);
         assert!((m.rms_error / o - 1.0).abs() < 0.05, "channel {c}: {} vs optimum {o}", m.rms_error);

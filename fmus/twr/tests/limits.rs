@@ -24,18 +24,29 @@ fn run(with_model: bool) -> (Vec<f64>, f64, Vec<String>) {
     let p = plant();
     // 16384 lines: the forward FIR spans ±41 s, far beyond the slowest mode's decay (τ = 3.5 s).
     let frf = Frf::from_fn(DT, 16384, 6, 12, |f| p.frf(f));
-    let inv = invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-6 }, ..InverseSettings::default() }).unwrap();
+    let inv =
+        invert(&frf, &InverseSettings { reg: Regularisation::Tikhonov { eps: 1e-6 }, ..InverseSettings::default() })
+            .unwrap();
     let n = (120.0 * FS) as usize;
     let target = history(p.simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 31)));
     let limit = 0.9 * target.data[0].iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let limits = DriveLimits { disp: vec![1.0; 6], vel: vec![10.0; 6], force: vec![(0, limit)] };
-    let s = IterSettings { alpha: 0.5, beta: 1.0, passes: 6, tol: 0.0, ramp_s: 2.0, limits: Some(limits), ..IterSettings::default() };
+    let s = IterSettings {
+        alpha: 0.5,
+        beta: 1.0,
+        passes: 6,
+        tol: 0.0,
+        ramp_s: 2.0,
+        limits: Some(limits),
+        ..IterSettings::default()
+    };
     let mut it = Iteration::new(&inv, &target, s).unwrap();
     if with_model {
         it.set_force_model(&frf).unwrap();
     }
     let mut pl = Exact(&p, Vec::new());
-    it.run(&mut pl, |r| eprintln!("model {with_model}: pass {} worst {:.4} {:?}", r.pass, r.worst_rms_error, r.action)).unwrap();
+    it.run(&mut pl, |r| eprintln!("model {with_model}: pass {} worst {:.4} {:?}", r.pass, r.worst_rms_error, r.action))
+        .unwrap();
     (pl.1, limit, it.notes.clone())
 }
 

@@ -84,11 +84,8 @@ fn rigid_field(f: &ModalFile, mode: usize, c: [f64; 3]) -> [f64; 6] {
     for p in &f.points {
         let d = [p.position[0] - c[0], p.position[1] - c[1], p.position[2] - c[2]];
         // rows of u = t + θ × d: u_x = t_x + θ_y d_z − θ_z d_y, …
-        let rows = [
-            [1.0, 0.0, 0.0, 0.0, d[2], -d[1]],
-            [0.0, 1.0, 0.0, -d[2], 0.0, d[0]],
-            [0.0, 0.0, 1.0, d[1], -d[0], 0.0],
-        ];
+        let rows =
+            [[1.0, 0.0, 0.0, 0.0, d[2], -d[1]], [0.0, 1.0, 0.0, -d[2], 0.0, d[0]], [0.0, 0.0, 1.0, d[1], -d[0], 0.0]];
         for (ax, row) in rows.iter().enumerate() {
             let u = p.shape[ax][mode];
             for i in 0..6 {
@@ -156,14 +153,21 @@ fn invert(m: &[f64], n: usize) -> Result<Vec<f64>, String> {
 
 impl Body {
     /// `ports`: (point name, axis) of every force the vehicle applies.
-    pub fn new(file: &ModalFile, ports: &[(&str, usize)], max_mode_hz: f64, pert: &Perturbation) -> Result<Body, String> {
+    pub fn new(
+        file: &ModalFile,
+        ports: &[(&str, usize)],
+        max_mode_hz: f64,
+        pert: &Perturbation,
+    ) -> Result<Body, String> {
         let (kf, cf, dz) = if pert.enabled {
             (pert.stiffness_factor, pert.damping_factor, pert.cargo_cg_shift_m)
         } else {
             (1.0, 1.0, 0.0)
         };
         if !(kf > 0.0 && kf.is_finite() && cf >= 0.0 && cf.is_finite() && dz.is_finite()) {
-            return Err(format!("perturbation: stiffness factor {kf} must be > 0, damping factor {cf} >= 0, CG shift finite"));
+            return Err(format!(
+                "perturbation: stiffness factor {kf} must be > 0, damping factor {cf} >= 0, CG shift finite"
+            ));
         }
         let nm = file.n_modes();
         let rigid: Vec<usize> = (0..nm).filter(|&i| file.modes[i].kind == ModeKind::Rigid).collect();
@@ -173,7 +177,9 @@ impl Body {
         let dynamic: Vec<usize> = rigid
             .iter()
             .copied()
-            .chain((0..nm).filter(|&i| file.modes[i].kind != ModeKind::Rigid && file.modes[i].frequency_hz <= max_mode_hz))
+            .chain(
+                (0..nm).filter(|&i| file.modes[i].kind != ModeKind::Rigid && file.modes[i].frequency_hz <= max_mode_hz),
+            )
             .collect();
         let ports_idx: Vec<Port> = ports
             .iter()
@@ -185,7 +191,8 @@ impl Body {
             let w = 2.0 * std::f64::consts::PI * file.modes[i].frequency_hz;
             w * w * kf
         };
-        let omega2: Vec<f64> = dynamic.iter().map(|&i| if file.modes[i].kind == ModeKind::Rigid { 0.0 } else { w2(i) }).collect();
+        let omega2: Vec<f64> =
+            dynamic.iter().map(|&i| if file.modes[i].kind == ModeKind::Rigid { 0.0 } else { w2(i) }).collect();
         let c: Vec<f64> = dynamic
             .iter()
             .zip(&omega2)
@@ -212,12 +219,20 @@ impl Body {
             let m_c = cargo.and_then(|c| c.get("mass")).and_then(|v| v.as_f64());
             let h_c = cargo.and_then(|c| c.get("cg_height")).and_then(|v| v.as_f64());
             let (Some(m_c), Some(h_c)) = (m_c, h_c) else {
-                return Err("a cargo CG shift needs the cargo's mass and CG height (provenance.parameters.cargo.mass, \
+                return Err(
+                    "a cargo CG shift needs the cargo's mass and CG height (provenance.parameters.cargo.mass, \
                             .cg_height); set the shift to 0 for this modal file"
-                    .into());
+                        .into(),
+                );
             };
             // The CG height is above the floor; the floor sits `frame.contact_depth` above the contact plane.
-            let floor = file.provenance.parameters.get("frame").and_then(|f| f.get("contact_depth")).and_then(|v| v.as_f64()).unwrap_or(0.0);
+            let floor = file
+                .provenance
+                .parameters
+                .get("frame")
+                .and_then(|f| f.get("contact_depth"))
+                .and_then(|v| v.as_f64())
+                .unwrap_or(0.0);
             let (r0, r1) = ([0.0, 0.0, floor + h_c], [0.0, 0.0, floor + h_c + dz]);
             for i in 0..6 {
                 for j in 0..6 {
@@ -267,7 +282,13 @@ impl Body {
                         *q += s(i) * v / o2;
                     }
                 }
-                GaugeRows { name: g.name.clone(), dynamic: dynamic_row, quasi_static: quasi, rest_mpa: 0.0, all: (0..nm).map(s).collect() }
+                GaugeRows {
+                    name: g.name.clone(),
+                    dynamic: dynamic_row,
+                    quasi_static: quasi,
+                    rest_mpa: 0.0,
+                    all: (0..nm).map(s).collect(),
+                }
             })
             .collect();
         Ok(Body {

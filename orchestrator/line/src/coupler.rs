@@ -42,7 +42,10 @@ impl Default for CouplerSettings {
 impl CouplerSettings {
     pub fn check(&self) -> Result<(), String> {
         let ok = |v: f64| v.is_finite() && v >= 0.0;
-        if ![self.resistance_n, self.resistance_v2_n, self.trailing_mass_kg, self.grade_permille, self.events_per_hour].into_iter().all(ok) {
+        if ![self.resistance_n, self.resistance_v2_n, self.trailing_mass_kg, self.grade_permille, self.events_per_hour]
+            .into_iter()
+            .all(ok)
+        {
             return Err("coupler: resistance, mass, grade and event rate must be finite and >= 0".into());
         }
         if !(self.grade_section_m > 0.0 && (0.0..=1.0).contains(&self.buff_share)) {

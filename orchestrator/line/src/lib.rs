@@ -66,7 +66,9 @@ impl LineSettings {
         }
         let h = self.dt / self.substeps.max(1) as f64;
         if self.substeps == 0 || h > 5e-4 {
-            return Err(format!("[line] dt / substeps = {h} s: the sub-step must be <= 0.5 ms (wheel–rail contact stability)"));
+            return Err(format!(
+                "[line] dt / substeps = {h} s: the sub-step must be <= 0.5 ms (wheel–rail contact stability)"
+            ));
         }
         self.route.check()?;
         self.coupler.check()?;
@@ -107,7 +109,8 @@ impl Generator {
     pub fn with_vehicle(s: &LineSettings, vehicle: vehicle::Vehicle) -> Result<Generator, String> {
         s.check()?;
         let track = track::Track::new(&s.track, s.seed)?;
-        let mut channels: Vec<ChannelInfo> = vehicle.output_channels().into_iter().map(|(n, u)| ChannelInfo::new(n, u)).collect();
+        let mut channels: Vec<ChannelInfo> =
+            vehicle.output_channels().into_iter().map(|(n, u)| ChannelInfo::new(n, u)).collect();
         channels.extend(TAIL.iter().map(|(n, u)| ChannelInfo::new(*n, *u)));
         Ok(Generator {
             speed: route::Speed::new(&s.route, s.seed, 0.0),
@@ -157,7 +160,14 @@ impl Generator {
                 self.row_fc = fc;
                 for i in 0..m {
                     let tau = i as f64 * h;
-                    self.vehicle.substep(h, X0 + x0 + v0 * tau + 0.5 * acc * tau * tau, v0 + acc * tau, &self.track, self.a_y, fc);
+                    self.vehicle.substep(
+                        h,
+                        X0 + x0 + v0 * tau + 0.5 * acc * tau * tau,
+                        v0 + acc * tau,
+                        &self.track,
+                        self.a_y,
+                        fc,
+                    );
                 }
             } else {
                 self.track.cover(X0 + lo - 2.0, X0 + hi + 2.0);
@@ -244,7 +254,8 @@ pub fn run(
     const BLOCK: usize = 4096;
     let nc = g.channels().len();
     let mut buf: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK); nc];
-    let (mut s1, mut s2, mut lo, mut hi) = (vec![0.0; nc], vec![0.0; nc], vec![f64::INFINITY; nc], vec![f64::NEG_INFINITY; nc]);
+    let (mut s1, mut s2, mut lo, mut hi) =
+        (vec![0.0; nc], vec![0.0; nc], vec![f64::INFINITY; nc], vec![f64::NEG_INFINITY; nc]);
     let mut done = 0u64;
     while done < samples {
         let n = ((samples - done) as usize).min(BLOCK);
@@ -268,7 +279,14 @@ pub fn run(
         .channels()
         .iter()
         .enumerate()
-        .map(|(c, ch)| ChannelStats { name: ch.name.clone(), unit: ch.unit.clone(), rms: (s2[c] / nn).sqrt(), mean: s1[c] / nn, min: lo[c], max: hi[c] })
+        .map(|(c, ch)| ChannelStats {
+            name: ch.name.clone(),
+            unit: ch.unit.clone(),
+            rms: (s2[c] / nn).sqrt(),
+            mean: s1[c] / nn,
+            min: lo[c],
+            max: hi[c],
+        })
         .collect();
     let dur = samples.saturating_sub(1) as f64 * g.dt();
     let dist = g.speed.x;

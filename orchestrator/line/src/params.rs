@@ -198,7 +198,8 @@ pub fn nest_deflection(p: &BogieParams, load: f64) -> f64 {
 /// Side-bearing vertical force [N] at compression δ [m]: elastic branch, then the rollers.
 pub fn side_bearing_force(p: &BogieParams, delta: f64) -> f64 {
     let eps = 5e-5;
-    p.side_bearing_k * softplus(delta, eps) + (p.side_bearing_roller_k - p.side_bearing_k) * softplus(delta - p.side_bearing_travel, eps)
+    p.side_bearing_k * softplus(delta, eps)
+        + (p.side_bearing_roller_k - p.side_bearing_k) * softplus(delta - p.side_bearing_travel, eps)
 }
 
 /// Smoothed Coulomb friction of a wedge pair: F = −φ N tanh(v/v0).

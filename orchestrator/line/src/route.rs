@@ -58,11 +58,17 @@ impl RouteSettings {
         if !(pos(self.section_mean_m) && pos(self.accel_m_s2) && pos(self.decel_m_s2) && pos(self.straight_mean_m)) {
             return Err("route: section_mean_m, accel_m_s2, decel_m_s2, straight_mean_m must be > 0".into());
         }
-        if !(range(self.line_speed_kmh) && range(self.restricted_speed_kmh) && range(self.radius_m) && range(self.arc_m)) {
+        if !(range(self.line_speed_kmh)
+            && range(self.restricted_speed_kmh)
+            && range(self.radius_m)
+            && range(self.arc_m))
+        {
             return Err("route: speed, radius and arc ranges must be [lo, hi] with 0 < lo <= hi".into());
         }
         if self.line_speed_kmh[1] > 120.0 || self.restricted_speed_kmh[0] < 20.0 {
-            return Err("route: speeds must lie in 20–120 km/h (C70E maximum 120 km/h; creep forces need rolling)".into());
+            return Err(
+                "route: speeds must lie in 20–120 km/h (C70E maximum 120 km/h; creep forces need rolling)".into()
+            );
         }
         if !(0.0..=1.0).contains(&self.restricted_share) {
             return Err("route: restricted_share must lie in [0, 1]".into());

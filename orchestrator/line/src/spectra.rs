@@ -97,8 +97,12 @@ impl Spectrum {
     /// The four independent processes, in the order the generator draws them.
     pub fn components(self) -> [Component; 4] {
         match self {
-            Spectrum::Fra4 | Spectrum::Fra5 => [Component::Vertical, Component::Alignment, Component::CrossLevel, Component::Gauge],
-            Spectrum::China => [Component::LeftVertical, Component::RightVertical, Component::LeftAlignment, Component::RightAlignment],
+            Spectrum::Fra4 | Spectrum::Fra5 => {
+                [Component::Vertical, Component::Alignment, Component::CrossLevel, Component::Gauge]
+            }
+            Spectrum::China => {
+                [Component::LeftVertical, Component::RightVertical, Component::LeftAlignment, Component::RightAlignment]
+            }
         }
     }
 

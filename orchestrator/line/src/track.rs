@@ -72,14 +72,27 @@ impl TrackSettings {
     pub fn check(&self) -> Result<Spectrum, String> {
         let sp = Spectrum::parse(&self.spectrum)?;
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !(pos(self.dx_m) && pos(self.wavelength_min_m) && self.wavelength_max_m > self.wavelength_min_m && self.wavelength_max_m.is_finite()) {
+        if !(pos(self.dx_m)
+            && pos(self.wavelength_min_m)
+            && self.wavelength_max_m > self.wavelength_min_m
+            && self.wavelength_max_m.is_finite())
+        {
             return Err("track: dx_m, wavelength_min_m must be > 0 and wavelength_max_m > wavelength_min_m".into());
         }
         if self.wavelength_min_m < 2.0 * self.dx_m {
-            return Err(format!("track: wavelength_min_m {} is below the grid's Nyquist wavelength {}", self.wavelength_min_m, 2.0 * self.dx_m));
+            return Err(format!(
+                "track: wavelength_min_m {} is below the grid's Nyquist wavelength {}",
+                self.wavelength_min_m,
+                2.0 * self.dx_m
+            ));
         }
-        if !self.segment_points.is_power_of_two() || self.overlap_points == 0 || 2 * self.overlap_points > self.segment_points {
-            return Err("track: segment_points must be a power of two and 0 < overlap_points <= segment_points/2".into());
+        if !self.segment_points.is_power_of_two()
+            || self.overlap_points == 0
+            || 2 * self.overlap_points > self.segment_points
+        {
+            return Err(
+                "track: segment_points must be a power of two and 0 < overlap_points <= segment_points/2".into()
+            );
         }
         if self.segment_points as f64 * self.dx_m < 2.0 * self.wavelength_max_m {
             return Err("track: a segment must be at least two of the longest wavelengths long".into());
@@ -96,7 +109,12 @@ impl TrackSettings {
                 return Err(format!("track: {n} = {v} must be > 0"));
             }
         }
-        for (n, v) in [("irregularity_scale", self.irregularity_scale), ("joint_depth_m", self.joint_depth_m), ("switch_lateral_m", self.switch_lateral_m), ("switch_dip_m", self.switch_dip_m)] {
+        for (n, v) in [
+            ("irregularity_scale", self.irregularity_scale),
+            ("joint_depth_m", self.joint_depth_m),
+            ("switch_lateral_m", self.switch_lateral_m),
+            ("switch_dip_m", self.switch_dip_m),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("track: {n} = {v} must be >= 0"));
             }
@@ -307,7 +325,11 @@ impl Track {
         let x_end = (start + count as u64) as f64 * dx;
         // Events are drawn in order of position; both kinds are independent Poisson processes.
         while self.next_joint < x_end + 50.0 {
-            self.events.push_back(Event::Joint { x: self.next_joint, depth: s.joint_depth_m, length: s.joint_length_m });
+            self.events.push_back(Event::Joint {
+                x: self.next_joint,
+                depth: s.joint_depth_m,
+                length: s.joint_length_m,
+            });
             self.counts.joints += 1;
             self.next_joint += self.rng.exponential(s.joint_spacing_m);
         }

@@ -13,7 +13,9 @@
 //! N/m under a 0.6 t bogie bolster, ω ≈ 1300 rad/s) has ω h ≈ 0.5 at h = 0.4 ms, inside the method's limit
 //! ω h < 2.
 use crate::body::{Body, Perturbation};
-use crate::params::{implicit_friction, wedge_friction, logistic, nest_deflection, nest_force, side_bearing_force, softplus, BogieParams};
+use crate::params::{
+    implicit_friction, logistic, nest_deflection, nest_force, side_bearing_force, softplus, wedge_friction, BogieParams,
+};
 use crate::track::Track;
 use carbody::modal_file::ModalFile;
 use serde::{Deserialize, Serialize};
@@ -34,7 +36,13 @@ pub struct VehicleSettings {
 
 impl Default for VehicleSettings {
     fn default() -> Self {
-        VehicleSettings { modal_file: None, max_mode_hz: 60.0, perturbation: Perturbation::default(), bogie: BogieParams::default(), g: crate::route::G }
+        VehicleSettings {
+            modal_file: None,
+            max_mode_hz: 60.0,
+            perturbation: Perturbation::default(),
+            bogie: BogieParams::default(),
+            g: crate::route::G,
+        }
     }
 }
 
@@ -148,7 +156,13 @@ impl Vehicle {
         let ports = port_list();
         let port_refs: Vec<(&str, usize)> = ports.iter().map(|(n, a)| (n.as_str(), *a)).collect();
         let mut body = Body::new(file, &port_refs, s.max_mode_hz, &s.perturbation)?;
-        let pos = |name: &str| file.points.iter().find(|q| q.name == name).map(|q| q.position).ok_or_else(|| format!("modal file has no point '{name}'"));
+        let pos = |name: &str| {
+            file.points
+                .iter()
+                .find(|q| q.name == name)
+                .map(|q| q.position)
+                .ok_or_else(|| format!("modal file has no point '{name}'"))
+        };
         let ends = ["a", "b"];
         let mut rim_y = [[0.0; 4]; 2];
         let mut sb_y = [[0.0; 2]; 2];
@@ -168,7 +182,10 @@ impl Vehicle {
         let w = body.mass * g;
         let cg = file.rigid_body.center_of_gravity;
         if (cg[0] - 0.5 * (bx[0] + bx[1])).abs() > 1e-3 || cg[1].abs() > 1e-3 {
-            return Err(format!("vehicle: the body's CG ({:.4}, {:.4}) must lie midway between the plates and on the centre line", cg[0], cg[1]));
+            return Err(format!(
+                "vehicle: the body's CG ({:.4}, {:.4}) must lie midway between the plates and on the centre line",
+                cg[0], cg[1]
+            ));
         }
         let sb = side_bearing_force(&p, p.side_bearing_preload_deflection);
         let rim = (0.5 * w - 2.0 * sb) / 4.0;
@@ -181,7 +198,17 @@ impl Vehicle {
         let hertz_g = p.hertz_coefficient * p.wheel_radius.powf(-0.149);
         let hertz_k = 1.5 * wheel.powf(1.0 / 3.0) / hertz_g;
         let contact_k = 1.0 / (1.0 / hertz_k + 1.0 / p.track_k);
-        let rest = Rest { body_weight: w, rim, side_bearing: sb, nest_load, nest_deflection: nest_deflection(&p, nest_load), primary, wheel, hertz_k, contact_k };
+        let rest = Rest {
+            body_weight: w,
+            rim,
+            side_bearing: sb,
+            nest_load,
+            nest_deflection: nest_deflection(&p, nest_load),
+            primary,
+            wheel,
+            hertz_k,
+            contact_k,
+        };
         let mut rest_f = vec![0.0; ports.len()];
         for e in 0..2 {
             for i in 0..4 {
@@ -196,7 +223,9 @@ impl Vehicle {
             let (l, r) = (&body.rows[e * PER_END + 6], &body.rows[e * PER_END + 8]);
             l.iter().zip(r).map(|(a, b)| (b - a) / (sb_y[e][0] - sb_y[e][1])).collect()
         });
-        let yaw_mobility = std::array::from_fn(|e| 1.0 / p.bolster_yaw_inertia + 1.0 / body.inertia_zz  + dot(&yaw_rows[e][6..], &yaw_rows[e][6..]));
+        let yaw_mobility = std::array::from_fn(|e| {
+            1.0 / p.bolster_yaw_inertia + 1.0 / body.inertia_zz + dot(&yaw_rows[e][6..], &yaw_rows[e][6..])
+        });
         let mut mass = [0.0; NB];
         mass[ZB] = p.bolster_mass;
         mass[YB] = p.bolster_mass;
@@ -330,7 +359,9 @@ impl Vehicle {
             let (dvx, dvy) = (self.ud[o + 4], self.ud[o + 5] - vs[YB]);
             let r = (dx * dx + dy * dy).sqrt().max(1e-12);
             let pen = r - p.center_plate_clearance;
-            let fr = (p.center_plate_horizontal_k * softplus(pen, 5e-5) + p.center_plate_horizontal_c * (dx * dvx + dy * dvy) / r * logistic(pen, 5e-5)).max(0.0);
+            let fr = (p.center_plate_horizontal_k * softplus(pen, 5e-5)
+                + p.center_plate_horizontal_c * (dx * dvx + dy * dvy) / r * logistic(pen, 5e-5))
+            .max(0.0);
             let (fx, fy) = (-fr * dx / r, -fr * dy / r);
             self.pf[o + 4] += fx;
             self.pf[o + 5] += fy;
@@ -404,7 +435,8 @@ impl Vehicle {
                 }
                 let yc = 0.5 * (rails[2] + rails[3]);
                 let mut fy = 2.0 * p.creep_f22 * xs[psw];
-                fy += -p.flange_k * softplus(xs[yw] - rails[2] - p.flange_clearance, 2e-4) + p.flange_k * softplus(rails[3] - xs[yw] - p.flange_clearance, 2e-4);
+                fy += -p.flange_k * softplus(xs[yw] - rails[2] - p.flange_clearance, 2e-4)
+                    + p.flange_k * softplus(rails[3] - xs[yw] - p.flange_clearance, 2e-4);
                 f[yw] += fy;
                 f[psw] += -2.0 * p.creep_f11 * bc * p.conicity * (xs[yw] - yc) / p.wheel_radius;
             }
@@ -427,7 +459,8 @@ impl Vehicle {
                 bg.vel[ZS[s]] -= h * fi / p.side_frame_mass;
             }
             let vr = bg.vel[YB] - bg.vel[YF];
-            let (fw, dfw) = wedge_friction(p.wedge_lateral_friction, p.wedge_v0, self.nest_f[e][0] + self.nest_f[e][1], vr);
+            let (fw, dfw) =
+                wedge_friction(p.wedge_lateral_friction, p.wedge_v0, self.nest_f[e][0] + self.nest_f[e][1], vr);
             let fi = implicit_friction(fw, dfw, h, 1.0 / p.bolster_mass + 0.5 / p.side_frame_mass);
             bg.vel[YB] += h * fi / p.bolster_mass;
             bg.vel[YF] -= h * fi / (2.0 * p.side_frame_mass);
@@ -498,7 +531,8 @@ impl Vehicle {
             self.prev_b[e] = now;
         }
         for (_, axis, row) in &self.body.acc_rows {
-            let acc: f64 = row.iter().zip(self.qd.iter().zip(&self.prev_qd)).map(|(r, (a, b))| r * (a - b)).sum::<f64>() / dt;
+            let acc: f64 =
+                row.iter().zip(self.qd.iter().zip(&self.prev_qd)).map(|(r, (a, b))| r * (a - b)).sum::<f64>() / dt;
             out.push(if *axis == 1 { acc + a_y } else { acc });
         }
         self.prev_qd.copy_from_slice(&self.qd);
@@ -522,7 +556,8 @@ impl Vehicle {
     }
 
     pub fn is_finite(&self) -> bool {
-        self.q.iter().chain(&self.qd).all(|x| x.is_finite()) && self.bogies.iter().all(|b| b.pos.iter().chain(&b.vel).all(|x| x.is_finite()))
+        self.q.iter().chain(&self.qd).all(|x| x.is_finite())
+            && self.bogies.iter().all(|b| b.pos.iter().chain(&b.vel).all(|x| x.is_finite()))
     }
 }
 

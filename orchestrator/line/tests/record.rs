@@ -49,7 +49,14 @@ fn levels_and_compression_on_class_4_track() {
     let (names, data, sum) = common::record(&s, LEVEL_S);
     assert!((80.0..=100.0).contains(&sum.mean_speed_kmh), "{}", sum.mean_speed_kmh);
     let mut bad = Vec::new();
-    for (ch, lo, hi) in [("AZN11", 0.3, 1.5), ("AZN12", 0.3, 1.5), ("AZN21", 0.3, 1.5), ("AZN22", 0.3, 1.5), ("AYN1", 0.2, 1.0), ("AYN2", 0.2, 1.0)] {
+    for (ch, lo, hi) in [
+        ("AZN11", 0.3, 1.5),
+        ("AZN12", 0.3, 1.5),
+        ("AZN21", 0.3, 1.5),
+        ("AZN22", 0.3, 1.5),
+        ("AYN1", 0.2, 1.0),
+        ("AYN2", 0.2, 1.0),
+    ] {
         let r = common::band_rms(common::channel(&names, &data, ch), s.dt, 0.5, 30.0);
         println!("{ch}: {r:.3} m/s² RMS (0.5–30 Hz)");
         if !(lo..=hi).contains(&r) {
@@ -100,7 +107,10 @@ fn write(s: &LineSettings, seconds: f64, path: &std::path::Path) {
     let mut w: Option<signals::rpc3::Rpc3Writer> = None;
     let mut sink = |ch: &[ChannelInfo], b: &[&[f64]]| {
         if w.is_none() {
-            w = Some(signals::rpc3::Rpc3Writer::create(path, ch, s.dt, signals::rpc3::WriteOptions::float32(), None).map_err(|e| e.to_string())?);
+            w = Some(
+                signals::rpc3::Rpc3Writer::create(path, ch, s.dt, signals::rpc3::WriteOptions::float32(), None)
+                    .map_err(|e| e.to_string())?,
+            );
         }
         w.as_mut().expect("writer").write_block(b).map_err(|e| e.to_string())
     };
@@ -131,7 +141,8 @@ fn same_seed_same_bytes_and_distance_is_the_integral_of_speed() {
     for i in 1..v.len() {
         integral += 0.5 * (v[i - 1] + v[i]) * th.dt;
         // File resolution: float32 of the distance, plus the float32 rounding of the speeds summed so far.
-        let tol = 2.0 * (x[i] as f32).abs().max(1.0) as f64 * f32::EPSILON as f64 + i as f64 * th.dt * vmax * f32::EPSILON as f64;
+        let tol = 2.0 * (x[i] as f32).abs().max(1.0) as f64 * f32::EPSILON as f64
+            + i as f64 * th.dt * vmax * f32::EPSILON as f64;
         assert!((integral - x[i]).abs() <= tol, "sample {i}: ∫v = {integral} vs distance {}", x[i]);
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -41,7 +41,10 @@ fn check(spectrum: Spectrum) {
                 }
             }
             let ratio = est / tgt;
-            assert!((ratio - 1.0).abs() < 0.10, "{spectrum:?} {c:?} band {l_lo}–{l_hi} m: estimate / target = {ratio:.4}");
+            assert!(
+                (ratio - 1.0).abs() < 0.10,
+                "{spectrum:?} {c:?} band {l_lo}–{l_hi} m: estimate / target = {ratio:.4}"
+            );
         }
     }
 }
@@ -118,7 +121,11 @@ fn fra_class_4_rms_over_the_band_matches_the_integral() {
     let n = s.segment_points;
     let dw = 2.0 * PI / (n as f64 * s.dx_m);
     let (lo, hi) = (2.0 * PI / s.wavelength_max_m, 2.0 * PI / s.wavelength_min_m);
-    let target: f64 = (1..n / 2).map(|k| k as f64 * dw).filter(|w| *w >= lo && *w <= hi).map(|w| Spectrum::Fra4.psd(line::spectra::Component::Vertical, w) * dw).sum();
+    let target: f64 = (1..n / 2)
+        .map(|k| k as f64 * dw)
+        .filter(|w| *w >= lo && *w <= hi)
+        .map(|w| Spectrum::Fra4.psd(line::spectra::Component::Vertical, w) * dw)
+        .sum();
     // The part of one segment's record is not a whole period: allow the leakage of the longest waves.
     assert!((var / target - 1.0).abs() < 0.05, "variance {var:.4e} vs {target:.4e}");
 }

@@ -7,7 +7,13 @@ use line::vehicle::{Vehicle, VehicleSettings};
 use std::f64::consts::PI;
 
 fn ideal_track() -> Track {
-    let s = TrackSettings { irregularity_scale: 0.0, joint_depth_m: 0.0, switch_dip_m: 0.0, switch_lateral_m: 0.0, ..TrackSettings::default() };
+    let s = TrackSettings {
+        irregularity_scale: 0.0,
+        joint_depth_m: 0.0,
+        switch_dip_m: 0.0,
+        switch_lateral_m: 0.0,
+        ..TrackSettings::default()
+    };
     Track::new(&s, 1).expect("track")
 }
 
@@ -135,7 +141,19 @@ fn nest_and_wedge_free_decay_balances_energy() {
         // ∫ F dδ from d0 (Simpson, 200 panels).
         let n = 200;
         let hh = (d - d0) / n as f64;
-        (0..=n).map(|i| (if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 }) * nest_force(&p, d0 + i as f64 * hh)).sum::<f64>() * hh / 3.0
+        (0..=n)
+            .map(|i| {
+                (if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                }) * nest_force(&p, d0 + i as f64 * hh)
+            })
+            .sum::<f64>()
+            * hh
+            / 3.0
     };
     let (mut x, mut v) = (0.02, 0.0); // x: compression beyond rest
     let e = |x: f64, v: f64| 0.5 * m * v * v + energy_nest(d0 + x) - load * x;

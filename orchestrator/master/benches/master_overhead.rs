@@ -15,12 +15,12 @@
 #[path = "../tests/support/mod.rs"]
 mod support;
 
-use criterion::{criterion_group, Criterion, SamplingMode, Throughput};
 use cosim::coupling::InputApprox;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::slave::Slave;
 use cosim::system::SystemStructure;
 use cosim::time::{Duration, Time};
+use criterion::{criterion_group, Criterion, SamplingMode, Throughput};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -187,7 +187,9 @@ fn criterion_dir() -> PathBuf {
     if let Some(d) = std::env::var_os("CRITERION_HOME") {
         return PathBuf::from(d);
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| support::workspace_root().join("target"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| support::workspace_root().join("target"));
     target.join("criterion")
 }
 

@@ -194,7 +194,13 @@ struct Routes<T> {
 impl<T: Clone + Default> Routes<T> {
     fn build(members: &[Member], links: impl Fn(&Member) -> &[DiscreteLink]) -> Routes<T> {
         let n = members.len();
-        let mut r = Routes { out_vr: vec![Vec::new(); n], out: vec![Vec::new(); n], in_vr: vec![Vec::new(); n], inp: vec![Vec::new(); n], src: vec![Vec::new(); n] };
+        let mut r = Routes {
+            out_vr: vec![Vec::new(); n],
+            out: vec![Vec::new(); n],
+            in_vr: vec![Vec::new(); n],
+            inp: vec![Vec::new(); n],
+            src: vec![Vec::new(); n],
+        };
         for (j, m) in members.iter().enumerate() {
             for l in links(m) {
                 let i = l.from_member;
@@ -413,7 +419,11 @@ impl Coupling {
                     instance: m.name.clone(),
                     call: "fmi2SetFMUstate",
                     status: crate::slave::Status::Error,
-                    log: vec![crate::slave::LogLine { status: crate::slave::Status::Error, category: "master".into(), message: "restore without a saved state".into() }],
+                    log: vec![crate::slave::LogLine {
+                        status: crate::slave::Status::Error,
+                        category: "master".into(),
+                        message: "restore without a saved state".into(),
+                    }],
                 });
             };
             m.slave.restore_state(id)?;

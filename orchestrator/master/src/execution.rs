@@ -6,7 +6,7 @@
 //! [`Execution::run`] → [`Execution::terminate`] (also called by `Drop`). After any error the execution can only
 //! be terminated.
 use crate::algorithm::{Algorithm, GaussSeidel, Jacobi, VariableStep, VariableStepOptions};
-use crate::coupling::{Coupling, DiscreteLink, DriveSignal, InputApprox, Member, InputSource};
+use crate::coupling::{Coupling, DiscreteLink, DriveSignal, InputApprox, InputSource, Member};
 use crate::error::{MasterError, Result};
 use crate::import::{Fmu, ImportError};
 use crate::observer::Observer;
@@ -69,7 +69,10 @@ impl std::str::FromStr for AlgorithmName {
 impl AlgorithmChoice {
     /// A fixed-step algorithm by name, with `inputs` or the name's default; the variable step needs its
     /// tolerances ([`AlgorithmChoice::Variable`]).
-    pub fn fixed_step(name: AlgorithmName, inputs: Option<InputApprox>) -> std::result::Result<AlgorithmChoice, String> {
+    pub fn fixed_step(
+        name: AlgorithmName,
+        inputs: Option<InputApprox>,
+    ) -> std::result::Result<AlgorithmChoice, String> {
         let inputs = inputs.unwrap_or(name.default_inputs());
         match name {
             AlgorithmName::Jacobi => Ok(AlgorithmChoice::Jacobi(inputs)),
@@ -186,7 +189,13 @@ fn structure<T>(msg: String) -> Result<T> {
 
 fn variable<'a>(fmu: &'a Fmu, comp: &str, name: &str) -> Result<&'a ScalarVariable> {
     fmu.variable(name).ok_or_else(|| {
-        let mut near: Vec<&str> = fmu.md.model_variables.iter().map(|v| v.name.as_str()).filter(|n| n.eq_ignore_ascii_case(name) || n.contains(name)).collect();
+        let mut near: Vec<&str> = fmu
+            .md
+            .model_variables
+            .iter()
+            .map(|v| v.name.as_str())
+            .filter(|n| n.eq_ignore_ascii_case(name) || n.contains(name))
+            .collect();
         near.truncate(5);
         let hint = if near.is_empty() { String::new() } else { format!(" (did you mean {}?)", near.join(", ")) };
         MasterError::Structure(format!("component {comp} ({}) has no variable '{name}'{hint}", fmu.source.display()))
@@ -203,7 +212,11 @@ impl Execution {
 
     /// As [`Execution::new`], stepped by `algorithm` (`opts.algorithm` is not used): an algorithm from outside
     /// the crate works on the same [`Coupling`] as the master's own.
-    pub fn with_algorithm(sys: &SystemStructure, opts: Options, mut algorithm: Box<dyn Algorithm>) -> Result<Execution> {
+    pub fn with_algorithm(
+        sys: &SystemStructure,
+        opts: Options,
+        mut algorithm: Box<dyn Algorithm>,
+    ) -> Result<Execution> {
         if opts.step.0 <= 0 {
             return structure(format!("step size must be positive, got {} s", opts.step.secs()));
         }
@@ -226,10 +239,13 @@ impl Execution {
             let fmu = match cache.get(&c.source) {
                 Some(f) => f.clone(),
                 None => {
-                    let f = Fmu::open_opts(&c.source, crate::import::Limits::default(), opts.strict).map_err(|e| match e {
-                        ImportError::Unzip(_) | ImportError::TempDir { .. } => MasterError::Import(e),
-                        other => MasterError::Structure(format!("component {}: {other}", c.name)),
-                    })?;
+                    let f =
+                        Fmu::open_opts(&c.source, crate::import::Limits::default(), opts.strict).map_err(
+                            |e| match e {
+                                ImportError::Unzip(_) | ImportError::TempDir { .. } => MasterError::Import(e),
+                                other => MasterError::Structure(format!("component {}: {other}", c.name)),
+                            },
+                        )?;
                     cache.insert(c.source.clone(), f.clone());
                     f
                 }
@@ -258,7 +274,8 @@ impl Execution {
             check_declared(d, &names, &fmus)?;
         }
         // connections
-        let sys_inputs: Vec<&str> = sys.connectors.iter().filter(|k| k.kind == ConnectorKind::Input).map(|k| k.name.as_str()).collect();
+        let sys_inputs: Vec<&str> =
+            sys.connectors.iter().filter(|k| k.kind == ConnectorKind::Input).map(|k| k.name.as_str()).collect();
         let mut drive_targets: Vec<(String, usize, u32, String, f64, f64)> = Vec::new(); // (system input, member, vr, var name, factor, offset)
         let mut connected_inputs: HashMap<(usize, u32), String> = HashMap::new();
         let mut feedthrough_pairs: Vec<(usize, String, String)> = Vec::new(); // (member, output, input)
@@ -274,7 +291,8 @@ impl Execution {
                 }
                 continue;
             };
-            let &ej = names.get(ec).ok_or_else(|| MasterError::Structure(format!("{what}: no component named '{ec}'")))?;
+            let &ej =
+                names.get(ec).ok_or_else(|| MasterError::Structure(format!("{what}: no component named '{ec}'")))?;
             let ev = variable(&fmus[ej], ec, &conn.end.variable)?;
             if ev.causality() != Causality::Input {
                 return structure(format!(
@@ -295,10 +313,19 @@ impl Execution {
                     if ev.value.base_type() != BaseType::Real {
                         return structure(format!("{what}: system inputs are Real, {} is {}", conn.end, type_of(ev)));
                     }
-                    drive_targets.push((conn.start.variable.clone(), ej, ev.value_reference, ev.name.clone(), factor, offset));
+                    drive_targets.push((
+                        conn.start.variable.clone(),
+                        ej,
+                        ev.value_reference,
+                        ev.name.clone(),
+                        factor,
+                        offset,
+                    ));
                 }
                 Some(sc) => {
-                    let &si = names.get(sc).ok_or_else(|| MasterError::Structure(format!("{what}: no component named '{sc}'")))?;
+                    let &si = names
+                        .get(sc)
+                        .ok_or_else(|| MasterError::Structure(format!("{what}: no component named '{sc}'")))?;
                     let sv = variable(&fmus[si], sc, &conn.start.variable)?;
                     if sv.causality() != Causality::Output {
                         return structure(format!(
@@ -319,14 +346,25 @@ impl Execution {
                     match sv.value.base_type() {
                         BaseType::Real => {
                             let index = members[si].expose(sv.value_reference, &sv.name);
-                            members[ej].add_input(ev.value_reference, &ev.name, InputSource::Output { member: si, index, factor, offset });
+                            members[ej].add_input(
+                                ev.value_reference,
+                                &ev.name,
+                                InputSource::Output { member: si, index, factor, offset },
+                            );
                             link_list.push((si, sv.name.clone(), ej, ev.name.clone()));
                         }
                         other => {
                             if conn.transform.is_some() {
-                                return structure(format!("{what}: a LinearTransformation needs Real connectors, these are {}", type_of(sv)));
+                                return structure(format!(
+                                    "{what}: a LinearTransformation needs Real connectors, these are {}",
+                                    type_of(sv)
+                                ));
                             }
-                            let l = DiscreteLink { from_member: si, from_vr: sv.value_reference, to_vr: ev.value_reference };
+                            let l = DiscreteLink {
+                                from_member: si,
+                                from_vr: sv.value_reference,
+                                to_vr: ev.value_reference,
+                            };
                             match other {
                                 BaseType::Boolean => members[ej].bool_links.push(l),
                                 BaseType::String => members[ej].string_links.push(l),
@@ -367,10 +405,15 @@ impl Execution {
             let Some(c) = ep.component else {
                 return structure(format!("observed variable '{spec}': write it as component.variable"));
             };
-            let &j = names.get(c.as_str()).ok_or_else(|| MasterError::Structure(format!("observed variable '{spec}': no component named '{c}'")))?;
+            let &j = names.get(c.as_str()).ok_or_else(|| {
+                MasterError::Structure(format!("observed variable '{spec}': no component named '{c}'"))
+            })?;
             let v = variable(&fmus[j], &c, &ep.variable)?;
             if v.value.base_type() != BaseType::Real {
-                return structure(format!("observed variable '{spec}' is {}; only Real variables are recorded", type_of(v)));
+                return structure(format!(
+                    "observed variable '{spec}' is {}; only Real variables are recorded",
+                    type_of(v)
+                ));
             }
             requested.push((j, v.name.clone()));
         }
@@ -400,7 +443,19 @@ impl Execution {
         let coupling = Coupling::new(members, drive, opts.start, opts.step);
         algorithm.setup(&coupling)?;
         let time = opts.start;
-        Ok(Execution { coupling, algorithm, opts, probes, bindings, connected_outputs, warnings, time, macro_steps: 0, initialized: false, terminated: false })
+        Ok(Execution {
+            coupling,
+            algorithm,
+            opts,
+            probes,
+            bindings,
+            connected_outputs,
+            warnings,
+            time,
+            macro_steps: 0,
+            initialized: false,
+            terminated: false,
+        })
     }
 
     /// Minor FMI rule violations found in the FMUs and accepted (empty under `strict`, which refuses them).
@@ -471,7 +526,8 @@ impl Execution {
             return Ok(());
         }
         let (max_it, tol) = (self.opts.init_max_iterations.max(1), self.opts.init_tolerance);
-        let mut last_inputs: Vec<Vec<f64>> = self.coupling.members.iter().map(|m| vec![f64::NAN; m.in_vr.len()]).collect();
+        let mut last_inputs: Vec<Vec<f64>> =
+            self.coupling.members.iter().map(|m| vec![f64::NAN; m.in_vr.len()]).collect();
         let mut converged = false;
         let mut worst = (0.0, String::new());
         for _ in 0..max_it {
@@ -487,7 +543,10 @@ impl Execution {
                     if !(d <= tol * (1.0 + a.abs())) {
                         changed = true;
                         if !(d <= worst.0) || worst.1.is_empty() {
-                            worst = (d, format!("{}.{}", self.coupling.members[j].name, self.coupling.members[j].in_names[k]));
+                            worst = (
+                                d,
+                                format!("{}.{}", self.coupling.members[j].name, self.coupling.members[j].in_names[k]),
+                            );
                         }
                     }
                 }
@@ -499,7 +558,12 @@ impl Execution {
             }
         }
         if !converged {
-            return Err(MasterError::InitLoop { iterations: max_it, cycle: self.init_cycle(), change: worst.0, culprit: worst.1 });
+            return Err(MasterError::InitLoop {
+                iterations: max_it,
+                cycle: self.init_cycle(),
+                change: worst.0,
+                culprit: worst.1,
+            });
         }
         for m in &mut self.coupling.members {
             m.slave.exit_initialization()?;
@@ -515,9 +579,12 @@ impl Execution {
         m.in_src
             .iter()
             .map(|s| match *s {
-                InputSource::Output { member, index, factor, offset } => factor * self.coupling.members[member].out[index] + offset,
+                InputSource::Output { member, index, factor, offset } => {
+                    factor * self.coupling.members[member].out[index] + offset
+                }
                 InputSource::Drive { channel, factor, offset } => {
-                    factor * self.coupling.drive.as_ref().map_or(0.0, |d| d.at(channel, self.opts.start.secs()).0) + offset
+                    factor * self.coupling.drive.as_ref().map_or(0.0, |d| d.at(channel, self.opts.start.secs()).0)
+                        + offset
                 }
             })
             .collect()
@@ -538,8 +605,11 @@ impl Execution {
                 }
             }
         }
-        let name_out = |(m, o): (usize, usize)| format!("{}.{}", self.coupling.members[m].name, self.coupling.members[m].out_names[o]);
-        let name_in = |m: usize, k: usize| format!("{}.{}", self.coupling.members[m].name, self.coupling.members[m].in_names[k]);
+        let name_out = |(m, o): (usize, usize)| {
+            format!("{}.{}", self.coupling.members[m].name, self.coupling.members[m].out_names[o])
+        };
+        let name_in =
+            |m: usize, k: usize| format!("{}.{}", self.coupling.members[m].name, self.coupling.members[m].in_names[k]);
         let mut starts: Vec<(usize, usize)> = edges.keys().copied().collect();
         starts.sort();
         for s in starts {
@@ -673,7 +743,9 @@ impl Drop for Execution {
 
 /// An SSD connector must name a variable of the FMU with a matching causality and type.
 fn check_declared(d: &crate::system::DeclaredConnector, names: &HashMap<&str, usize>, fmus: &[Arc<Fmu>]) -> Result<()> {
-    let &j = names.get(d.component.as_str()).ok_or_else(|| MasterError::Structure(format!("connector {}.{}: no component named '{}'", d.component, d.name, d.component)))?;
+    let &j = names.get(d.component.as_str()).ok_or_else(|| {
+        MasterError::Structure(format!("connector {}.{}: no component named '{}'", d.component, d.name, d.component))
+    })?;
     let v = variable(&fmus[j], &d.component, &d.name)?;
     let causality = v.causality().as_str();
     let ok = match d.kind.as_str() {
@@ -685,11 +757,19 @@ fn check_declared(d: &crate::system::DeclaredConnector, names: &HashMap<&str, us
         _ => true,
     };
     if !ok {
-        return structure(format!("connector {}.{} is declared kind=\"{}\" but the FMU's variable has causality {causality}", d.component, d.name, d.kind));
+        return structure(format!(
+            "connector {}.{} is declared kind=\"{}\" but the FMU's variable has causality {causality}",
+            d.component, d.name, d.kind
+        ));
     }
     if let Some(t) = &d.type_name {
         if t != type_of(v) {
-            return structure(format!("connector {}.{} is declared {t} but the FMU's variable is {}", d.component, d.name, type_of(v)));
+            return structure(format!(
+                "connector {}.{} is declared {t} but the FMU's variable is {}",
+                d.component,
+                d.name,
+                type_of(v)
+            ));
         }
     }
     Ok(())
@@ -716,10 +796,17 @@ fn check_binding(comp: &str, v: &ScalarVariable, value: &StartValue) -> Result<(
         return structure(format!("binding {comp}.{} = {value:?}: the variable is {}", v.name, type_of(v)));
     }
     if v.variability() == Variability::Constant || v.causality() == Causality::Independent {
-        return structure(format!("binding {comp}.{}: a {} variable cannot be set", v.name, if v.causality() == Causality::Independent { "independent" } else { "constant" }));
+        return structure(format!(
+            "binding {comp}.{}: a {} variable cannot be set",
+            v.name,
+            if v.causality() == Causality::Independent { "independent" } else { "constant" }
+        ));
     }
     if v.effective_initial() == Some(modeldesc::Initial::Calculated) {
-        return structure(format!("binding {comp}.{}: the variable is calculated (initial=\"calculated\") and cannot be set", v.name));
+        return structure(format!(
+            "binding {comp}.{}: the variable is calculated (initial=\"calculated\") and cannot be set",
+            v.name
+        ));
     }
     Ok(())
 }
@@ -753,13 +840,17 @@ fn map_drive(
     let mut open: Vec<(usize, u32, String)> = Vec::new();
     for (j, fmu) in fmus.iter().enumerate() {
         for v in &fmu.md.model_variables {
-            if v.causality() == Causality::Input && v.value.base_type() == BaseType::Real && !connected.contains_key(&(j, v.value_reference)) {
+            if v.causality() == Causality::Input
+                && v.value.base_type() == BaseType::Real
+                && !connected.contains_key(&(j, v.value_reference))
+            {
                 open.push((j, v.value_reference, v.name.clone()));
             }
         }
     }
     let mut used_open = vec![false; open.len()];
-    let sys_inputs: Vec<&str> = sys.connectors.iter().filter(|k| k.kind == ConnectorKind::Input).map(|k| k.name.as_str()).collect();
+    let sys_inputs: Vec<&str> =
+        sys.connectors.iter().filter(|k| k.kind == ConnectorKind::Input).map(|k| k.name.as_str()).collect();
     for (c, channel) in d.names.iter().enumerate() {
         let target = map.iter().find(|(ch, _)| ch == channel).map(|(_, t)| t.as_str());
         let name = target.unwrap_or(channel);
@@ -779,7 +870,11 @@ fn map_drive(
         });
         let k = match (found, target) {
             (Some(k), _) => k,
-            (None, Some(t)) => return structure(format!("drive channel '{channel}' is mapped to '{t}', which is not a system input or an open Real input")),
+            (None, Some(t)) => {
+                return structure(format!(
+                    "drive channel '{channel}' is mapped to '{t}', which is not a system input or an open Real input"
+                ))
+            }
             (None, None) => match used_open.iter().position(|u| !u) {
                 Some(k) => k,
                 None => return structure(format!("drive channel '{channel}': no open input left to play it into")),

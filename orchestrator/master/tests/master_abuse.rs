@@ -84,11 +84,19 @@ fn symlinks_bombs_and_entry_floods_are_refused() {
     assert!(std::fs::metadata(d.join("b.fmu")).unwrap().len() < 2 << 20);
     let e = Fmu::open_with(&d.join("b.fmu"), Limits { max_entries: 100, max_total_bytes: 16 << 20 }).err().unwrap();
     let msg = e.to_string();
-    assert!(matches!(e, ImportError::Unzip(UnzipError::TooLarge { .. })) && msg.contains("resources/zeros.bin") && msg.contains("zip bomb"), "{msg}");
+    assert!(
+        matches!(e, ImportError::Unzip(UnzipError::TooLarge { .. }))
+            && msg.contains("resources/zeros.bin")
+            && msg.contains("zip bomb"),
+        "{msg}"
+    );
     // flood
     let items: Vec<(String, Vec<u8>)> = (0..50).map(|i| (format!("f{i}"), vec![])).collect();
     write_zip(&d.join("f.fmu"), &items);
-    let msg = Fmu::open_with(&d.join("f.fmu"), Limits { max_entries: 20, max_total_bytes: 1 << 20 }).err().unwrap().to_string();
+    let msg = Fmu::open_with(&d.join("f.fmu"), Limits { max_entries: 20, max_total_bytes: 1 << 20 })
+        .err()
+        .unwrap()
+        .to_string();
     assert!(msg.contains("50 entries") && msg.contains("limit of 20"), "{msg}");
 }
 
@@ -97,22 +105,49 @@ fn wrong_platform_broken_binary_and_missing_symbols_are_named() {
     let d = scratch("platform");
     let items = entries(&test_fmus().gain);
     // only a win64 binary
-    let moved: Vec<(String, Vec<u8>)> = items.iter().map(|(n, b)| (n.replace("binaries/linux64/rr_gain.so", "binaries/win64/rr_gain.dll"), b.clone())).collect();
+    let moved: Vec<(String, Vec<u8>)> = items
+        .iter()
+        .map(|(n, b)| (n.replace("binaries/linux64/rr_gain.so", "binaries/win64/rr_gain.dll"), b.clone()))
+        .collect();
     write_zip(&d.join("w.fmu"), &moved);
     let msg = open_err(&d.join("w.fmu")).to_string();
-    assert!(msg.contains("no binary for this platform") && msg.contains("binaries/linux64/rr_gain.so") && msg.contains("win64"), "{msg}");
+    assert!(
+        msg.contains("no binary for this platform")
+            && msg.contains("binaries/linux64/rr_gain.so")
+            && msg.contains("win64"),
+        "{msg}"
+    );
     // a Windows PE file where the linux64 .so should be
     let pe: Vec<(String, Vec<u8>)> = items
         .iter()
-        .map(|(n, b)| if n.ends_with(".so") { (n.clone(), b"MZ\x90\x00\x03\x00\x00\x00PE\x00\x00".repeat(100)) } else { (n.clone(), b.clone()) })
+        .map(|(n, b)| {
+            if n.ends_with(".so") {
+                (n.clone(), b"MZ\x90\x00\x03\x00\x00\x00PE\x00\x00".repeat(100))
+            } else {
+                (n.clone(), b.clone())
+            }
+        })
         .collect();
     write_zip(&d.join("p.fmu"), &pe);
     let msg = open_err(&d.join("p.fmu")).to_string();
     assert!(msg.contains("cannot load binaries/linux64/rr_gain.so"), "{msg}");
     // a real shared library that is not an FMU: the first missing fmi2 function is named
-    let libm = ["/lib/x86_64-linux-gnu/libm.so.6", "/usr/lib/x86_64-linux-gnu/libm.so.6"].iter().find(|p| Path::new(p).exists()).expect("libm");
-    let not_fmu: Vec<(String, Vec<u8>)> =
-        items.iter().map(|(n, b)| if n.ends_with(".so") { (n.clone(), std::fs::read(libm).unwrap()) } else { (n.clone(), b.clone()) }).collect();
+    let libm = ["/lib/x86_64-linux-gnu/libm.so.6", "/usr/lib/x86_64-linux-gnu/libm.so.6"]
+        .iter()
+        .find(|p| Path::new(p).exists())
+        .expect("libm");
+    let not_fmu: Vec<(String, Vec<u8>)> = items
+        .iter()
+        .map(
+            |(n, b)| {
+                if n.ends_with(".so") {
+                    (n.clone(), std::fs::read(libm).unwrap())
+                } else {
+                    (n.clone(), b.clone())
+                }
+            },
+        )
+        .collect();
     write_zip(&d.join("m.fmu"), &not_fmu);
     let e = open_err(&d.join("m.fmu"));
     assert!(matches!(e, ImportError::MissingSymbol { symbol: "fmi2GetVersion", .. }), "{e}");
@@ -139,7 +174,10 @@ fn guid_mismatch_reports_the_fmus_own_message() {
     let fmu = Fmu::open(&d.join("g.fmu")).unwrap();
     let e = fmu.instantiate("g").err().expect("instantiation must fail");
     let msg = e.to_string();
-    assert!(msg.contains("fmi2Instantiate returned NULL") && msg.contains("{00000000-0000-0000-0000-000000000000}"), "{msg}");
+    assert!(
+        msg.contains("fmi2Instantiate returned NULL") && msg.contains("{00000000-0000-0000-0000-000000000000}"),
+        "{msg}"
+    );
     // the FMU's own logged words about the GUID reach the user
     assert!(e.log.iter().any(|l| l.category != "master" && l.message.to_lowercase().contains("guid")), "{msg}");
 }
@@ -164,14 +202,22 @@ fn incompatible_connections_are_named() {
     s.connections.clear();
     s.connect("a.F", "b.x1");
     let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
-    assert!(msg.contains("connection a.F → b.x1") && msg.contains("causality input, a connection must start at an output"), "{msg}");
+    assert!(
+        msg.contains("connection a.F → b.x1") && msg.contains("causality input, a connection must start at an output"),
+        "{msg}"
+    );
     s.connections.clear();
     s.connect("a.nothing", "b.x1");
     let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("component a") && msg.contains("no variable 'nothing'"), "{msg}");
     // a declared connector whose type disagrees with the FMU
     s.connections.clear();
-    s.declared.push(cosim::system::DeclaredConnector { component: "b".into(), name: "x1".into(), kind: "input".into(), type_name: Some("Integer".into()) });
+    s.declared.push(cosim::system::DeclaredConnector {
+        component: "b".into(),
+        name: "x1".into(),
+        kind: "input".into(),
+        type_name: Some("Integer".into()),
+    });
     let msg = sys_err(&s, AlgorithmChoice::Jacobi(cosim::coupling::InputApprox::Hold)).to_string();
     assert!(msg.contains("connector b.x1 is declared Integer but the FMU's variable is Real"), "{msg}");
 }
@@ -203,7 +249,11 @@ fn algebraic_loops_are_reported_with_the_cycle() {
     // ... but Gauss-Seidel cannot order a loop in which every FMU feeds through
     let e = sys_err(&gain_ring(0.5), AlgorithmChoice::GaussSeidel(Linear));
     let msg = e.to_string();
-    assert!(matches!(e, MasterError::AlgebraicLoop { .. }) && (msg.contains("g1 → g2 → g1") || msg.contains("g2 → g1 → g2")), "{msg}");
+    assert!(
+        matches!(e, MasterError::AlgebraicLoop { .. })
+            && (msg.contains("g1 → g2 → g1") || msg.contains("g2 → g1 → g2")),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -211,13 +261,33 @@ fn variable_step_is_refused_without_state_support() {
     let d = scratch("nostate");
     let items: Vec<(String, Vec<u8>)> = entries(&test_fmus().gain)
         .into_iter()
-        .map(|(n, b)| if n == "modelDescription.xml" { (n, String::from_utf8(b).unwrap().replace("canGetAndSetFMUstate=\"true\"", "canGetAndSetFMUstate=\"false\"").into_bytes()) } else { (n, b) })
+        .map(|(n, b)| {
+            if n == "modelDescription.xml" {
+                (
+                    n,
+                    String::from_utf8(b)
+                        .unwrap()
+                        .replace("canGetAndSetFMUstate=\"true\"", "canGetAndSetFMUstate=\"false\"")
+                        .into_bytes(),
+                )
+            } else {
+                (n, b)
+            }
+        })
         .collect();
     write_zip(&d.join("n.fmu"), &items);
     let mut s = SystemStructure::default();
     s.add_component("stateless", d.join("n.fmu"));
     s.add_component("ok", &test_fmus().gain);
-    let v = cosim::algorithm::VariableStepOptions { rtol: 1e-4, atol: 1e-8, min_step: Duration(1000), max_step: Duration(10_000_000) };
+    let v = cosim::algorithm::VariableStepOptions {
+        rtol: 1e-4,
+        atol: 1e-8,
+        min_step: Duration(1000),
+        max_step: Duration(10_000_000),
+    };
     let msg = sys_err(&s, AlgorithmChoice::Variable(v)).to_string();
-    assert!(msg.contains("cannot get and set their state") && msg.contains("stateless") && !msg.contains("ok"), "{msg}");
+    assert!(
+        msg.contains("cannot get and set their state") && msg.contains("stateless") && !msg.contains("ok"),
+        "{msg}"
+    );
 }

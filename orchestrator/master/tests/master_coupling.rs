@@ -14,7 +14,14 @@ fn run_modes(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64) 
 }
 
 /// As [`run_modes`], with `multiple = (component, N)`: that component steps N·h every N base steps.
-fn run_multirate(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i64, multiple: Option<(&str, u32)>) -> (Vec<f64>, Vec<f64>) {
+fn run_multirate(
+    kc: f64,
+    zeta: f64,
+    alg: AlgorithmChoice,
+    h: Duration,
+    steps: i64,
+    multiple: Option<(&str, u32)>,
+) -> (Vec<f64>, Vec<f64>) {
     let f = test_fmus();
     let (mut sys, _) = two_mass(f, kc, zeta, 0.01);
     if let Some((c, n)) = multiple {
@@ -39,7 +46,11 @@ fn run_multirate(kc: f64, zeta: f64, alg: AlgorithmChoice, h: Duration, steps: i
 
 /// Least-squares slope of log(envelope) over the second half, per window; envelope = max |y| per window.
 fn log_growth(y: &[f64], window: usize) -> f64 {
-    let env: Vec<f64> = y.chunks(window).filter(|c| c.len() == window).map(|c| c.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300).ln()).collect();
+    let env: Vec<f64> = y
+        .chunks(window)
+        .filter(|c| c.len() == window)
+        .map(|c| c.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300).ln())
+        .collect();
     let half = &env[env.len() / 2..];
     let n = half.len() as f64;
     let mx = (n - 1.0) / 2.0;
@@ -88,14 +99,22 @@ fn stability_limit(zeta: f64, alg: AlgorithmChoice, lo: f64, hi: f64) -> f64 {
 fn check(label: &str, measured: f64, reference: f64, what: &str) {
     let rel = (measured - reference).abs() / reference;
     eprintln!("{label}: measured H·ω_c limit {measured:.4}, {what} {reference:.4}, difference {:.1} %", rel * 100.0);
-    assert!(rel <= 0.10, "{label}: measured limit {measured:.4} differs from {what} {reference:.4} by {:.1} % (> 10 %)", rel * 100.0);
+    assert!(
+        rel <= 0.10,
+        "{label}: measured limit {measured:.4} differs from {what} {reference:.4} by {:.1} % (> 10 %)",
+        rel * 100.0
+    );
 }
 
 /// The linear analysis (tests/python/master_stability.py): limits for each ζ under the instantaneous exchange
 /// model and under the FMI one (see the script). Returns (notes, fmi) as {"hold": [...], "linear": [...]}.
 fn analysis(zetas: &[f64]) -> (serde_json::Value, serde_json::Value) {
     let script = support::workspace_root().join("tests/python/master_stability.py");
-    let out = std::process::Command::new(support::require_python()).arg(script).args(zetas.iter().map(|z| z.to_string())).output().unwrap();
+    let out = std::process::Command::new(support::require_python())
+        .arg(script)
+        .args(zetas.iter().map(|z| z.to_string()))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("analysis output");
@@ -133,7 +152,10 @@ fn stability_jacobi_hold_matches_linear_analysis() {
     check("jacobi/hold ζ=0", m0, a0, "analysis (FMI exchange)");
     let m2 = stability_limit(0.02, J(Hold), 0.02, 0.2);
     check("jacobi/hold ζ=0.02", m2, a2, "analysis (FMI exchange)");
-    eprintln!("  the instantaneous exchange (without the FMU's output delay) says {} and {}", NOTES_HOLD[0], NOTES_HOLD[1]);
+    eprintln!(
+        "  the instantaneous exchange (without the FMU's output delay) says {} and {}",
+        NOTES_HOLD[0], NOTES_HOLD[1]
+    );
     assert!(m0 < NOTES_HOLD[0] && m2 < NOTES_HOLD[1]);
 }
 
@@ -286,7 +308,14 @@ fn gauss_seidel_orders_the_loop_from_the_fmus_declared_dependencies() {
     // factors): the mass–coupler loop is opened at the mass, which steps first, and the coupler sees its
     // fresh displacement. No patching of the packaged XML: this is what the FMUs say.
     let f = test_fmus();
-    for (fmu, out, inp, dep) in [(&f.mass, "x", "F", false), (&f.mass, "v", "F", false), (&f.mass, "a", "F", true), (&f.coupler, "F", "x1", true), (&f.coupler, "F", "v1", true), (&f.coupler, "x", "x1", false)] {
+    for (fmu, out, inp, dep) in [
+        (&f.mass, "x", "F", false),
+        (&f.mass, "v", "F", false),
+        (&f.mass, "a", "F", true),
+        (&f.coupler, "F", "x1", true),
+        (&f.coupler, "F", "v1", true),
+        (&f.coupler, "x", "x1", false),
+    ] {
         let fmu = cosim::import::Fmu::open(fmu).unwrap();
         assert_eq!(fmu.output_depends_on(out, inp), dep, "{}: {out} ← {inp}", fmu.identifier());
     }
@@ -296,7 +325,8 @@ fn gauss_seidel_orders_the_loop_from_the_fmus_declared_dependencies() {
     sys2.components.reverse();
     for s in [&sys, &sys2] {
         let ex = Execution::new(s, Options::new(Time(0), Time(1_000_000), Duration(100_000), GS(Linear))).unwrap();
-        let names: Vec<&str> = ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
+        let names: Vec<&str> =
+            ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
         assert_eq!(names, ["mass", "spring"]);
     }
     // a third member fed by the mass's feedthrough output `a` (through a gain) steps after the mass
@@ -304,7 +334,8 @@ fn gauss_seidel_orders_the_loop_from_the_fmus_declared_dependencies() {
     sys3.add_component("g", &f.gain).real("k", 2.0);
     sys3.connect("mass.a", "g.u");
     let ex = Execution::new(&sys3, Options::new(Time(0), Time(1_000_000), Duration(100_000), GS(Linear))).unwrap();
-    let names: Vec<&str> = ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
+    let names: Vec<&str> =
+        ex.algorithm_order().unwrap().iter().map(|&j| ex.coupling.members[j].name.as_str()).collect();
     let pos = |n: &str| names.iter().position(|x| *x == n).unwrap();
     assert!(pos("mass") < pos("spring") && pos("mass") < pos("g"), "{names:?}");
 }

@@ -31,7 +31,11 @@ impl Algorithm for InIndexOrder {
         for j in 0..c.members.len() {
             c.set_inputs(j, t, InputApprox::Hold, true)?;
             if c.step_member(j, t, dt)? == StepResult::Discarded {
-                return Err(MasterError::Unsupported(format!("{} discarded the step at t = {} s", c.members[j].name, t.secs())));
+                return Err(MasterError::Unsupported(format!(
+                    "{} discarded the step at t = {} s",
+                    c.members[j].name,
+                    t.secs()
+                )));
             }
         }
         for j in 0..c.members.len() {
@@ -46,7 +50,12 @@ const STEPS: i64 = 20;
 
 /// d(t_n) = 0.5·n at t_n = n·h.
 fn drive() -> DriveSignal {
-    DriveSignal { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["u".into()], data: vec![(0..=STEPS).map(|n| 0.5 * n as f64).collect()] }
+    DriveSignal {
+        t0: 0.0,
+        dt: H_NS as f64 * 1e-9,
+        names: vec!["u".into()],
+        data: vec![(0..=STEPS).map(|n| 0.5 * n as f64).collect()],
+    }
 }
 
 /// a.y and b.y after each step of the chain drive → a (k = 1) → b (k = 2).
@@ -56,7 +65,8 @@ fn run(algorithm: Box<dyn Algorithm>) -> Vec<(f64, f64)> {
     s.add_component("a", &f.gain).real("k", 1.0);
     s.add_component("b", &f.gain).real("k", 2.0);
     s.connect("a.y", "b.u");
-    let mut opts = Options::new(Time(0), Time(STEPS * H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    let mut opts =
+        Options::new(Time(0), Time(STEPS * H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold));
     opts.drive = Some(drive());
     opts.drive_map = vec![("u".into(), "a.u".into())];
     let mut ex = Execution::with_algorithm(&s, opts, algorithm).unwrap();

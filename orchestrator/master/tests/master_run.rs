@@ -10,7 +10,8 @@ use support::{test_fmus, two_mass};
 #[test]
 fn rollback_reproduces_a_step_bit_for_bit() {
     let (sys, _) = two_mass(test_fmus(), 1e4, 0.05, 0.01);
-    let opts = Options::new(Time(0), Time(1_000_000_000), Duration(100_000), AlgorithmChoice::Jacobi(InputApprox::Linear));
+    let opts =
+        Options::new(Time(0), Time(1_000_000_000), Duration(100_000), AlgorithmChoice::Jacobi(InputApprox::Linear));
     let mut ex = Execution::new(&sys, opts).unwrap();
     ex.initialize().unwrap();
     for _ in 0..137 {
@@ -37,7 +38,12 @@ fn variable_step_rolls_back_and_meets_its_tolerance() {
     // initial step far beyond the Jacobi limit: the controller must reject and shrink it
     let h0 = Duration(((1.0 / wc) * 1e9) as i64);
     // the first step has no history to extrapolate from (held inputs, O(h) error): it needs a tiny step
-    let v = cosim::algorithm::VariableStepOptions { rtol: 1e-3, atol: 1e-6, min_step: Duration(1), max_step: Duration(10_000_000) };
+    let v = cosim::algorithm::VariableStepOptions {
+        rtol: 1e-3,
+        atol: 1e-6,
+        min_step: Duration(1),
+        max_step: Duration(10_000_000),
+    };
     let opts = Options::new(Time(0), Time(200_000_000), h0, AlgorithmChoice::Variable(v));
     let mut ex = Execution::new(&sys, opts).unwrap();
     let s = ex.run(&mut [], |_| {}).unwrap();

@@ -29,7 +29,10 @@ fn ssp_round_trip_keeps_the_system() {
     assert_eq!(s.step_size, sys.step_size);
     assert_eq!(s.stop_time, sys.stop_time);
     // connectors declared with kind and type from the FMUs
-    assert!(s.declared.iter().any(|d| d.component == "spring" && d.name == "x1" && d.kind == "input" && d.type_name.as_deref() == Some("Real")));
+    assert!(s.declared.iter().any(|d| d.component == "spring"
+        && d.name == "x1"
+        && d.kind == "input"
+        && d.type_name.as_deref() == Some("Real")));
     // and the run from the archive equals the run from the structure built in code, bit for bit
     let a = ours(&sys, false, &VARS);
     let b = ours(s, false, &VARS);
@@ -53,16 +56,29 @@ fn libcosim_and_fmpy_agree_with_railrig_jacobi() {
     }
     let script = support::workspace_root().join("tests/python/master_libcosim.py");
     let fmpy_vars = ["mass.x", "mass.v", "spring.F", "probe.u"];
-    let mut args = vec![path.display().to_string(), STEP_NS.to_string(), STEPS.to_string(), serde_json::Value::Object(params).to_string()];
+    let mut args = vec![
+        path.display().to_string(),
+        STEP_NS.to_string(),
+        STEPS.to_string(),
+        serde_json::Value::Object(params).to_string(),
+    ];
     args.extend(VARS.iter().map(|s| s.to_string()));
     args.push("probe.u".into());
     let out = std::process::Command::new(require_python()).arg(&script).args(&args).output().unwrap();
     assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
     // libcosim logs on stdout: the result is the line marked RAILRIG_JSON
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
+    let line =
+        stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line from the script");
     let v: serde_json::Value = serde_json::from_str(line).unwrap();
-    let col = |tool: &str, name: &str| -> Vec<f64> { v[tool][name].as_array().unwrap_or_else(|| panic!("{tool} lacks {name}")).iter().map(|x| x.as_f64().unwrap()).collect() };
+    let col = |tool: &str, name: &str| -> Vec<f64> {
+        v[tool][name]
+            .as_array()
+            .unwrap_or_else(|| panic!("{tool} lacks {name}"))
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
 
     // libcosim: same SSP (bindings, initial exchange, LinearTransformation), same step
     let r = ours(&sys, false, &VARS);
@@ -136,18 +152,30 @@ fn ssd_with_ssv_bindings_system_connectors_and_errors() {
     assert_eq!(s.components[1].parameters, vec![("b".to_string(), StartValue::Real(0.5))]);
     assert_eq!(s.stop_time, Some(0.1));
     // drive 1.5 → g.u = 3 → g.y = 12 → h.y = 12.5 (after the one-step Jacobi delay)
-    let mut opts = Options::new(Time(0), Time(100_000_000), Duration(10_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
-    opts.drive = Some(cosim::coupling::DriveSignal { t0: 0.0, dt: 1.0, names: vec!["drive".into()], data: vec![vec![1.5, 1.5]] });
+    let mut opts =
+        Options::new(Time(0), Time(100_000_000), Duration(10_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    opts.drive = Some(cosim::coupling::DriveSignal {
+        t0: 0.0,
+        dt: 1.0,
+        names: vec!["drive".into()],
+        data: vec![vec![1.5, 1.5]],
+    });
     let mut ex = Execution::new(s, opts).unwrap();
     ex.run(&mut [], |_| {}).unwrap();
     assert_eq!(ex.value(&ex.probe("g.y").unwrap().clone()), 12.0);
     assert_eq!(ex.value(&ex.probe("h.y").unwrap().clone()), 12.5);
     // errors name file and line
-    std::fs::write(dir.join("bad.ssd"), ssd.replace("<ssd:Component name=\"h\" source=\"resources/gain.fmu\"/>", "<ssd:SignalDictionaryReference name=\"d\" dictionary=\"x\"/>")).unwrap();
+    std::fs::write(
+        dir.join("bad.ssd"),
+        ssd.replace(
+            "<ssd:Component name=\"h\" source=\"resources/gain.fmu\"/>",
+            "<ssd:SignalDictionaryReference name=\"d\" dictionary=\"x\"/>",
+        ),
+    )
+    .unwrap();
     let msg = cosim::ssp::read(&dir.join("bad.ssd")).unwrap_err().to_string();
     assert!(msg.contains("bad.ssd line 11") && msg.contains("signal dictionaries are not supported"), "{msg}");
     std::fs::write(dir.join("trunc.ssd"), &ssd[..300]).unwrap();
     let msg = cosim::ssp::read(&dir.join("trunc.ssd")).unwrap_err().to_string();
     assert!(msg.contains("trunc.ssd line") && msg.contains("malformed XML"), "{msg}");
 }
-

@@ -23,7 +23,8 @@ fn scratch(name: &str) -> PathBuf {
 fn single(fmu: &Path, strict: bool) -> cosim::error::Result<Execution> {
     let mut sys = SystemStructure { name: "one".into(), ..Default::default() };
     sys.add_component("g", fmu).real("k", 0.2).real("b", 1.0);
-    let mut o = Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    let mut o =
+        Options::new(Time(0), Time(10_000_000), Duration(1_000_000), AlgorithmChoice::Jacobi(InputApprox::Hold));
     o.strict = strict;
     Execution::new(&sys, o)
 }
@@ -33,7 +34,12 @@ fn a_minor_rule_is_a_warning_unless_strict() {
     let d = scratch("minor");
     let fmu = out_of_bounds_gain(&d);
     let mut xml = Vec::new();
-    zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap().by_name("modelDescription.xml").unwrap().read_to_end(&mut xml).unwrap();
+    zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap())
+        .unwrap()
+        .by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_end(&mut xml)
+        .unwrap();
     let md = modeldesc::ModelDescription::parse_bytes(&xml).unwrap();
     let rules: Vec<&str> = md.check().iter().map(|v| v.rule.name()).collect();
     assert_eq!(rules, ["bounds"], "the patched description must break exactly the bounds rule");
@@ -58,7 +64,11 @@ print("FMPY_Y", float(r["y"][-1]))
     assert_eq!(f.warnings.len(), 1, "{:?}", f.warnings);
     assert!(f.warnings[0].contains("[bounds]") && f.warnings[0].contains("\"k\""), "{}", f.warnings[0]);
     let mut ex = single(&fmu, false).unwrap();
-    assert!(ex.import_warnings().iter().any(|w| w.starts_with("g (") && w.contains("[bounds]")), "{:?}", ex.import_warnings());
+    assert!(
+        ex.import_warnings().iter().any(|w| w.starts_with("g (") && w.contains("[bounds]")),
+        "{:?}",
+        ex.import_warnings()
+    );
     ex.initialize().unwrap();
     for _ in 0..10 {
         ex.step().unwrap();
@@ -85,4 +95,3 @@ fn a_major_rule_is_refused_even_without_strict() {
     let msg = e.to_string();
     assert!(matches!(e, ImportError::Rules { strict: false, .. }) && msg.contains("[duplicate-name]"), "{msg}");
 }
-

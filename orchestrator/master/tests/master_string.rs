@@ -7,7 +7,7 @@
 mod support;
 use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::execution::{AlgorithmChoice, Execution, Options};
-use cosim::system::{SystemStructure, StartValue};
+use cosim::system::{StartValue, SystemStructure};
 use cosim::time::{Duration, Time};
 use support::switches::{drive_samples, sign_changes, system, H_NS, STEPS};
 use support::{require_python, switch_fmu};
@@ -15,7 +15,8 @@ use support::{require_python, switch_fmu};
 /// a.y and b.y after initialization and after each step.
 fn run(sys: &SystemStructure, algorithm: AlgorithmChoice) -> (Vec<f64>, Vec<f64>) {
     let mut opts = Options::new(Time(0), Time(H_NS * STEPS as i64), Duration(H_NS), algorithm);
-    opts.drive = Some(DriveSignal { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["drive".into()], data: vec![drive_samples()] });
+    opts.drive =
+        Some(DriveSignal { t0: 0.0, dt: H_NS as f64 * 1e-9, names: vec!["drive".into()], data: vec![drive_samples()] });
     let mut ex = Execution::new(sys, opts).unwrap();
     ex.initialize().unwrap();
     let (pa, pb) = (ex.probe("a.y").unwrap().clone(), ex.probe("b.y").unwrap().clone());
@@ -80,7 +81,11 @@ fn string_to_real_and_real_to_string_connections_are_refused_by_name() {
 fn an_unknown_mode_bound_as_a_string_stops_initialization_with_the_fmus_message() {
     let mut s = SystemStructure { name: "m".into(), ..Default::default() };
     s.add_component("a", switch_fmu()).set("mode", StartValue::String("minus".into()));
-    let mut ex = Execution::new(&s, Options::new(Time(0), Time(H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold))).unwrap();
+    let mut ex = Execution::new(
+        &s,
+        Options::new(Time(0), Time(H_NS), Duration(H_NS), AlgorithmChoice::Jacobi(InputApprox::Hold)),
+    )
+    .unwrap();
     let msg = ex.initialize().err().expect("mode \"minus\" must fail").to_string();
     assert!(msg.contains("rr_switch: mode \"minus\" is neither \"+\" nor \"-\""), "{msg}");
 }
@@ -89,7 +94,13 @@ fn an_unknown_mode_bound_as_a_string_stops_initialization_with_the_fmus_message(
 fn fmpy_validates_rr_switch_and_drives_its_string_ports() {
     let script = support::workspace_root().join("tests/python/master_string_fmpy.py");
     let cases = ["0.5:+", "0.5:-", "-0.25:-", "-0.25:+", "0:-"];
-    let o = std::process::Command::new(require_python()).arg(&script).arg(switch_fmu()).arg("3").args(cases).output().unwrap();
+    let o = std::process::Command::new(require_python())
+        .arg(&script)
+        .arg(switch_fmu())
+        .arg("3")
+        .args(cases)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "python failed:\n{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let line = stdout.lines().find_map(|l| l.strip_prefix("RAILRIG_JSON ")).expect("no RAILRIG_JSON line");
@@ -102,5 +113,9 @@ fn fmpy_validates_rr_switch_and_drives_its_string_ports() {
         assert_eq!(r[2].as_f64(), Some(y), "{r}");
         assert_eq!(r[3].as_str(), Some(sign), "{r}");
     }
-    assert!(v["bad_mode"].as_str().is_some_and(|m| !m.is_empty()), "doStep with mode \"x\" must fail in fmpy: {}", v["bad_mode"]);
+    assert!(
+        v["bad_mode"].as_str().is_some_and(|m| !m.is_empty()),
+        "doStep with mode \"x\" must fail in fmpy: {}",
+        v["bad_mode"]
+    );
 }

@@ -5,8 +5,8 @@
 //! and damage subcommands share: the progress bar and the case file's tables.
 use anyhow::{anyhow, bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use signals::compress::{self, ChannelGate, Options};
 use signals::case::{ChannelTables, Resolved};
+use signals::compress::{self, ChannelGate, Options};
 use signals::history::{Progress, ProgressSource};
 use signals::{BlockSource, FileError};
 use std::io::IsTerminal;
@@ -74,7 +74,8 @@ pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dy
         }
     };
     bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})").unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(what.to_string());
     Ok(Box::new(ProgressSource::new(inner, move |p: Progress| {
@@ -103,7 +104,11 @@ impl Case {
         let c = railrig::case::CaseFile::read(path).map_err(anyhow::Error::msg)?;
         Ok(Case {
             compress: c.compress.unwrap_or_default(),
-            tables: ChannelTables { path: path.display().to_string(), defaults: c.defaults.unwrap_or_default(), channels: c.channels },
+            tables: ChannelTables {
+                path: path.display().to_string(),
+                defaults: c.defaults.unwrap_or_default(),
+                channels: c.channels,
+            },
             preprocess: c.preprocess.unwrap_or_default(),
         })
     }
@@ -144,7 +149,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let resolved: Vec<Resolved> = chans
         .iter()
-        .map(|c| signals::case::resolve_gate(c, case.as_ref().map(|k| &k.tables), a.sn.as_deref(), a.threshold, &a.other_gate))
+        .map(|c| {
+            signals::case::resolve_gate(
+                c,
+                case.as_ref().map(|k| &k.tables),
+                a.sn.as_deref(),
+                a.threshold,
+                &a.other_gate,
+            )
+        })
         .collect::<Result<_, String>>()
         .map_err(anyhow::Error::msg)?;
     let gates: Vec<ChannelGate> = resolved.iter().map(|r| r.gate.clone()).collect();
@@ -158,7 +171,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         repeats: a.repeats.or(cc.and_then(|c| c.repeats)).unwrap_or(1.0),
         speed: a.speed.or(cc.and_then(|c| c.speed)).unwrap_or(1.0),
     };
-    for (v, what) in [(opts.guard_s, "guard_s"), (opts.taper_s, "taper_s"), (opts.search_s, "search_s"), (opts.reach_s, "reach_s"), (opts.repeats, "repeats"), (opts.speed, "speed")] {
+    for (v, what) in [
+        (opts.guard_s, "guard_s"),
+        (opts.taper_s, "taper_s"),
+        (opts.search_s, "search_s"),
+        (opts.reach_s, "reach_s"),
+        (opts.repeats, "repeats"),
+        (opts.speed, "speed"),
+    ] {
         if !(v > 0.0 && v.is_finite()) {
             bail!("{what} = {v} must be positive");
         }
@@ -185,7 +205,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.resample_dt.is_some() {
         steps.resample_dt = a.resample_dt;
     }
-    let sweep: Vec<f64> = if a.sweep.is_empty() { cc.map(|c| c.sweep.clone()).unwrap_or_default() } else { a.sweep.clone() };
+    let sweep: Vec<f64> =
+        if a.sweep.is_empty() { cc.map(|c| c.sweep.clone()).unwrap_or_default() } else { a.sweep.clone() };
 
     let file = a.file.clone();
     let quiet = a.json;
@@ -194,7 +215,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let pipeline = if steps.is_empty() {
         None
     } else {
-        Some(signals::preprocess::Pipeline::new(&steps, &chans, dt, &a.file.display().to_string()).map_err(|e| anyhow!("{}: preprocessing: {e}", a.file.display()))?)
+        Some(
+            signals::preprocess::Pipeline::new(&steps, &chans, dt, &a.file.display().to_string())
+                .map_err(|e| anyhow!("{}: preprocessing: {e}", a.file.display()))?,
+        )
     };
     let dt = pipeline.as_ref().map_or(dt, |p| p.dt_out());
     let mut out = match &a.out {
@@ -307,7 +331,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 100.0 * r.rms_change
             );
             if let Some((s, _)) = &res.curve {
-                println!("{:<14} S-N {s}; damage {:.6e} -> {:.6e}", "", r.damage_before.unwrap_or(0.0), r.damage_after.unwrap_or(0.0));
+                println!(
+                    "{:<14} S-N {s}; damage {:.6e} -> {:.6e}",
+                    "",
+                    r.damage_before.unwrap_or(0.0),
+                    r.damage_after.unwrap_or(0.0)
+                );
             }
         }
         if let Some(r) = &pre {
@@ -328,7 +357,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
             );
         }
         if !rows.is_empty() {
-            println!("\nThreshold sweep (stress channels; layout of the paper's Table 2):\n{}", compress::sweep_table(&rows));
+            println!(
+                "\nThreshold sweep (stress channels; layout of the paper's Table 2):\n{}",
+                compress::sweep_table(&rows)
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

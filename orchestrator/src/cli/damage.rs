@@ -73,11 +73,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let curves: Vec<Vec<CurveDamage>> = sel
         .iter()
         .map(|&c| {
-            let (spec, curve) = signals::case::damage_curve(&chans[c], case.as_ref().map(|k| &k.tables), a.sn.as_deref()).map_err(anyhow::Error::msg)?;
+            let (spec, curve) =
+                signals::case::damage_curve(&chans[c], case.as_ref().map(|k| &k.tables), a.sn.as_deref())
+                    .map_err(anyhow::Error::msg)?;
             Ok(vec![CurveDamage::new(spec, &curve, a.rule, goodman, a.pseudo_m)])
         })
         .collect::<Result<_>>()?;
-    let mut open = || -> Result<Box<dyn BlockSource>, FileError> { super::compress::open_with_progress(&a.file, "damage", a.json) };
+    let mut open = || -> Result<Box<dyn BlockSource>, FileError> {
+        super::compress::open_with_progress(&a.file, "damage", a.json)
+    };
     let res = signals::fatigue::damage(&mut open, &sel, curves, &DamageOptions { residue: a.residue })?;
     let (n, dt) = (res.samples, res.dt);
     let rows: Vec<serde_json::Value> = sel
@@ -112,7 +116,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
             a.residue,
             goodman.map_or(String::new(), |g| format!(", Goodman σu = {}", g.su))
         );
-        println!("\n{:<16} {:>8} {:>22} {:>12} {:>12} {:>14} {:>14} {:>12}", "channel", "unit", "S-N", "cycles", "damage", "dmg 1-slope", format!("Δσeq@{:.0e}", a.nref), format!("Σn·S^{}", a.pseudo_m));
+        println!(
+            "\n{:<16} {:>8} {:>22} {:>12} {:>12} {:>14} {:>14} {:>12}",
+            "channel",
+            "unit",
+            "S-N",
+            "cycles",
+            "damage",
+            "dmg 1-slope",
+            format!("Δσeq@{:.0e}", a.nref),
+            format!("Σn·S^{}", a.pseudo_m)
+        );
         for r in &rows {
             println!(
                 "{:<16} {:>8} {:>22} {:>12} {:>12.5e} {:>14.5e} {:>14.4} {:>12.5e}",

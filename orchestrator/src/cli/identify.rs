@@ -1,6 +1,7 @@
 //! `railrig identify SYSTEM --out FRF [--noise NOISE.drv] [--json]`: plays the identification noise on a
 //! system whose drive inputs are open and estimates the MIMO FRF (Welch H1/H2/Hv, docs/twr.md); or, with
 //! `--drive D --response R` and no system, estimates it from a physical rig's measured records.
+use ::twr::{Estimator, Frf, WelchSettings, Window};
 use anyhow::{bail, Context, Result};
 use cosim::execution::{AlgorithmChoice, AlgorithmName};
 use railrig::twr::case::TwrCase;
@@ -9,7 +10,6 @@ use railrig::twr::{RigOptions, SystemRig};
 use signals::{ChannelInfo, TimeHistory};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use ::twr::{Estimator, Frf, WelchSettings, Window};
 
 /// How a system is run as a rig (shared by `identify` and `iterate`).
 #[derive(clap::Args, Debug, Clone)]
@@ -48,7 +48,8 @@ fn fixed_step_algorithm(s: &str) -> std::result::Result<AlgorithmName, String> {
 impl RigArgs {
     pub fn options(&self, system: Option<&std::path::Path>) -> Result<RigOptions> {
         let single_fmu = system.and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
-        let name = self.algorithm.unwrap_or(if single_fmu { AlgorithmName::Jacobi } else { AlgorithmName::GaussSeidel });
+        let name =
+            self.algorithm.unwrap_or(if single_fmu { AlgorithmName::Jacobi } else { AlgorithmName::GaussSeidel });
         let mut o = RigOptions {
             algorithm: AlgorithmChoice::fixed_step(name, None).map_err(anyhow::Error::msg)?,
             step: self.step,
@@ -60,8 +61,10 @@ impl RigArgs {
             o.drive_map.push((c.to_string(), t.to_string()));
         }
         for s in &self.sets {
-            let (name, v) = s.split_once('=').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
-            let (c, var) = name.split_once('.').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
+            let (name, v) =
+                s.split_once('=').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
+            let (c, var) =
+                name.split_once('.').with_context(|| format!("--set '{s}': expected component.variable=value"))?;
             let x: f64 = v.parse().with_context(|| format!("--set '{s}': '{v}' is not a number"))?;
             o.sets.push((c.to_string(), var.to_string(), x));
         }
@@ -176,7 +179,10 @@ impl WelchArgs {
 
 pub fn parse_band(s: &str) -> Result<(f64, f64)> {
     let (a, b) = s.split_once(',').with_context(|| format!("band '{s}': expected LO,HI in Hz"))?;
-    let (lo, hi): (f64, f64) = (a.trim().parse().with_context(|| format!("band '{s}'"))?, b.trim().parse().with_context(|| format!("band '{s}'"))?);
+    let (lo, hi): (f64, f64) = (
+        a.trim().parse().with_context(|| format!("band '{s}'"))?,
+        b.trim().parse().with_context(|| format!("band '{s}'"))?,
+    );
     if !(lo >= 0.0 && hi > lo) {
         bail!("band '{s}': need 0 ≤ LO < HI");
     }
@@ -245,13 +251,18 @@ fn noise_history(a: &Args) -> Result<(TimeHistory, Option<::twr::DriveLimits>)> 
             let names = c.drive_names().map_err(anyhow::Error::msg)?;
             let l = c.drive_limits(names.len(), &[]).map_err(anyhow::Error::msg)?;
             let ex = ::twr::excitation::noise(&s, Some(&l))?;
-            TimeHistory::new(s.dt, names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), ex.drives).map_err(anyhow::Error::msg)?
+            TimeHistory::new(s.dt, names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), ex.drives)
+                .map_err(anyhow::Error::msg)?
         }
     };
     // limits: the case's if it has them (the noise must respect the rig), else none for a given file
     let limits = match &case {
-        Some(c) if c.has_limits || a.noise.is_none() => Some(c.drive_limits(th.channels.len(), &[]).map_err(anyhow::Error::msg)?),
-        None if a.noise.is_none() => Some(TwrCase::default().drive_limits(th.channels.len(), &[]).map_err(anyhow::Error::msg)?),
+        Some(c) if c.has_limits || a.noise.is_none() => {
+            Some(c.drive_limits(th.channels.len(), &[]).map_err(anyhow::Error::msg)?)
+        }
+        None if a.noise.is_none() => {
+            Some(TwrCase::default().drive_limits(th.channels.len(), &[]).map_err(anyhow::Error::msg)?)
+        }
         _ => None,
     };
     Ok((th, limits))
@@ -265,7 +276,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let dth = TimeHistory::read(d).with_context(|| format!("measured drive {}", d.display()))?;
             let rth = TimeHistory::read(r).with_context(|| format!("measured response {}", r.display()))?;
             let (w, note) = a.welch.settings(dth.dt, dth.len())?;
-            let (frf, mut notes) = identify_records(&dth, &rth, &a.rig.record, &w).with_context(|| format!("identifying from {} and {}", d.display(), r.display()))?;
+            let (frf, mut notes) = identify_records(&dth, &rth, &a.rig.record, &w)
+                .with_context(|| format!("identifying from {} and {}", d.display(), r.display()))?;
             notes.extend(note);
             (frf, notes, format!("{} + {}", d.display(), r.display()))
         }
@@ -274,7 +286,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let (w, note) = a.welch.settings(noise.dt, noise.len())?;
             let mut rig = SystemRig::open(sys, a.rig.options(Some(sys))?)?;
             let h = rig.step(noise.dt);
-            master = Some(Master { algorithm: rig.algorithm_name().into(), step_s: h, step_from: rig.step_source().into() });
+            master =
+                Some(Master { algorithm: rig.algorithm_name().into(), step_s: h, step_from: rig.step_source().into() });
             if !a.json {
                 println!(
                     "playing {} s of noise on {}: {}, master step {h} s (from {}), responses decimated {}× to {} s",
@@ -305,7 +318,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     ::twr::files::write_frf(&a.out, &frf)?;
     let band = band_summary(&frf, lo, hi);
     if band.low_coherence_lines > 0 {
-        notes.push(format!("{} lines in {lo}–{hi} Hz have a multiple coherence below 0.6 on some response", band.low_coherence_lines));
+        notes.push(format!(
+            "{} lines in {lo}–{hi} Hz have a multiple coherence below 0.6 on some response",
+            band.low_coherence_lines
+        ));
     }
     let subs: Vec<BandSummary> = sub_bands(lo, hi).into_iter().map(|(l, h)| band_summary(&frf, l, h)).collect();
     for b in &subs {
@@ -354,12 +370,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
             if report.skipped > 0 { format!(" ({} skipped)", report.skipped) } else { String::new() },
             report.source
         );
-        println!("{} lines in {}–{} Hz: cond max {:.3e}, median {:.3e}", report.band.lines, lo, hi, report.band.cond_max, report.band.cond_median);
-        let head: String = report.sub_bands.iter().map(|b| format!(" {:>11}", format!("{}–{} Hz", b.f_lo, b.f_hi))).collect();
+        println!(
+            "{} lines in {}–{} Hz: cond max {:.3e}, median {:.3e}",
+            report.band.lines, lo, hi, report.band.cond_max, report.band.cond_median
+        );
+        let head: String =
+            report.sub_bands.iter().map(|b| format!(" {:>11}", format!("{}–{} Hz", b.f_lo, b.f_hi))).collect();
         println!("{:<24} {:>9} {:>9}  mean γ² per band:{head}", "response", "γ² min", "γ² mean");
         for (o, name) in report.out_names.iter().enumerate() {
             let per: String = report.sub_bands.iter().map(|b| format!(" {:>11.4}", b.coherence_mean[o])).collect();
-            println!("{:<24} {:>9.4} {:>9.4}                  {per}", name, report.band.coherence_min[o], report.band.coherence_mean[o]);
+            println!(
+                "{:<24} {:>9.4} {:>9.4}                  {per}",
+                name, report.band.coherence_min[o], report.band.coherence_mean[o]
+            );
         }
         for n in &report.notes {
             println!("note: {n}");

@@ -38,7 +38,11 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
                 "severity: {} error(s), {} warning(s){}",
                 errors.len(),
                 warnings.len(),
-                if errors.is_empty() { " — usable: railrig simulate accepts it (--strict refuses it)" } else { " — refused by railrig simulate" }
+                if errors.is_empty() {
+                    " — usable: railrig simulate accepts it (--strict refuses it)"
+                } else {
+                    " — refused by railrig simulate"
+                }
             );
             for w in &warnings {
                 println!("  warning: {w}");

@@ -8,6 +8,10 @@
 //! that was played, and the next drive `D + β·ramp·H⁺·(TARGET − R)`, limits checked (with back-off) before
 //! it is written ([`::twr::Iteration::from_drive`]).
 use super::identify::{parse_band, RigArgs};
+use ::twr::inverse::{InverseSettings, Regularisation};
+use ::twr::iterate::{Action, Stop};
+use ::twr::metrics::ChannelMetrics;
+use ::twr::IterSettings;
 use anyhow::{bail, Context, Result};
 use railrig::twr::case::TwrCase;
 use railrig::twr::run::iterate_system;
@@ -15,10 +19,6 @@ use railrig::twr::SystemRig;
 use signals::{ChannelInfo, TimeHistory};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use ::twr::inverse::{InverseSettings, Regularisation};
-use ::twr::iterate::{Action, Stop};
-use ::twr::metrics::ChannelMetrics;
-use ::twr::IterSettings;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -184,7 +184,11 @@ fn align_drive(th: TimeHistory, names: &[String], what: &str, notes: &mut Vec<St
     match idx {
         Some(p) if p.iter().enumerate().any(|(i, &j)| i != j) => {
             notes.push(format!("{what} channels reordered by name to the FRF's drive order"));
-            Ok(TimeHistory { dt: th.dt, channels: p.iter().map(|&j| th.channels[j].clone()).collect(), data: p.iter().map(|&j| th.data[j].clone()).collect() })
+            Ok(TimeHistory {
+                dt: th.dt,
+                channels: p.iter().map(|&j| th.channels[j].clone()).collect(),
+                data: p.iter().map(|&j| th.data[j].clone()).collect(),
+            })
         }
         Some(_) => Ok(th),
         None => {
@@ -194,9 +198,18 @@ fn align_drive(th: TimeHistory, names: &[String], what: &str, notes: &mut Vec<St
     }
 }
 
-fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSettings, mut s: IterSettings, drive: &std::path::Path, response: &std::path::Path) -> Result<ExitCode> {
+fn run_offline(
+    a: &Args,
+    frf: ::twr::Frf,
+    target: TimeHistory,
+    inv: InverseSettings,
+    mut s: IterSettings,
+    drive: &std::path::Path,
+    response: &std::path::Path,
+) -> Result<ExitCode> {
     let mut notes = Vec::new();
-    let read = |p: &std::path::Path, what: &str| TimeHistory::read(p).with_context(|| format!("{what} {}", p.display()));
+    let read =
+        |p: &std::path::Path, what: &str| TimeHistory::read(p).with_context(|| format!("{what} {}", p.display()));
     let (d, r) = (read(drive, "drive")?, read(response, "response")?);
     for (th, what) in [(&d, "drive"), (&r, "response")] {
         if (th.dt - frf.dt).abs() > 1e-9 * frf.dt {
@@ -206,7 +219,11 @@ fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSetti
     if d.len() != r.len() {
         bail!("the drive has {} samples, the response {}; they must cover the same run", d.len(), r.len());
     }
-    let in_names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
+    let in_names: Vec<String> = if frf.in_names.len() == frf.n_in {
+        frf.in_names.clone()
+    } else {
+        (1..=frf.n_in).map(|j| format!("u{j}")).collect()
+    };
     let d = align_drive(d, &in_names, "drive", &mut notes)?;
     let (target, tn) = railrig::twr::run::align_target(&frf, &target)?;
     let (r, rn) = railrig::twr::run::align_target(&frf, &r).map_err(|e| anyhow::anyhow!("response: {e}"))?;
@@ -220,7 +237,11 @@ fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSetti
     let mut it = ::twr::Iteration::from_drive(&inverse, &target, s, d.data).context("offline step")?;
     it.set_force_model(&frf).context("force limits")?;
     if it.target()[0].len() != r.len() {
-        bail!("the response has {} samples, the target {} at the FRF's rate; record the response to the whole drive", r.len(), it.target()[0].len());
+        bail!(
+            "the response has {} samples, the target {} at the FRF's rate; record the response to the whole drive",
+            r.len(),
+            it.target()[0].len()
+        );
     }
     let stop = it.record(&r.data).context("scoring the measured response")?;
     let last = it.history.last().cloned().expect("one recorded pass");
@@ -228,9 +249,18 @@ fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSetti
     if stop == Some(Stop::Stalled) {
         bail!("no next drive within the limits (β fell below --min-beta while backing off): {}", notes.join("; "));
     }
-    let th = TimeHistory::new(it.dt(), in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), it.drive().to_vec()).map_err(anyhow::Error::msg)?;
+    let th = TimeHistory::new(
+        it.dt(),
+        in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(),
+        it.drive().to_vec(),
+    )
+    .map_err(anyhow::Error::msg)?;
     th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
-    let names = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+    let names = if frf.out_names.len() == frf.n_out {
+        frf.out_names.clone()
+    } else {
+        (1..=frf.n_out).map(|i| format!("y{i}")).collect()
+    };
     let report = StepReport {
         mode: "offline step",
         frf: a.frf.display().to_string(),
@@ -252,11 +282,27 @@ fn run_offline(a: &Args, frf: ::twr::Frf, target: TimeHistory, inv: InverseSetti
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        eprintln!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5");
+        eprintln!(
+            "{:<24} {:>10} {:>10} {:>9} {:>9} {:>9}",
+            "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5"
+        );
         for (n, c) in names.iter().zip(report.channels.iter().flatten()) {
-            eprintln!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5);
+            eprintln!(
+                "{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4}",
+                n,
+                pct(c.rms_error),
+                pct(c.peak_error),
+                c.rms_ratio,
+                c.damage_ratio_m3,
+                c.damage_ratio_m5
+            );
         }
-        eprintln!("measured response: worst RMS error {} %; next drive (β = {:.4}) written to {}", pct(last.worst_rms_error), report.beta, report.out);
+        eprintln!(
+            "measured response: worst RMS error {} %; next drive (β = {:.4}) written to {}",
+            pct(last.worst_rms_error),
+            report.beta,
+            report.out
+        );
         for n in &report.notes {
             eprintln!("note: {n}");
         }
@@ -272,17 +318,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let target = TimeHistory::read(&a.target).with_context(|| format!("target {}", a.target.display()))?;
     let (lo, hi) = parse_band(&a.band)?;
     let weights = match &a.weights {
-        Some(w) => w.split(',').map(|x| x.trim().parse::<f64>().with_context(|| format!("--weights: '{x}' is not a number"))).collect::<Result<Vec<_>>>()?,
+        Some(w) => w
+            .split(',')
+            .map(|x| x.trim().parse::<f64>().with_context(|| format!("--weights: '{x}' is not a number")))
+            .collect::<Result<Vec<_>>>()?,
         None => Vec::new(),
     };
     if !weights.is_empty() && weights.len() != frf.n_out {
         bail!("--weights: {} values for {} responses", weights.len(), frf.n_out);
     }
-    let inv = InverseSettings { reg: parse_reg(&a.reg)?, f_lo: lo, f_hi: hi, taper_hz: a.taper, weights: weights.clone() };
+    let inv =
+        InverseSettings { reg: parse_reg(&a.reg)?, f_lo: lo, f_hi: hi, taper_hz: a.taper, weights: weights.clone() };
     let limits = match &a.case {
         Some(p) => {
             let c = TwrCase::read(p)?;
-            Some(c.drive_limits(frf.n_in, &frf.out_names).map_err(|e| anyhow::anyhow!("case file {}: {e}", p.display()))?)
+            Some(
+                c.drive_limits(frf.n_in, &frf.out_names)
+                    .map_err(|e| anyhow::anyhow!("case file {}: {e}", p.display()))?,
+            )
         }
         None => None,
     };
@@ -318,11 +371,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let quiet = a.json;
     let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let b = indicatif::ProgressBar::new(a.iterations as u64);
-        b.set_style(indicatif::ProgressStyle::with_template("pass {pos}/{len} {bar:30} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("pass {pos}/{len} {bar:30} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         b.set_message("playing the first drive");
         b
     });
-    let names = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+    let names = if frf.out_names.len() == frf.n_out {
+        frf.out_names.clone()
+    } else {
+        (1..=frf.n_out).map(|i| format!("y{i}")).collect()
+    };
     let h = rig.step(frf.dt);
     if !quiet {
         println!(
@@ -334,14 +394,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
             frf.dt,
             if a.worst_channel { "judged by the worst channel" } else { "per-channel gains" }
         );
-        println!("RMS error [%] per response channel and pass ({} passes at most, tol {} %): {}", a.iterations, 100.0 * a.tol, names.join(" "));
+        println!(
+            "RMS error [%] per response channel and pass ({} passes at most, tol {} %): {}",
+            a.iterations,
+            100.0 * a.tol,
+            names.join(" ")
+        );
     }
     let mut hist = match &a.history {
         Some(d) => {
             let (t, _) = railrig::twr::run::align_target(&frf, &target)?;
             // the target at the FRF's rate, as the iteration sees it
-            let tt = ::twr::Iteration::new(&::twr::inverse::invert(&frf, &inv)?, &t, settings.clone())?.target().to_vec();
-            Some(railrig::twr::history::HistoryDir::create(d, &system.display().to_string(), (rig.algorithm_name(), h), &frf, &a.frf.display().to_string(), &tt, &a.target.display().to_string(), &inv, &settings)?)
+            let tt =
+                ::twr::Iteration::new(&::twr::inverse::invert(&frf, &inv)?, &t, settings.clone())?.target().to_vec();
+            Some(railrig::twr::history::HistoryDir::create(
+                d,
+                &system.display().to_string(),
+                (rig.algorithm_name(), h),
+                &frf,
+                &a.frf.display().to_string(),
+                &tt,
+                &a.target.display().to_string(),
+                &inv,
+                &settings,
+            )?)
         }
         None => None,
     };
@@ -358,8 +434,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
             pct(p.worst_rms_error),
             p.gain,
             p.action,
-            p.metrics.as_ref().map_or("failed".to_string(), |m| m.iter().map(|c| pct(c.rms_error)).collect::<Vec<_>>().join(" ")),
-            if it.channel_gains().iter().any(|g| *g < 1.0) { format!("  channel gains [{}]", it.channel_gains().iter().map(|g| format!("{g:.3}")).collect::<Vec<_>>().join(" ")) } else { String::new() }
+            p.metrics.as_ref().map_or("failed".to_string(), |m| m
+                .iter()
+                .map(|c| pct(c.rms_error))
+                .collect::<Vec<_>>()
+                .join(" ")),
+            if it.channel_gains().iter().any(|g| *g < 1.0) {
+                format!(
+                    "  channel gains [{}]",
+                    it.channel_gains().iter().map(|g| format!("{g:.3}")).collect::<Vec<_>>().join(" ")
+                )
+            } else {
+                String::new()
+            }
         );
         match &bar {
             Some(b) => {
@@ -379,8 +466,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let out = result.with_context(|| format!("iterating on {}", system.display()))?;
     let it = &out.iteration;
-    let drive_names = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
-    let th = TimeHistory::new(it.dt(), drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), out.drive().to_vec()).map_err(anyhow::Error::msg)?;
+    let drive_names = if frf.in_names.len() == frf.n_in {
+        frf.in_names.clone()
+    } else {
+        (1..=frf.n_in).map(|j| format!("u{j}")).collect()
+    };
+    let th = TimeHistory::new(
+        it.dt(),
+        drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(),
+        out.drive().to_vec(),
+    )
+    .map_err(anyhow::Error::msg)?;
     th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
     if let Some(hd) = hist.as_mut() {
         hd.finish(out.stop, out.best_pass, &out.notes)?;
@@ -420,11 +516,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("{:<24} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10}", "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5", "full band %");
+        println!(
+            "{:<24} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10}",
+            "response", "rms err %", "peak err %", "rms ratio", "D m=3", "D m=5", "full band %"
+        );
         for (n, c) in names.iter().zip(&report.best) {
-            println!("{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4} {:>10}", n, pct(c.rms_error), pct(c.peak_error), c.rms_ratio, c.damage_ratio_m3, c.damage_ratio_m5, pct(c.rms_error_full));
+            println!(
+                "{:<24} {:>10} {:>10} {:>9.4} {:>9.4} {:>9.4} {:>10}",
+                n,
+                pct(c.rms_error),
+                pct(c.peak_error),
+                c.rms_ratio,
+                c.damage_ratio_m3,
+                c.damage_ratio_m5,
+                pct(c.rms_error_full)
+            );
         }
-        println!("{:?} after {} passes; best drive (pass {}, worst RMS error {} %) written to {}", report.stop, report.passes.len(), report.best_pass, pct(report.best_worst_rms_error), report.out);
+        println!(
+            "{:?} after {} passes; best drive (pass {}, worst RMS error {} %) written to {}",
+            report.stop,
+            report.passes.len(),
+            report.best_pass,
+            pct(report.best_worst_rms_error),
+            report.out
+        );
         for n in &report.notes {
             println!("note: {n}");
         }

@@ -30,7 +30,8 @@ pub struct Args {
 fn settings(case: Option<&Path>) -> Result<LineSettings> {
     let Some(path) = case else { return Ok(LineSettings::default()) };
     let text = std::fs::read_to_string(path).with_context(|| format!("reading case file {}", path.display()))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| anyhow::anyhow!("case file {}: {}", path.display(), e.message()))?;
+    let table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| anyhow::anyhow!("case file {}: {}", path.display(), e.message()))?;
     match table.get("line") {
         Some(v) => LineSettings::from_toml(v.clone()).map_err(|e| anyhow::anyhow!("case file {}: {e}", path.display())),
         None => Ok(LineSettings::default()),
@@ -58,7 +59,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         _ => bail!("--out {}: the extension must be .rsp, .drv, .tim, .rpc (RPC III) or .csv", a.out.display()),
     };
     let bar = if a.json { ProgressBar::hidden() } else { ProgressBar::new(samples) };
-    bar.set_style(ProgressStyle::with_template("line [{bar:40}] {pos}/{len} samples ({eta})").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("line [{bar:40}] {pos}/{len} samples ({eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let mut writer: Option<Writer> = None;
     let out = a.out.clone();
     let dt = s.dt;
@@ -67,7 +71,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
             writer = Some(if csv {
                 Writer::Csv(signals::csvfile::CsvWriter::create(&out, ch, dt).map_err(|e| e.to_string())?)
             } else {
-                Writer::Rpc(signals::rpc3::Rpc3Writer::create(&out, ch, dt, signals::rpc3::WriteOptions::float32(), None).map_err(|e| e.to_string())?)
+                Writer::Rpc(
+                    signals::rpc3::Rpc3Writer::create(&out, ch, dt, signals::rpc3::WriteOptions::float32(), None)
+                        .map_err(|e| e.to_string())?,
+                )
             });
         }
         match writer.as_mut() {
@@ -77,7 +84,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     };
     let t0 = std::time::Instant::now();
-    let summary = line::generate(&s, samples, &mut sink, &mut |n| bar.set_position(n)).map_err(|e| anyhow::anyhow!("railrig line: {e}"))?;
+    let summary = line::generate(&s, samples, &mut sink, &mut |n| bar.set_position(n))
+        .map_err(|e| anyhow::anyhow!("railrig line: {e}"))?;
     match writer {
         Some(Writer::Csv(w)) => w.finish(),
         Some(Writer::Rpc(w)) => w.finish(),

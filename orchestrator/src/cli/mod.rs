@@ -1,15 +1,15 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run(Args) -> anyhow::Result<ExitCode>`.
-pub mod inspect;
-pub mod package;
-pub mod modal;
+pub mod compare;
 pub mod compress;
 pub mod damage;
-pub mod rainflow;
-pub mod simulate;
-pub mod noise;
-pub mod identify;
-pub mod iterate;
-pub mod rig;
 pub mod fatigue;
-pub mod compare;
+pub mod identify;
+pub mod inspect;
+pub mod iterate;
 pub mod line;
+pub mod modal;
+pub mod noise;
+pub mod package;
+pub mod rainflow;
+pub mod rig;
+pub mod simulate;

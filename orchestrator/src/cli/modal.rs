@@ -83,15 +83,33 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("C70E car body, {case_name}: {:.0} kg total ({:.0} kg cargo), CG at ({:.3}, {:.3}, {:.3}) m", rb.mass, opts.cargo.mass, rb.center_of_gravity[0], rb.center_of_gravity[1], rb.center_of_gravity[2]);
-        println!("frame: {} nodes, {} DOF; modes: {} rigid + {} elastic (≤ {} Hz) + {} attachment = {}", b.frame.model.nodes.len(), b.k.nrows(), b.n_rigid, b.n_elastic, opts.max_frequency_hz, b.n_attachment, f.n_modes());
+        println!(
+            "C70E car body, {case_name}: {:.0} kg total ({:.0} kg cargo), CG at ({:.3}, {:.3}, {:.3}) m",
+            rb.mass, opts.cargo.mass, rb.center_of_gravity[0], rb.center_of_gravity[1], rb.center_of_gravity[2]
+        );
+        println!(
+            "frame: {} nodes, {} DOF; modes: {} rigid + {} elastic (≤ {} Hz) + {} attachment = {}",
+            b.frame.model.nodes.len(),
+            b.k.nrows(),
+            b.n_rigid,
+            b.n_elastic,
+            opts.max_frequency_hz,
+            b.n_attachment,
+            f.n_modes()
+        );
         println!("{:<26} {:>5} {:>10} {:>6}", "global mode", "mode", "f [Hz]", "MAC");
         for n in &b.named {
             println!("{:<26} {:>5} {:>10.3} {:>6.3}", n.shape.label(), n.mode, n.frequency_hz, n.mac);
         }
         println!("{:>5} {:>10} {:>8}  label", "mode", "f [Hz]", "damping");
         for (i, m) in f.modes.iter().enumerate().skip(b.n_rigid).take_while(|(_, m)| m.frequency_hz <= 40.0) {
-            println!("{:>5} {:>10.3} {:>8.3}  {}", i, m.frequency_hz, m.damping_ratio, m.label.as_deref().unwrap_or(""));
+            println!(
+                "{:>5} {:>10.3} {:>8.3}  {}",
+                i,
+                m.frequency_hz,
+                m.damping_ratio,
+                m.label.as_deref().unwrap_or("")
+            );
         }
         println!("modal file: {} (sha256 {})", out.display(), f.provenance.sha256);
     }

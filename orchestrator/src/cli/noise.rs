@@ -79,7 +79,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             limit_vel_m_s: limits.vel[j],
         })
         .collect();
-    let th = TimeHistory::new(s.dt, names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), ex.drives).map_err(anyhow::Error::msg)?;
+    let th = TimeHistory::new(s.dt, names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), ex.drives)
+        .map_err(anyhow::Error::msg)?;
     th.write(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
     let report = Report {
         out: a.out.display().to_string(),
@@ -96,13 +97,29 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        eprintln!("{}: {} drives × {} samples at {} Hz ({} s), band {}–{} Hz, pink share {}", report.out, report.channels.len(), report.samples, 1.0 / s.dt, report.duration_s, s.f_lo, s.f_hi, s.pink_fraction);
+        eprintln!(
+            "{}: {} drives × {} samples at {} Hz ({} s), band {}–{} Hz, pink share {}",
+            report.out,
+            report.channels.len(),
+            report.samples,
+            1.0 / s.dt,
+            report.duration_s,
+            s.f_lo,
+            s.f_hi,
+            s.pink_fraction
+        );
         eprintln!("{:<12} {:>11} {:>11} {:>12} {:>7}", "drive", "rms [m]", "peak [m]", "peak [m/s]", "scale");
         for c in &report.channels {
-            eprintln!("{:<12} {:>11.4e} {:>11.4e} {:>12.4e} {:>7.3}", c.name, c.rms_m, c.peak_m, c.peak_velocity_m_s, c.scale);
+            eprintln!(
+                "{:<12} {:>11.4e} {:>11.4e} {:>12.4e} {:>7.3}",
+                c.name, c.rms_m, c.peak_m, c.peak_velocity_m_s, c.scale
+            );
         }
         if report.channels.iter().any(|c| c.scale < 1.0) {
-            eprintln!("note: drives with scale < 1 were lowered to stay inside their limits ({} limits)", report.limits_from);
+            eprintln!(
+                "note: drives with scale < 1 were lowered to stay inside their limits ({} limits)",
+                report.limits_from
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -43,7 +43,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(&written)?);
     } else {
         for p in &written {
-            println!("{}: {} ({} bytes, {} variables, GUID {})", p.model_identifier, p.path.display(), p.bytes, p.variables, p.guid);
+            println!(
+                "{}: {} ({} bytes, {} variables, GUID {})",
+                p.model_identifier,
+                p.path.display(),
+                p.bytes,
+                p.variables,
+                p.guid
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

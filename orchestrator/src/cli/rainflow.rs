@@ -85,9 +85,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         None => None,
     };
-    let mut tables: Vec<CycleTable> = sel.iter().map(|&c| CycleTable { out: csv_out.as_ref(), name: chans[c].name.clone(), dt, err: None }).collect();
-    let opts = RainflowOptions { gate: a.gate, residue: a.residue, bin: a.bin.map_or(Bin::Auto, Bin::Width), largest: a.table };
-    let mut open = || -> Result<Box<dyn BlockSource>, FileError> { super::compress::open_with_progress(&a.file, "rainflow", a.json) };
+    let mut tables: Vec<CycleTable> =
+        sel.iter().map(|&c| CycleTable { out: csv_out.as_ref(), name: chans[c].name.clone(), dt, err: None }).collect();
+    let opts = RainflowOptions {
+        gate: a.gate,
+        residue: a.residue,
+        bin: a.bin.map_or(Bin::Auto, Bin::Width),
+        largest: a.table,
+    };
+    let mut open = || -> Result<Box<dyn BlockSource>, FileError> {
+        super::compress::open_with_progress(&a.file, "rainflow", a.json)
+    };
     let res = signals::fatigue::rainflow(&mut open, &sel, &opts, &mut tables)?;
     if let Some(e) = tables.iter_mut().find_map(|t| t.err.take()) {
         return Err(e).context("writing the cycle table");
@@ -130,7 +138,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         for (s, &k) in res.channels.iter().zip(&sel) {
             let c = &chans[k];
             let bin = s.bin_width;
-            println!("\n{} [{}]: {} full + {} half cycles (Σ count {}), max range {:.6}", c.name, c.unit, s.full, s.half, s.cycles, s.max_range);
+            println!(
+                "\n{} [{}]: {} full + {} half cycles (Σ count {}), max range {:.6}",
+                c.name, c.unit, s.full, s.half, s.cycles, s.max_range
+            );
             println!("  Σ n·S³ = {:.6e}   Σ n·S⁵ = {:.6e}", s.sum_n_s3, s.sum_n_s5);
             println!("  range histogram (bin {bin:.4} {}):", c.unit);
             for (i, h) in s.histogram.iter().enumerate().filter(|(_, h)| **h > 0.0) {
@@ -140,7 +151,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 println!("  largest cycles:");
                 println!("    {:>12} {:>12} {:>5} {:>12} {:>12}", "range", "mean", "count", "t_start/s", "t_end/s");
                 for y in &s.largest {
-                    println!("    {:>12.4} {:>12.4} {:>5} {:>12.4} {:>12.4}", y.range, y.mean, y.count, y.i_start as f64 * dt, y.i_end as f64 * dt);
+                    println!(
+                        "    {:>12.4} {:>12.4} {:>5} {:>12.4} {:>12.4}",
+                        y.range,
+                        y.mean,
+                        y.count,
+                        y.i_start as f64 * dt,
+                        y.i_end as f64 * dt
+                    );
                 }
             }
         }

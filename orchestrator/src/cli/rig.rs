@@ -42,7 +42,8 @@ fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
         let modal = empty.join("c70e_empty.json");
         if !modal.is_file() {
             eprintln!("building the empty car's modal file ...");
-            let b = carbody::build_modal(&carbody::BuildOptions::for_case(carbody::Case::Empty), &mut |_: &str| {}).context("building the empty modal model")?;
+            let b = carbody::build_modal(&carbody::BuildOptions::for_case(carbody::Case::Empty), &mut |_: &str| {})
+                .context("building the empty modal model")?;
             b.file.write(&modal).with_context(|| format!("writing {}", modal.display()))?;
         }
         f.carbody = package::package_carbody_with_modal(root, &empty, &modal)?.path;
@@ -72,7 +73,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 Some(w) => w.clone(),
                 None => {
                     let cwd = std::env::current_dir()?;
-                    package::find_workspace_root(&cwd).ok_or_else(|| anyhow!("not inside a Cargo workspace ({}); pass --fmus DIR or --workspace", cwd.display()))?
+                    package::find_workspace_root(&cwd).ok_or_else(|| {
+                        anyhow!("not inside a Cargo workspace ({}); pass --fmus DIR or --workspace", cwd.display())
+                    })?
                 }
             };
             package_fmus(&root, settings.load)?
@@ -112,7 +115,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             s.residual[1]
         );
         println!("{}", a.out.display());
-        eprintln!("run it: railrig simulate {} {} --drive DRIVE (channels u1..u7, docs/rig.md)", a.out.display(), algorithm_flag(settings.algorithm));
+        eprintln!(
+            "run it: railrig simulate {} {} --drive DRIVE (channels u1..u7, docs/rig.md)",
+            a.out.display(),
+            algorithm_flag(settings.algorithm)
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -162,7 +162,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     opts.strict = a.strict;
     if let Some(d) = &a.drive {
         let th = signals::TimeHistory::read(d).with_context(|| format!("drive file {}", d.display()))?;
-        opts.drive = Some(DriveSignal { t0: start, dt: th.dt, names: th.channels.iter().map(|c| c.name.clone()).collect(), data: th.data });
+        opts.drive = Some(DriveSignal {
+            t0: start,
+            dt: th.dt,
+            names: th.channels.iter().map(|c| c.name.clone()).collect(),
+            data: th.data,
+        });
     }
     for m in &a.map {
         let (c, t) = m.split_once('=').with_context(|| format!("--map '{m}': expected CHANNEL=INPUT"))?;
@@ -170,7 +175,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let mut bonds = Vec::new();
     for b in &a.power_bonds {
-        let (name, rest) = b.split_once('=').with_context(|| format!("--power-bond '{b}': expected NAME=a_in,a_out,b_in,b_out"))?;
+        let (name, rest) =
+            b.split_once('=').with_context(|| format!("--power-bond '{b}': expected NAME=a_in,a_out,b_in,b_out"))?;
         let v: Vec<&str> = rest.split(',').map(str::trim).collect();
         if v.len() != 4 {
             bail!("--power-bond '{b}': expected four component.variable names, got {}", v.len());
@@ -178,7 +184,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         for n in &v {
             opts.observe.push(n.to_string());
         }
-        bonds.push(PowerBond { name: name.into(), input_a: v[0].into(), output_a: v[1].into(), input_b: v[2].into(), output_b: v[3].into() });
+        bonds.push(PowerBond {
+            name: name.into(),
+            input_a: v[0].into(),
+            output_a: v[1].into(),
+            input_b: v[2].into(),
+            output_b: v[3].into(),
+        });
     }
     let mut selection = match &a.vars_file {
         Some(f) => Selection::read(f)?,
@@ -212,7 +224,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let total = (stop - start).max(0.0);
     let bar = if !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(1000);
-        b.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t={msg} s  eta {eta}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t={msg} s  eta {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         Some(b)
     } else {
         None
@@ -274,7 +289,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
             report.out
         );
         for b in &report.power_bonds {
-            eprintln!("power bond {}: energy residual {:e} J ({:.3e} of {:e} J transmitted)", b.name, b.energy_residual, b.relative_residual, b.transmitted);
+            eprintln!(
+                "power bond {}: energy residual {:e} J ({:.3e} of {:e} J transmitted)",
+                b.name, b.energy_residual, b.relative_residual, b.transmitted
+            );
         }
     }
     match result {

@@ -15,7 +15,8 @@ pub fn read_tree(dir: &Path) -> Result<Vec<(String, Vec<u8>)>> {
                 stack.push(p);
             } else {
                 let rel = p.strip_prefix(dir).expect("under dir");
-                let parts: Vec<String> = rel.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+                let parts: Vec<String> =
+                    rel.components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
                 let bytes = std::fs::read(&p).with_context(|| format!("reading {}", p.display()))?;
                 out.push((parts.join("/"), bytes));
             }

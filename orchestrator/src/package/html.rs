@@ -8,11 +8,17 @@ fn esc(s: &str) -> String {
 /// `(type, unit, start)` of a variable as text; the unit is its own or its declared type's.
 pub fn type_unit_start(md: &ModelDescription, v: &ScalarVariable) -> (&'static str, String, String) {
     match &v.value {
-        VariableValue::Real(r) => ("Real", md.unit_of(v).unwrap_or_default().to_string(), r.start.map(|x| x.to_string()).unwrap_or_default()),
+        VariableValue::Real(r) => {
+            ("Real", md.unit_of(v).unwrap_or_default().to_string(), r.start.map(|x| x.to_string()).unwrap_or_default())
+        }
         VariableValue::Integer(r) => ("Integer", String::new(), r.start.map(|x| x.to_string()).unwrap_or_default()),
         VariableValue::Boolean(r) => ("Boolean", String::new(), r.start.map(|x| x.to_string()).unwrap_or_default()),
-        VariableValue::String(r) => ("String", String::new(), r.start.clone().map(|s| format!("\"{s}\"")).unwrap_or_default()),
-        VariableValue::Enumeration(r) => ("Enumeration", String::new(), r.start.map(|x| x.to_string()).unwrap_or_default()),
+        VariableValue::String(r) => {
+            ("String", String::new(), r.start.clone().map(|s| format!("\"{s}\"")).unwrap_or_default())
+        }
+        VariableValue::Enumeration(r) => {
+            ("Enumeration", String::new(), r.start.map(|x| x.to_string()).unwrap_or_default())
+        }
     }
 }
 
@@ -59,7 +65,8 @@ pub fn index(md: &ModelDescription) -> String {
         ("Other variables", &[Causality::Local, Causality::Independent]),
     ];
     for (title, causes) in groups {
-        let vars: Vec<&ScalarVariable> = md.model_variables.iter().filter(|v| causes.contains(&v.causality())).collect();
+        let vars: Vec<&ScalarVariable> =
+            md.model_variables.iter().filter(|v| causes.contains(&v.causality())).collect();
         if vars.is_empty() {
             continue;
         }

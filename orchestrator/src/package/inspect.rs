@@ -77,7 +77,8 @@ pub fn inspect_with(path: &Path, limits: Limits) -> Result<Report> {
             .with_context(|| format!("{}: not a readable zip archive", path.display()))?;
         let mut names: Vec<String> = z.file_names().map(String::from).collect();
         names.sort();
-        let dir = ExtractDir::new("railrig-inspect").with_context(|| format!("{}: creating an extraction folder", path.display()))?;
+        let dir = ExtractDir::new("railrig-inspect")
+            .with_context(|| format!("{}: creating an extraction folder", path.display()))?;
         unzip::extract(path, dir.path(), limits)?;
         let mut xml = Vec::new();
         z.by_name("modelDescription.xml")
@@ -139,7 +140,10 @@ fn report(path: &Path, md: &ModelDescription, entries: Option<Vec<String>>, prob
             can_run_asynchronuously: b(cs.can_run_asynchronuously),
             needs_execution_tool: b(cs.needs_execution_tool),
         }),
-        default_experiment: md.default_experiment.as_ref().map(|d| [d.start_time, d.stop_time, d.tolerance, d.step_size]),
+        default_experiment: md
+            .default_experiment
+            .as_ref()
+            .map(|d| [d.start_time, d.stop_time, d.tolerance, d.step_size]),
         log_categories: md.log_categories.iter().map(|c| c.name.clone()).collect(),
         units: md.unit_definitions.iter().map(|u| u.name.clone()).collect(),
         variables: md
@@ -170,7 +174,10 @@ impl Report {
     /// Human-readable form: header, capabilities, a variable table, the verdict.
     pub fn to_text(&self) -> String {
         let mut s = String::new();
-        s.push_str(&format!("{}\n  model {} (FMI {}), GUID {}\n", self.file, self.model_name, self.fmi_version, self.guid));
+        s.push_str(&format!(
+            "{}\n  model {} (FMI {}), GUID {}\n",
+            self.file, self.model_name, self.fmi_version, self.guid
+        ));
         if let Some(d) = &self.description {
             s.push_str(&format!("  {d}\n"));
         }
@@ -203,11 +210,20 @@ impl Report {
         }
         if let Some([t0, t1, tol, h]) = self.default_experiment {
             let f = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
-            s.push_str(&format!("default experiment: start {} stop {} tolerance {} step {}\n", f(t0), f(t1), f(tol), f(h)));
+            s.push_str(&format!(
+                "default experiment: start {} stop {} tolerance {} step {}\n",
+                f(t0),
+                f(t1),
+                f(tol),
+                f(h)
+            ));
         }
         s.push_str(&format!("{} variables:\n", self.variables.len()));
         let w = self.variables.iter().map(|v| v.name.len()).max().unwrap_or(4).max(4);
-        s.push_str(&format!("  {:<w$}  {:>5}  {:<8} {:<20} {:<11} {:<8} {:<12}\n", "name", "vr", "type", "causality", "variability", "unit", "start"));
+        s.push_str(&format!(
+            "  {:<w$}  {:>5}  {:<8} {:<20} {:<11} {:<8} {:<12}\n",
+            "name", "vr", "type", "causality", "variability", "unit", "start"
+        ));
         for v in &self.variables {
             s.push_str(&format!(
                 "  {:<w$}  {:>5}  {:<8} {:<20} {:<11} {:<8} {:<12}\n",

@@ -70,7 +70,9 @@ pub fn discover(root: &Path) -> Result<(PathBuf, Vec<FmuCrate>)> {
         .args(["metadata", "--no-deps", "--format-version", "1", "--offline"])
         .current_dir(root)
         .output()
-        .or_else(|_| Command::new(cargo()).args(["metadata", "--no-deps", "--format-version", "1"]).current_dir(root).output())
+        .or_else(|_| {
+            Command::new(cargo()).args(["metadata", "--no-deps", "--format-version", "1"]).current_dir(root).output()
+        })
         .context("running cargo metadata")?;
     if !out.status.success() {
         bail!("cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
@@ -135,8 +137,9 @@ fn describe_loaded(lib: &Path, resources: Option<&Path>) -> Result<String> {
     type Describe = unsafe extern "C" fn(*const std::ffi::c_char, *mut u8, usize, *mut usize) -> std::ffi::c_int;
     // SAFETY: loading one of our own FMU libraries; its initialisers are Rust's and have no side effects.
     let lib_handle = unsafe { libloading::Library::new(lib) }.with_context(|| format!("loading {}", lib.display()))?;
-    let f: libloading::Symbol<Describe> = unsafe { lib_handle.get(b"railrig_fmu_describe\0") }
-        .with_context(|| format!("{} has no railrig_fmu_describe (not built with fmi_export::export_fmu!?)", lib.display()))?;
+    let f: libloading::Symbol<Describe> = unsafe { lib_handle.get(b"railrig_fmu_describe\0") }.with_context(|| {
+        format!("{} has no railrig_fmu_describe (not built with fmi_export::export_fmu!?)", lib.display())
+    })?;
     let res = resources
         .map(|p| std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).context("resources path contains NUL"))
         .transpose()?;
@@ -208,7 +211,8 @@ pub const CARBODY_PACKAGE: &str = "rr_carbody";
 pub fn package_carbody_with_modal(root: &Path, out_dir: &Path, modal: &Path) -> Result<Packaged> {
     let file = carbody::ModalFile::read(modal).with_context(|| format!("modal file {}", modal.display()))?;
     carbody::ports::check_points(&file).map_err(|e| anyhow!("modal file {}: {e}", modal.display()))?;
-    carbody::dynamics::System::new(&file, &carbody::dynamics::Settings::default()).map_err(|e| anyhow!("modal file {}: {e}", modal.display()))?;
+    carbody::dynamics::System::new(&file, &carbody::dynamics::Settings::default())
+        .map_err(|e| anyhow!("modal file {}: {e}", modal.display()))?;
     let (target, crates) = discover(root)?;
     let c = crates
         .into_iter()
@@ -230,8 +234,9 @@ pub fn package_carbody_with_modal(root: &Path, out_dir: &Path, modal: &Path) -> 
     }
     std::fs::copy(modal, res.join("modal.json")).with_context(|| format!("copying {}", modal.display()))?;
     std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
-    let r = build_release(root, std::slice::from_ref(&c))
-        .and_then(|_| package_one_with(&c, &target.join("release").join(format!("lib{}.so", c.lib_name)), out_dir, Some(&res)));
+    let r = build_release(root, std::slice::from_ref(&c)).and_then(|_| {
+        package_one_with(&c, &target.join("release").join(format!("lib{}.so", c.lib_name)), out_dir, Some(&res))
+    });
     let _ = std::fs::remove_dir_all(&stage);
     r
 }

@@ -35,7 +35,12 @@ impl RigCase {
             None => d.load,
             Some(s) => LoadCase::parse(s).map_err(|e| format!("[rig] {e}"))?,
         };
-        let inputs = self.inputs.as_deref().map(str::parse::<InputApprox>).transpose().map_err(|e| format!("[rig] inputs: {e}"))?;
+        let inputs = self
+            .inputs
+            .as_deref()
+            .map(str::parse::<InputApprox>)
+            .transpose()
+            .map_err(|e| format!("[rig] inputs: {e}"))?;
         let algorithm = match self.algorithm.as_deref() {
             None => match inputs {
                 None => d.algorithm,
@@ -43,7 +48,8 @@ impl RigCase {
             },
             Some(name) => {
                 let name = name.parse::<AlgorithmName>().map_err(|e| format!("[rig] {e}"))?;
-                AlgorithmChoice::fixed_step(name, inputs).map_err(|e| format!("[rig] algorithm: {e} (the rig runs at a fixed step)"))?
+                AlgorithmChoice::fixed_step(name, inputs)
+                    .map_err(|e| format!("[rig] algorithm: {e} (the rig runs at a fixed step)"))?
             }
         };
         Ok(RigSettings { gap, load, step, algorithm })
@@ -58,11 +64,18 @@ mod tests {
     fn defaults_and_refusals() {
         let s = RigCase::default().settings().unwrap();
         assert_eq!(s, RigSettings::default());
-        let c: RigCase = toml::from_str("gap_m = 2e-3\nload = \"empty\"\nstep_s = 2.5e-4\nalgorithm = \"jacobi\"\n").unwrap();
+        let c: RigCase =
+            toml::from_str("gap_m = 2e-3\nload = \"empty\"\nstep_s = 2.5e-4\nalgorithm = \"jacobi\"\n").unwrap();
         let s = c.settings().unwrap();
         assert_eq!((s.gap, s.load, s.step), (2e-3, LoadCase::Empty, 2.5e-4));
         assert_eq!(s.algorithm, AlgorithmChoice::Jacobi(InputApprox::Hold));
-        for (text, key) in [("gap_m = -1.0", "gap_m"), ("step_s = 0.0", "step_s"), ("load = \"full\"", "load"), ("algorithm = \"variable\"", "algorithm"), ("inputs = \"cubic\"", "inputs")] {
+        for (text, key) in [
+            ("gap_m = -1.0", "gap_m"),
+            ("step_s = 0.0", "step_s"),
+            ("load = \"full\"", "load"),
+            ("algorithm = \"variable\"", "algorithm"),
+            ("inputs = \"cubic\"", "inputs"),
+        ] {
             let c: RigCase = toml::from_str(text).unwrap();
             let e = c.settings().unwrap_err();
             assert!(e.contains(key), "{text}: {e}");

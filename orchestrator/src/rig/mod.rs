@@ -12,10 +12,10 @@ mod rest;
 pub use case::RigCase;
 pub use rest::{RestState, REST_TOLERANCE};
 
+use actuator::Class;
 use cosim::coupling::InputApprox;
 use cosim::execution::AlgorithmChoice;
-use cosim::system::{Connection, ConnectorKind, Endpoint, Linear, SystemConnector, SystemStructure, StartValue};
-use actuator::Class;
+use cosim::system::{Connection, ConnectorKind, Endpoint, Linear, StartValue, SystemConnector, SystemStructure};
 use std::path::{Path, PathBuf};
 
 /// Component names. One bolster per end; its actuators are `<end>_<slot>`.
@@ -23,8 +23,13 @@ pub const CARBODY: &str = "car";
 pub const BOLSTERS: [&str; 2] = ["bol_a", "bol_b"];
 pub const COUPLER: &str = "cpl";
 /// The five actuator slots of a bolster (docs/ports.md rr_bolster), with their class.
-pub const SLOTS: [(&str, Class); 5] =
-    [("zl", Class::Vertical), ("zr", Class::Vertical), ("y", Class::Lateral), ("xl", Class::Longitudinal), ("xr", Class::Longitudinal)];
+pub const SLOTS: [(&str, Class); 5] = [
+    ("zl", Class::Vertical),
+    ("zr", Class::Vertical),
+    ("y", Class::Lateral),
+    ("xl", Class::Longitudinal),
+    ("xr", Class::Longitudinal),
+];
 /// The drive inputs in the channel order of docs/design.md, "Drive channels" (system connector, actuator
 /// component).
 pub const DRIVES: [(&str, &str); 7] =
@@ -32,11 +37,12 @@ pub const DRIVES: [(&str, &str); 7] =
 
 /// Body motion ports the bolster reads, per end (`body.<port>` ← carbody `<e>.<port>`).
 pub const BODY_MOTION: [&str; 20] = [
-    "cp1.z", "cp1.vz", "cp2.z", "cp2.vz", "cp3.z", "cp3.vz", "cp4.z", "cp4.vz", "cp.x", "cp.y", "cp.vx", "cp.vy", "sbl.z", "sbl.vz", "sbl.x",
-    "sbl.vx", "sbr.z", "sbr.vz", "sbr.x", "sbr.vx",
+    "cp1.z", "cp1.vz", "cp2.z", "cp2.vz", "cp3.z", "cp3.vz", "cp4.z", "cp4.vz", "cp.x", "cp.y", "cp.vx", "cp.vy",
+    "sbl.z", "sbl.vz", "sbl.x", "sbl.vx", "sbr.z", "sbr.vz", "sbr.x", "sbr.vx",
 ];
 /// Contact forces on the body, per end (carbody `<e>.<port>` ← bolster `<port>`).
-pub const BODY_FORCES: [&str; 10] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "cp.Fx", "cp.Fy", "sbl.Fz", "sbl.Fx", "sbr.Fz", "sbr.Fx"];
+pub const BODY_FORCES: [&str; 10] =
+    ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "cp.Fx", "cp.Fy", "sbl.Fz", "sbl.Fx", "sbr.Fz", "sbr.Fx"];
 /// The vertical contact forces of one end (their sum carries that end's weight share).
 pub const VERTICAL_FORCES: [&str; 6] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "sbl.Fz", "sbr.Fz"];
 
@@ -75,7 +81,11 @@ pub struct Fmus {
 impl Fmus {
     /// `rr_actuator.fmu`, `rr_bolster.fmu`, `rr_carbody.fmu` in one folder (what `railrig package` writes).
     pub fn in_dir(dir: &Path) -> Fmus {
-        Fmus { actuator: dir.join("rr_actuator.fmu"), bolster: dir.join("rr_bolster.fmu"), carbody: dir.join("rr_carbody.fmu") }
+        Fmus {
+            actuator: dir.join("rr_actuator.fmu"),
+            bolster: dir.join("rr_bolster.fmu"),
+            carbody: dir.join("rr_carbody.fmu"),
+        }
     }
     /// Each file exists, or an error naming the missing one.
     pub fn check(&self) -> Result<(), String> {
@@ -105,7 +115,12 @@ impl Default for RigSettings {
     fn default() -> Self {
         // Gauss-Seidel at 0.125 ms: the measured stable choice (docs/rig.md "Stable communication steps"): Jacobi
         // needs 0.0625 ms for the body–bolster rims, and at 0.25 ms the coupler link limit-cycles
-        RigSettings { gap: 1e-3, load: LoadCase::Loaded, step: 1.25e-4, algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear) }
+        RigSettings {
+            gap: 1e-3,
+            load: LoadCase::Loaded,
+            step: 1.25e-4,
+            algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear),
+        }
     }
 }
 
@@ -155,7 +170,12 @@ pub fn air_pressure(load: f64, z: f64) -> f64 {
 /// inputs. `start` (optional) gives start values for connected inputs (`component.input` → value), so a master
 /// without an iterated initial exchange starts at the same point.
 pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64)]) -> SystemStructure {
-    let mut sys = SystemStructure { name: "railrig_rig".into(), step_size: Some(s.step), start_time: Some(0.0), ..Default::default() };
+    let mut sys = SystemStructure {
+        name: "railrig_rig".into(),
+        step_size: Some(s.step),
+        start_time: Some(0.0),
+        ..Default::default()
+    };
     sys.add_component(CARBODY, &fmus.carbody).real("rest.z", h.body_z);
     for e in 0..2 {
         let (ep, bn) = (end_prefix(e), BOLSTERS[e]);

@@ -14,7 +14,9 @@
 //! finite-difference Jacobian, on `carbody::dynamics::Body::rest` and `bolster::dynamics::eval` (the code the
 //! FMUs run). The result becomes start values of every connected input, and one initial exchange of the
 //! assembled FMUs through the master checks it (it then converges in two rounds).
-use super::{assemble, Fmus, Heights, RigError, RigSettings, BODY_FORCES, BODY_MOTION, BOLSTERS, CARBODY, VERTICAL_FORCES};
+use super::{
+    assemble, Fmus, Heights, RigError, RigSettings, BODY_FORCES, BODY_MOTION, BOLSTERS, CARBODY, VERTICAL_FORCES,
+};
 use cosim::coupling::InputApprox;
 use cosim::execution::{AlgorithmChoice, Execution, Options};
 use cosim::system::SystemStructure;
@@ -117,11 +119,14 @@ const N_UNKNOWNS: usize = 22;
 impl Statics {
     fn new(file: &carbody::ModalFile, body_z: f64, s: &RigSettings, load: [f64; 2]) -> Result<Statics, RigError> {
         let settings = carbody::dynamics::Settings { rest_z: body_z, ..Default::default() };
-        let sys = carbody::dynamics::System::new(file, &settings).map_err(|e| RigError::Setup(format!("car body modal file: {e}")))?;
+        let sys = carbody::dynamics::System::new(file, &settings)
+            .map_err(|e| RigError::Setup(format!("car body modal file: {e}")))?;
         let n_inputs = sys.n_inputs;
         let fp = carbody::ports::force_ports();
         let mp = carbody::ports::motion_ports();
-        let find = |v: &[String], n: &str| v.iter().position(|x| x == n).ok_or_else(|| RigError::Setup(format!("car body has no port {n}")));
+        let find = |v: &[String], n: &str| {
+            v.iter().position(|x| x == n).ok_or_else(|| RigError::Setup(format!("car body has no port {n}")))
+        };
         let fnames: Vec<String> = fp.into_iter().map(|p| p.name).collect();
         let mnames: Vec<String> = mp.into_iter().map(|p| p.name).collect();
         let mut force_ix = [[0; 10]; 2];
@@ -137,7 +142,14 @@ impl Statics {
         }
         let bp = bolster::params::Params::default();
         let params = [0, 1].map(|e| bolster::params::Params { load: load[e], cp_clear: s.gap, ..bp });
-        Ok(Statics { body: carbody::dynamics::Body::new(std::sync::Arc::new(sys)), force_ix, motion_ix, n_inputs, params, load })
+        Ok(Statics {
+            body: carbody::dynamics::Body::new(std::sync::Arc::new(sys)),
+            force_ix,
+            motion_ix,
+            n_inputs,
+            params,
+            load,
+        })
     }
 
     fn params_at(&self, e: usize, z: f64) -> bolster::params::Params {
@@ -177,7 +189,10 @@ impl Statics {
             let p = self.params_at(e, x[20 + e]);
             let q = [0.0, 0.0, p.rest().z, 0.0, 0.0];
             let (_, c) = bd::eval(&p, &d, &q, &[0.0; 5], 0.0);
-            let f = [c.cp_fz[0], c.cp_fz[1], c.cp_fz[2], c.cp_fz[3], c.cp_fx, c.cp_fy, c.sb_fz[0], c.sb_fx[0], c.sb_fz[1], c.sb_fx[1]];
+            let f = [
+                c.cp_fz[0], c.cp_fz[1], c.cp_fz[2], c.cp_fz[3], c.cp_fx, c.cp_fy, c.sb_fz[0], c.sb_fx[0], c.sb_fz[1],
+                c.sb_fx[1],
+            ];
             for k in 0..10 {
                 r[10 * e + k] = f[k] - x[10 * e + k];
             }
@@ -250,7 +265,9 @@ pub fn solve(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Re
         }
         it += 1;
         if it > MAX_ITERATIONS {
-            return Err(RigError::Rest(format!("the static problem did not converge in {MAX_ITERATIONS} Newton iterations (residual {err:.2e})")));
+            return Err(RigError::Rest(format!(
+                "the static problem did not converge in {MAX_ITERATIONS} Newton iterations (residual {err:.2e})"
+            )));
         }
         // forward-difference Jacobian (the problem is nearly linear: contacts closed past their smoothing knee)
         let mut jac = vec![[0.0; N_UNKNOWNS]; N_UNKNOWNS];
@@ -289,9 +306,14 @@ pub fn solve(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Re
     let ex = init(&sys, s, &obs)?;
     let f = contact_sums(&ex)?;
     let rel = [(f[0] - load[0]) / load[0], (f[1] - load[1]) / load[1]];
-    progress(&format!("rest: assembled rig after its initial exchange: contact force residual {:.2e} / {:.2e} of the load", rel[0], rel[1]));
+    progress(&format!(
+        "rest: assembled rig after its initial exchange: contact force residual {:.2e} / {:.2e} of the load",
+        rel[0], rel[1]
+    ));
     if !rel.iter().all(|r| r.abs() <= REST_TOLERANCE) {
-        return Err(RigError::Rest(format!("the assembled rig's initial exchange left a contact force residual {rel:?} (tolerance {REST_TOLERANCE:e})")));
+        return Err(RigError::Rest(format!(
+            "the assembled rig's initial exchange left a contact force residual {rel:?} (tolerance {REST_TOLERANCE:e})"
+        )));
     }
     Ok(RestState {
         heights,

@@ -1,10 +1,10 @@
 //! The `[noise]` and `[limits]` tables of a case file (docs/case.md), read through the one case-file
 //! schema (`crate::case`): unknown tables and unknown keys inside these two are errors.
 use super::TwrRunError;
-use serde::Deserialize;
-use std::path::Path;
 use ::twr::excitation::NoiseSettings;
 use ::twr::DriveLimits;
+use serde::Deserialize;
+use std::path::Path;
 
 /// One number for every drive, or one per drive.
 #[derive(Debug, Clone, Deserialize)]
@@ -146,7 +146,8 @@ pub struct TwrCase {
 
 impl TwrCase {
     pub fn read(path: &Path) -> Result<TwrCase, TwrRunError> {
-        let text = std::fs::read_to_string(path).map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))?;
         Self::parse(&text).map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))
     }
 
@@ -160,10 +161,11 @@ impl TwrCase {
     /// Number of drives: from a list in `[noise]` (rms_m or names), else `drives`, else 6.
     pub fn n_drives(&self) -> Result<usize, String> {
         let n = &self.noise;
-        let cands: Vec<(usize, &str)> = [(n.rms_m.len(), "rms_m"), (n.names.as_ref().map(Vec::len), "names"), (n.drives, "drives")]
-            .into_iter()
-            .filter_map(|(l, k)| l.map(|l| (l, k)))
-            .collect();
+        let cands: Vec<(usize, &str)> =
+            [(n.rms_m.len(), "rms_m"), (n.names.as_ref().map(Vec::len), "names"), (n.drives, "drives")]
+                .into_iter()
+                .filter_map(|(l, k)| l.map(|l| (l, k)))
+                .collect();
         if let Some(w) = cands.windows(2).find(|w| w[0].0 != w[1].0) {
             return Err(format!("[noise]: {} gives {} drives, {} gives {}", w[0].1, w[0].0, w[1].1, w[1].0));
         }
@@ -200,13 +202,20 @@ impl TwrCase {
         let l = &self.limits;
         let mut force = Vec::new();
         for f in &l.force {
-            let c = responses.iter().position(|r| *r == f.channel).ok_or_else(|| format!("[limits] force: no response channel named '{}'", f.channel))?;
+            let c = responses
+                .iter()
+                .position(|r| *r == f.channel)
+                .ok_or_else(|| format!("[limits] force: no response channel named '{}'", f.channel))?;
             if !(f.max_n.is_finite() && f.max_n > 0.0) {
                 return Err(format!("[limits] force on {}: max_n must be positive", f.channel));
             }
             force.push((c, f.max_n));
         }
-        Ok(DriveLimits { disp: l.disp_m.expand(n, "[limits] disp_m")?, vel: l.vel_m_s.expand(n, "[limits] vel_m_s")?, force })
+        Ok(DriveLimits {
+            disp: l.disp_m.expand(n, "[limits] disp_m")?,
+            vel: l.vel_m_s.expand(n, "[limits] vel_m_s")?,
+            force,
+        })
     }
 }
 

@@ -5,11 +5,11 @@
 //! --response DIR/pass-NNN/response.csv` is the offline step from that pass). A physical rig writes the
 //! same layout, pass by pass.
 use super::TwrRunError;
-use signals::{ChannelInfo, TimeHistory};
-use std::path::{Path, PathBuf};
 use ::twr::inverse::InverseSettings;
 use ::twr::iterate::{PassRecord, Stop};
 use ::twr::{Frf, IterSettings, Iteration};
+use signals::{ChannelInfo, TimeHistory};
+use std::path::{Path, PathBuf};
 
 /// Format tag of `manifest.json`; a reader refuses any other.
 pub const FORMAT: &str = "railrig-twr-run 1";
@@ -65,7 +65,8 @@ fn io(p: &Path, e: impl std::fmt::Display) -> TwrRunError {
 }
 
 fn write_th(p: &Path, dt: f64, names: &[String], unit: &str, data: &[Vec<f64>]) -> Result<(), TwrRunError> {
-    let th = TimeHistory::new(dt, names.iter().map(|n| ChannelInfo::new(n.clone(), unit)).collect(), data.to_vec()).map_err(|e| io(p, e))?;
+    let th = TimeHistory::new(dt, names.iter().map(|n| ChannelInfo::new(n.clone(), unit)).collect(), data.to_vec())
+        .map_err(|e| io(p, e))?;
     th.write(p).map_err(|e| io(p, e))
 }
 
@@ -73,13 +74,31 @@ impl HistoryDir {
     /// Creates `dir` (it must not hold a manifest already: a history is never overwritten) with the FRF
     /// and the target, and writes the manifest of a run with no pass yet.
     #[allow(clippy::too_many_arguments)]
-    pub fn create(dir: &Path, system: &str, master: (&str, f64), frf: &Frf, frf_source: &str, target: &[Vec<f64>], target_source: &str, inverse: &InverseSettings, settings: &IterSettings) -> Result<HistoryDir, TwrRunError> {
+    pub fn create(
+        dir: &Path,
+        system: &str,
+        master: (&str, f64),
+        frf: &Frf,
+        frf_source: &str,
+        target: &[Vec<f64>],
+        target_source: &str,
+        inverse: &InverseSettings,
+        settings: &IterSettings,
+    ) -> Result<HistoryDir, TwrRunError> {
         if dir.join("manifest.json").exists() {
             return Err(io(dir, "already holds a history (manifest.json); give a new directory"));
         }
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-        let drives = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
-        let responses = if frf.out_names.len() == frf.n_out { frf.out_names.clone() } else { (1..=frf.n_out).map(|i| format!("y{i}")).collect() };
+        let drives = if frf.in_names.len() == frf.n_in {
+            frf.in_names.clone()
+        } else {
+            (1..=frf.n_in).map(|j| format!("u{j}")).collect()
+        };
+        let responses = if frf.out_names.len() == frf.n_out {
+            frf.out_names.clone()
+        } else {
+            (1..=frf.n_out).map(|i| format!("y{i}")).collect()
+        };
         ::twr::files::write_frf(&dir.join("frf.frf"), frf)?;
         write_th(&dir.join("target.csv"), frf.dt, &responses, "", target)?;
         let manifest = Manifest {
@@ -115,14 +134,22 @@ impl HistoryDir {
     }
 
     /// Records one pass: its drive, response and record; the manifest then names the next drive.
-    pub fn pass(&mut self, p: &PassRecord, it: &Iteration, drive: &[Vec<f64>], response: &[Vec<f64>]) -> Result<(), TwrRunError> {
+    pub fn pass(
+        &mut self,
+        p: &PassRecord,
+        it: &Iteration,
+        drive: &[Vec<f64>],
+        response: &[Vec<f64>],
+    ) -> Result<(), TwrRunError> {
         let name = format!("pass-{:03}", p.pass);
         let d = self.dir.join(&name);
         std::fs::create_dir_all(&d).map_err(|e| io(&d, e))?;
         let m = &self.manifest;
         write_th(&d.join("drive.csv"), m.dt, &m.drives, "m", drive)?;
         write_th(&d.join("response.csv"), m.dt, &m.responses, "", response)?;
-        let rec = serde_json::to_string_pretty(&serde_json::json!({ "record": p, "channel_gains": it.channel_gains() })).map_err(|e| io(&d, e))?;
+        let rec =
+            serde_json::to_string_pretty(&serde_json::json!({ "record": p, "channel_gains": it.channel_gains() }))
+                .map_err(|e| io(&d, e))?;
         std::fs::write(d.join("pass.json"), rec).map_err(|e| io(&d, e))?;
         let fin = |x: f64| x.is_finite().then_some(x);
         self.manifest.passes.push(PassEntry {

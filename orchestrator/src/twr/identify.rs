@@ -2,8 +2,8 @@
 //! estimate the MIMO FRF with the `twr` library's Welch estimator.
 use super::rig::SystemRig;
 use super::TwrRunError;
-use signals::TimeHistory;
 use ::twr::{DriveLimits, Frf, WelchSettings};
+use signals::TimeHistory;
 
 /// Frame length, unless given: the `twr` rule `Δf ≤ ζ·f_min/2` ([`WelchSettings::for_resolution`]), cut to
 /// the longest power of two that still gives at least `min_averages` frames (50 % overlap) from `len`
@@ -27,7 +27,12 @@ pub fn welch_for(dt: f64, len: usize, zeta: f64, f_min: f64, min_averages: usize
 }
 
 /// Plays the noise and estimates the FRF between the drive channels and the rig's response channels.
-pub fn identify_system(rig: &mut SystemRig, noise: &TimeHistory, limits: Option<&DriveLimits>, w: &WelchSettings) -> Result<(Frf, Vec<String>), TwrRunError> {
+pub fn identify_system(
+    rig: &mut SystemRig,
+    noise: &TimeHistory,
+    limits: Option<&DriveLimits>,
+    w: &WelchSettings,
+) -> Result<(Frf, Vec<String>), TwrRunError> {
     let names: Vec<String> = noise.channels.iter().map(|c| c.name.clone()).collect();
     let played = rig.play(&names, &noise.data, noise.dt, limits)?;
     let mut notes = Vec::new();
@@ -38,22 +43,33 @@ pub fn identify_system(rig: &mut SystemRig, noise: &TimeHistory, limits: Option<
     let mut frf = match ::twr::frf::estimate(&noise.data, &played.y, noise.dt, w) {
         Ok(f) => f,
         // every frame NaN: say why (a diverged rig), not only that the frames were bad
-        Err(e) => return Err(match &played.failure {
-            Some(f) => TwrRunError::Input(format!("{f}; no FRF can be estimated ({e})")),
-            None => e.into(),
-        }),
+        Err(e) => {
+            return Err(match &played.failure {
+                Some(f) => TwrRunError::Input(format!("{f}; no FRF can be estimated ({e})")),
+                None => e.into(),
+            })
+        }
     };
     frf.in_names = names;
     frf.out_names = rig.response_names().to_vec();
     if frf.skipped > 0 {
-        notes.push(format!("{} of {} frames skipped (NaN or infinite responses)", frf.skipped, frf.skipped + frf.averages));
+        notes.push(format!(
+            "{} of {} frames skipped (NaN or infinite responses)",
+            frf.skipped,
+            frf.skipped + frf.averages
+        ));
     }
     Ok((frf, notes))
 }
 
 /// Estimates the FRF from a measured drive file and response file (a physical rig's noise run). Both must
 /// have the same sample interval and length; `responses` selects response channels by name (empty = all).
-pub fn identify_records(drive: &TimeHistory, response: &TimeHistory, responses: &[String], w: &WelchSettings) -> Result<(Frf, Vec<String>), TwrRunError> {
+pub fn identify_records(
+    drive: &TimeHistory,
+    response: &TimeHistory,
+    responses: &[String],
+    w: &WelchSettings,
+) -> Result<(Frf, Vec<String>), TwrRunError> {
     if (drive.dt - response.dt).abs() > 1e-9 * drive.dt {
         return Err(TwrRunError::Input(format!(
             "the drive is sampled at {:.6} Hz, the response at {:.6} Hz; resample one of them (they must be recorded together)",
@@ -62,14 +78,22 @@ pub fn identify_records(drive: &TimeHistory, response: &TimeHistory, responses: 
         )));
     }
     if drive.len() != response.len() {
-        return Err(TwrRunError::Input(format!("the drive has {} samples, the response {}; they must cover the same run", drive.len(), response.len())));
+        return Err(TwrRunError::Input(format!(
+            "the drive has {} samples, the response {}; they must cover the same run",
+            drive.len(),
+            response.len()
+        )));
     }
     let idx: Vec<usize> = if responses.is_empty() {
         (0..response.channels.len()).collect()
     } else {
         responses
             .iter()
-            .map(|n| response.channel_index(n).ok_or_else(|| TwrRunError::Input(format!("the response file has no channel '{n}'"))))
+            .map(|n| {
+                response
+                    .channel_index(n)
+                    .ok_or_else(|| TwrRunError::Input(format!("the response file has no channel '{n}'")))
+            })
             .collect::<Result<_, _>>()?
     };
     let y: Vec<Vec<f64>> = idx.iter().map(|&i| response.data[i].clone()).collect();
@@ -78,7 +102,11 @@ pub fn identify_records(drive: &TimeHistory, response: &TimeHistory, responses: 
     frf.out_names = idx.iter().map(|&i| response.channels[i].name.clone()).collect();
     let mut notes = Vec::new();
     if frf.skipped > 0 {
-        notes.push(format!("{} of {} frames skipped (NaN or infinite samples)", frf.skipped, frf.skipped + frf.averages));
+        notes.push(format!(
+            "{} of {} frames skipped (NaN or infinite samples)",
+            frf.skipped,
+            frf.skipped + frf.averages
+        ));
     }
     Ok((frf, notes))
 }
@@ -99,7 +127,8 @@ pub struct BandSummary {
 }
 
 pub fn band_summary(frf: &Frf, f_lo: f64, f_hi: f64) -> BandSummary {
-    let ks: Vec<usize> = (0..frf.n_lines()).filter(|&k| frf.excited[k] && frf.freq(k) >= f_lo && frf.freq(k) <= f_hi).collect();
+    let ks: Vec<usize> =
+        (0..frf.n_lines()).filter(|&k| frf.excited[k] && frf.freq(k) >= f_lo && frf.freq(k) <= f_hi).collect();
     let mut cmin = vec![f64::INFINITY; frf.n_out];
     let mut cmean = vec![0.0; frf.n_out];
     let mut low = 0;

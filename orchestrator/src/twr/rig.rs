@@ -14,13 +14,13 @@
 //! that received it, so with `per = 1` a pure feedthrough `y = g·u` gives `H = g` with no delay. A
 //! `railrig simulate` record has its row k at `t_k`: `h` earlier (docs/twr.md "Timeline on a system").
 use super::TwrRunError;
+use ::twr::DriveLimits;
 use cosim::coupling::{DriveSignal, InputApprox};
 use cosim::error::MasterError;
 use cosim::execution::{AlgorithmChoice, Execution, Options, Probe};
 use cosim::observer::Observer;
 use cosim::system::SystemStructure;
 use cosim::time::{Duration, Time};
-use ::twr::DriveLimits;
 use std::path::Path;
 
 /// How the rig system is run.
@@ -40,7 +40,13 @@ pub struct RigOptions {
 
 impl Default for RigOptions {
     fn default() -> Self {
-        RigOptions { algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear), step: None, drive_map: Vec::new(), responses: Vec::new(), sets: Vec::new() }
+        RigOptions {
+            algorithm: AlgorithmChoice::GaussSeidel(InputApprox::Linear),
+            step: None,
+            drive_map: Vec::new(),
+            responses: Vec::new(),
+            sets: Vec::new(),
+        }
     }
 }
 
@@ -83,7 +89,9 @@ pub struct Played {
 impl SystemRig {
     pub fn new(mut sys: SystemStructure, opts: RigOptions) -> Result<SystemRig, TwrRunError> {
         for (c, v, x) in &opts.sets {
-            sys.component_mut(c).ok_or_else(|| TwrRunError::Input(format!("parameter override {c}.{v}: no component named '{c}'")))?.real(v, *x);
+            sys.component_mut(c)
+                .ok_or_else(|| TwrRunError::Input(format!("parameter override {c}.{v}: no component named '{c}'")))?
+                .real(v, *x);
         }
         Ok(SystemRig { sys, names: opts.responses.clone(), opts, runs: 0, _loaded: None })
     }
@@ -132,13 +140,27 @@ impl SystemRig {
     /// The limits are checked before anything runs; a drive over a limit is never played. Errors while
     /// loading or initializing the system are returned; an error while stepping ends the run and is reported
     /// in [`Played::failure`] (the TWR iteration then treats the pass as failed).
-    pub fn play(&mut self, names: &[String], drive: &[Vec<f64>], dt: f64, limits: Option<&DriveLimits>) -> Result<Played, TwrRunError> {
+    pub fn play(
+        &mut self,
+        names: &[String],
+        drive: &[Vec<f64>],
+        dt: f64,
+        limits: Option<&DriveLimits>,
+    ) -> Result<Played, TwrRunError> {
         let len = drive.first().map_or(0, Vec::len);
         if drive.is_empty() || len < 2 || drive.iter().any(|d| d.len() != len) || names.len() != drive.len() {
-            return Err(TwrRunError::Input(format!("drive: {} named channels, {} data channels, need equal lengths ≥ 2 samples", names.len(), drive.len())));
+            return Err(TwrRunError::Input(format!(
+                "drive: {} named channels, {} data channels, need equal lengths ≥ 2 samples",
+                names.len(),
+                drive.len()
+            )));
         }
         if let Some((c, _)) = drive.iter().enumerate().find(|(_, d)| d.iter().any(|v| !v.is_finite())) {
-            return Err(TwrRunError::Input(format!("drive channel {} ({}) holds NaN or infinite samples; not played", c + 1, names[c])));
+            return Err(TwrRunError::Input(format!(
+                "drive channel {} ({}) holds NaN or infinite samples; not played",
+                c + 1,
+                names[c]
+            )));
         }
         if let Some(l) = limits {
             check_limits(drive, dt, l).map_err(TwrRunError::Limit)?;
@@ -146,7 +168,9 @@ impl SystemRig {
         let h = self.step(dt);
         let per = (dt / h).round();
         if !(per >= 1.0 && ((per * h - dt).abs() <= 1e-9 * dt)) {
-            return Err(TwrRunError::Input(format!("communication step {h} s does not divide the drive interval {dt} s")));
+            return Err(TwrRunError::Input(format!(
+                "communication step {h} s does not divide the drive interval {dt} s"
+            )));
         }
         let per = per as u64;
         let start = self.sys.start_time.unwrap_or(0.0);
@@ -191,7 +215,12 @@ impl SystemRig {
 /// Peak displacement and velocity of every drive against its limits; the first violation, named.
 pub fn check_limits(drive: &[Vec<f64>], dt: f64, l: &DriveLimits) -> Result<(), String> {
     if l.disp.len() != drive.len() || l.vel.len() != drive.len() {
-        return Err(format!("limits given for {}/{} drives, the drive has {} channels", l.disp.len(), l.vel.len(), drive.len()));
+        return Err(format!(
+            "limits given for {}/{} drives, the drive has {} channels",
+            l.disp.len(),
+            l.vel.len(),
+            drive.len()
+        ));
     }
     for (j, x) in drive.iter().enumerate() {
         let p = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -225,7 +254,17 @@ struct ResponseRecorder {
 
 impl ResponseRecorder {
     fn new(names: Vec<String>, per: u64, len: usize) -> Self {
-        ResponseRecorder { names, probes: Vec::new(), per, count: 0, len, dec: None, row: Vec::new(), pushed: 0, finite_until: 0 }
+        ResponseRecorder {
+            names,
+            probes: Vec::new(),
+            per,
+            count: 0,
+            len,
+            dec: None,
+            row: Vec::new(),
+            pushed: 0,
+            finite_until: 0,
+        }
     }
 
     /// The decimated record, `len` samples per channel; samples whose filter window reaches a
@@ -235,7 +274,11 @@ impl ResponseRecorder {
         let good_master = self.finite_until;
         // output m's window reaches master sample m·per + 10·per (the filter's half length)
         let half = if self.per > 1 { 10 * self.per } else { 0 };
-        let good = if good_master == self.per * self.len as u64 { self.len } else { (good_master.saturating_sub(half + 1) / self.per) as usize };
+        let good = if good_master == self.per * self.len as u64 {
+            self.len
+        } else {
+            (good_master.saturating_sub(half + 1) / self.per) as usize
+        };
         for c in &mut y {
             c.truncate(good.min(self.len));
             c.resize(self.len, f64::NAN);

@@ -4,10 +4,10 @@
 //! response, so it is rejected and backed off like a diverging one.
 use super::rig::SystemRig;
 use super::TwrRunError;
-use signals::TimeHistory;
 use ::twr::inverse::{invert, InverseSettings};
 use ::twr::iterate::{PassRecord, Stop};
 use ::twr::{Frf, IterSettings, Iteration};
+use signals::TimeHistory;
 
 /// The outcome of an iteration run.
 pub struct Outcome {
@@ -42,18 +42,38 @@ pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Opt
     }
     // match by full name, else by the variable part of component.variable
     let short = |s: &str| s.rsplit('.').next().unwrap_or(s).to_string();
-    let find = |o: &String| names.iter().position(|n| n == o).or_else(|| {
-        let hits: Vec<usize> = names.iter().enumerate().filter(|(_, n)| short(n) == short(o)).map(|(i, _)| i).collect();
-        (hits.len() == 1).then(|| hits[0])
-    });
+    let find = |o: &String| {
+        names.iter().position(|n| n == o).or_else(|| {
+            let hits: Vec<usize> =
+                names.iter().enumerate().filter(|(_, n)| short(n) == short(o)).map(|(i, _)| i).collect();
+            (hits.len() == 1).then(|| hits[0])
+        })
+    };
     let perm: Option<Vec<usize>> = frf.out_names.iter().map(find).collect();
     match perm {
-        Some(p) if { let mut s = p.clone(); s.sort(); s.dedup(); s.len() == p.len() } => {
+        Some(p)
+            if {
+                let mut s = p.clone();
+                s.sort();
+                s.dedup();
+                s.len() == p.len()
+            } =>
+        {
             let identity = p.iter().enumerate().all(|(i, &j)| i == j);
-            let th = TimeHistory { dt: target.dt, channels: p.iter().map(|&j| target.channels[j].clone()).collect(), data: p.iter().map(|&j| target.data[j].clone()).collect() };
+            let th = TimeHistory {
+                dt: target.dt,
+                channels: p.iter().map(|&j| target.channels[j].clone()).collect(),
+                data: p.iter().map(|&j| target.data[j].clone()).collect(),
+            };
             Ok((th, (!identity).then(|| "target channels reordered by name to the FRF's response order".to_string())))
         }
-        _ => Ok((target.clone(), Some(format!("target channel names ({}) do not match the FRF's responses; taken in file order", names.join(", "))))),
+        _ => Ok((
+            target.clone(),
+            Some(format!(
+                "target channel names ({}) do not match the FRF's responses; taken in file order",
+                names.join(", ")
+            )),
+        )),
     }
 }
 
@@ -74,7 +94,11 @@ pub fn iterate_system(
     let mut it = Iteration::new(&inverse, &target, s)?;
     // force limits predicted from the FRF's force rows before every drive is played (no-op without them)
     it.set_force_model(frf)?;
-    let names: Vec<String> = if frf.in_names.len() == frf.n_in { frf.in_names.clone() } else { (1..=frf.n_in).map(|j| format!("u{j}")).collect() };
+    let names: Vec<String> = if frf.in_names.len() == frf.n_in {
+        frf.in_names.clone()
+    } else {
+        (1..=frf.n_in).map(|j| format!("u{j}")).collect()
+    };
     let stop = loop {
         let drive = it.drive().to_vec();
         let played = rig.play(&names, &drive, it.dt(), limits.as_ref())?;
@@ -102,7 +126,13 @@ pub fn iterate_system(
         }
     };
     let best = it.best_score().unwrap_or(f64::INFINITY);
-    let best_pass = it.history.iter().filter(|p| p.score == best && p.action == ::twr::iterate::Action::Improved).map(|p| p.pass).next_back().unwrap_or(1);
+    let best_pass = it
+        .history
+        .iter()
+        .filter(|p| p.score == best && p.action == ::twr::iterate::Action::Improved)
+        .map(|p| p.pass)
+        .next_back()
+        .unwrap_or(1);
     notes.extend(it.notes.iter().cloned());
     Ok(Outcome { iteration: it, stop, best_pass, notes })
 }

@@ -2,8 +2,8 @@
 //! rule (and an optional Goodman correction), on the curve's first slope continued, and the
 //! pseudo-damage Σ n·S^m.
 use super::count;
-use crate::history::Opener;
 use crate::error::FileError;
+use crate::history::Opener;
 use crate::rainflow::{Cycle, CycleSink, Residue};
 use crate::sn::{equivalent_range, Damage, Goodman, MinerRule, SnCurve};
 
@@ -23,7 +23,13 @@ pub struct CurveDamage {
 }
 
 impl CurveDamage {
-    pub fn new(spec: impl Into<String>, curve: &SnCurve, rule: MinerRule, goodman: Option<Goodman>, pseudo_m: f64) -> Self {
+    pub fn new(
+        spec: impl Into<String>,
+        curve: &SnCurve,
+        rule: MinerRule,
+        goodman: Option<Goodman>,
+        pseudo_m: f64,
+    ) -> Self {
         let curve = curve.with_rule(rule);
         CurveDamage {
             spec: spec.into(),
@@ -77,7 +83,12 @@ pub struct DamageResult {
 
 /// Counts the channels `sel` of the record (gate 0) and sums the damage of channel `sel[k]` on
 /// each of `curves[k]`, in one pass.
-pub fn damage(open: &mut Opener, sel: &[usize], mut curves: Vec<Vec<CurveDamage>>, opts: &DamageOptions) -> Result<DamageResult, FileError> {
+pub fn damage(
+    open: &mut Opener,
+    sel: &[usize],
+    mut curves: Vec<Vec<CurveDamage>>,
+    opts: &DamageOptions,
+) -> Result<DamageResult, FileError> {
     assert_eq!(sel.len(), curves.len(), "curves for every selected channel");
     let mut src = open()?;
     let dt = src.dt();
@@ -102,11 +113,17 @@ mod tests {
             (st >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let data: Vec<Vec<f64>> = [120.0, 40.0].iter().map(|a| (0..n).map(|_| a * noise() + 10.0).collect()).collect();
-        let th = TimeHistory::new(0.002, vec![ChannelInfo::new("A", "MPa"), ChannelInfo::new("B", "MPa")], data).unwrap();
+        let th =
+            TimeHistory::new(0.002, vec![ChannelInfo::new("A", "MPa"), ChannelInfo::new("B", "MPa")], data).unwrap();
         let g = Some(Goodman { su: 400.0, compressive: false });
         let specs = ["en1993:71", "iiw:90"];
         let curves: Vec<Vec<CurveDamage>> = (0..2)
-            .map(|_| specs.iter().map(|s| CurveDamage::new(*s, &SnCurve::parse(s).unwrap(), MinerRule::Haibach, g, 5.0)).collect())
+            .map(|_| {
+                specs
+                    .iter()
+                    .map(|s| CurveDamage::new(*s, &SnCurve::parse(s).unwrap(), MinerRule::Haibach, g, 5.0))
+                    .collect()
+            })
             .collect();
         let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(&th))) };
         let res = damage(&mut open, &[1, 0], curves, &DamageOptions { residue: Residue::Repeat }).unwrap();
@@ -115,7 +132,8 @@ mod tests {
             let cyc = count(&th.data[c], 0.0, Residue::Repeat);
             for (d, spec) in res.curves[k].iter().zip(specs) {
                 let curve = SnCurve::parse(spec).unwrap().with_rule(MinerRule::Haibach);
-                let close = |a: f64, b: f64| assert!((a - b).abs() <= 1e-12 * b.abs(), "channel {c} {spec}: {a} vs {b}");
+                let close =
+                    |a: f64, b: f64| assert!((a - b).abs() <= 1e-12 * b.abs(), "channel {c} {spec}: {a} vs {b}");
                 close(d.damage.total(), miner(&cyc, &curve, g));
                 close(d.single_slope.total(), miner(&cyc, &curve.with_rule(MinerRule::Elementary), g));
                 close(d.pseudo.total(), pseudo_damage(&cyc, 5.0));

@@ -30,7 +30,10 @@ pub fn count<S: CycleSink>(
     assert_eq!(sel.len(), sinks.len(), "one sink per selected channel");
     let nch = src.channels().len();
     if let Some(&c) = sel.iter().find(|&&c| c >= nch) {
-        return Err(FileError::Invalid { path: String::new(), msg: format!("channel index {c} beyond the record's {nch} channels") });
+        return Err(FileError::Invalid {
+            path: String::new(),
+            msg: format!("channel index {c} beyond the record's {nch} channels"),
+        });
     }
     let mut counters: Vec<Counter> = sel.iter().map(|_| Counter::new(gate)).collect();
     let mut block = vec![Vec::with_capacity(BLOCK); nch];

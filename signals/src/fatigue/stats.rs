@@ -6,8 +6,8 @@
 //! channels) and binned at the end, so one pass over the file does; a longer record is counted a
 //! second time for its histogram.
 use super::count;
-use crate::history::Opener;
 use crate::error::FileError;
+use crate::history::Opener;
 use crate::rainflow::{Cycle, CycleSink, Residue};
 use std::collections::BinaryHeap;
 
@@ -202,8 +202,14 @@ fn add_to(hist: &mut Vec<f64>, k: usize, count: f64) {
 
 /// The histogram while counting: binned at once, or ranges kept until the bin is known.
 enum Hist {
-    Binned { w: f64, counts: Vec<f64> },
-    Deferred { full: Vec<f64>, half: Vec<f64> },
+    Binned {
+        w: f64,
+        counts: Vec<f64>,
+    },
+    Deferred {
+        full: Vec<f64>,
+        half: Vec<f64>,
+    },
     /// The buffer overflowed: a second pass bins.
     Later,
 }
@@ -238,7 +244,11 @@ impl<E: CycleSink> CycleSink for StatsSink<'_, E> {
             Hist::Deferred { full, half } => {
                 if self.kept.get() < self.buffer {
                     self.kept.set(self.kept.get() + 1);
-                    if c.count == 1.0 { full.push(c.range) } else { half.push(c.range) }
+                    if c.count == 1.0 {
+                        full.push(c.range)
+                    } else {
+                        half.push(c.range)
+                    }
                 } else {
                     self.hist = Hist::Later;
                 }
@@ -286,12 +296,23 @@ fn extend_extremes(x: &[f64], lo: &mut f64, hi: &mut f64) {
 /// Rainflow statistics of the channels `sel`; every cycle also goes to `extra[k]` (once, in
 /// record order), e.g. a cycle table. One pass over the record, two for a long record with the
 /// default bin (see the module doc).
-pub fn rainflow<E: CycleSink>(open: &mut Opener, sel: &[usize], opts: &RainflowOptions, extra: &mut [E]) -> Result<RainflowResult, FileError> {
+pub fn rainflow<E: CycleSink>(
+    open: &mut Opener,
+    sel: &[usize],
+    opts: &RainflowOptions,
+    extra: &mut [E],
+) -> Result<RainflowResult, FileError> {
     rainflow_buffered(open, sel, opts, extra, RANGE_BUFFER)
 }
 
 /// `rainflow` keeping at most `buffer` ranges for the default bin.
-fn rainflow_buffered<E: CycleSink>(open: &mut Opener, sel: &[usize], opts: &RainflowOptions, extra: &mut [E], buffer: usize) -> Result<RainflowResult, FileError> {
+fn rainflow_buffered<E: CycleSink>(
+    open: &mut Opener,
+    sel: &[usize],
+    opts: &RainflowOptions,
+    extra: &mut [E],
+    buffer: usize,
+) -> Result<RainflowResult, FileError> {
     assert_eq!(sel.len(), extra.len(), "one extra sink per selected channel");
     let mut src = open()?;
     let dt = src.dt();
@@ -431,7 +452,8 @@ mod tests {
     fn run(th: &TimeHistory, buffer: usize, largest: usize) -> RainflowResult {
         let mut open = || -> Result<Box<dyn BlockSource + '_>, FileError> { Ok(Box::new(MemorySource::new(th))) };
         let opts = RainflowOptions { gate: 0.0, residue: Residue::Half, bin: Bin::Auto, largest };
-        rainflow_buffered(&mut open, &[0, 1], &opts, &mut [crate::rainflow::NoSink, crate::rainflow::NoSink], buffer).unwrap()
+        rainflow_buffered(&mut open, &[0, 1], &opts, &mut [crate::rainflow::NoSink, crate::rainflow::NoSink], buffer)
+            .unwrap()
     }
 
     #[test]

@@ -70,7 +70,10 @@ pub fn design(dt: f64, lo: f64, hi: f64, edge: f64) -> Result<Option<(Vec<f64>, 
     let width = edge / nyq;
     let taps = ((DESIGN_DB - 7.95) / 2.285 / (std::f64::consts::PI * width) + 1.0).ceil();
     if !(taps <= MAX_TAPS as f64) {
-        return Err(format!("band-pass edge {edge} Hz at {} Hz sampling needs {taps} taps (more than {MAX_TAPS}); widen the edge", 1.0 / dt));
+        return Err(format!(
+            "band-pass edge {edge} Hz at {} Hz sampling needs {taps} taps (more than {MAX_TAPS}); widen the edge",
+            1.0 / dt
+        ));
     }
     let mut l = taps as usize;
     if l % 2 == 0 {
@@ -102,7 +105,13 @@ pub fn firwin(l: usize, bands: &[(f64, f64)], beta: f64) -> Vec<f64> {
         })
         .collect();
     let (a, b) = bands[0];
-    let fs = if a == 0.0 { 0.0 } else if b == 1.0 { 1.0 } else { 0.5 * (a + b) };
+    let fs = if a == 0.0 {
+        0.0
+    } else if b == 1.0 {
+        1.0
+    } else {
+        0.5 * (a + b)
+    };
     let s: f64 = h.iter().enumerate().map(|(n, v)| v * (std::f64::consts::PI * (n as f64 - alpha) * fs).cos()).sum();
     h.iter_mut().for_each(|v| *v /= s);
     h
@@ -156,7 +165,20 @@ impl FirStage {
         let lanes = (0..nch.div_ceil(2))
             .map(|_| Lane { buf: vec![Complex64::default(); n], scratch: vec![Complex64::default(); scratch] })
             .collect();
-        FirStage { m: (l - 1) / 2, l, n, spec: Arc::new(spec), fwd, inv, lanes, ext: vec![Vec::with_capacity(2 * n); nch], seen: 0, emitted: 0, want: None, wi: 0 }
+        FirStage {
+            m: (l - 1) / 2,
+            l,
+            n,
+            spec: Arc::new(spec),
+            fwd,
+            inv,
+            lanes,
+            ext: vec![Vec::with_capacity(2 * n); nch],
+            seen: 0,
+            emitted: 0,
+            want: None,
+            wi: 0,
+        }
     }
 
     /// Only the outputs in `ranges` (sorted, disjoint) will be used: FFT blocks with none of

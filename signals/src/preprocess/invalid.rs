@@ -109,7 +109,17 @@ struct Hampel {
 impl Hampel {
     fn new(h: usize, k: f64, floor: f64) -> Self {
         let w = 2 * h + 1;
-        Hampel { h, k, floor, pairs: sort_network(w), hist: Vec::new(), next: h as u64, v: vec![vec![0.0; BATCH]; w], mad: vec![0.0; BATCH], ext: Vec::new() }
+        Hampel {
+            h,
+            k,
+            floor,
+            pairs: sort_network(w),
+            hist: Vec::new(),
+            next: h as u64,
+            v: vec![vec![0.0; BATCH]; w],
+            mad: vec![0.0; BATCH],
+            ext: Vec::new(),
+        }
     }
 
     /// Tests the centres that `x` (samples from absolute index `pos`) completes; calls `flag` with
@@ -202,7 +212,9 @@ impl Hampel {
             *d = if r < l { r } else { l };
         }
         for i in 1..h {
-            for ((d, &m), (&lo, &hi)) in mad[..nb].iter_mut().zip(med).zip(v[h - i][..nb].iter().zip(&v[2 * h - i][..nb])) {
+            for ((d, &m), (&lo, &hi)) in
+                mad[..nb].iter_mut().zip(med).zip(v[h - i][..nb].iter().zip(&v[2 * h - i][..nb]))
+            {
                 let (l, r) = (m - lo, hi - m);
                 let big = if l > r { l } else { r };
                 *d = if big < *d { big } else { *d };
@@ -319,7 +331,11 @@ impl InvalidStage {
         let nch = names.len();
         let spikes = rule.spike_k > 0.0;
         InvalidStage {
-            hampel: (0..nch).map(|_| (spikes && known.is_none()).then(|| Hampel::new(rule.spike_half, rule.spike_k, rule.spike_floor))).collect(),
+            hampel: (0..nch)
+                .map(|_| {
+                    (spikes && known.is_none()).then(|| Hampel::new(rule.spike_half, rule.spike_k, rule.spike_floor))
+                })
+                .collect(),
             rule: rule.clone(),
             names,
             known,
@@ -361,7 +377,8 @@ impl InvalidStage {
         let n = x.first().map_or(0, Vec::len) as u64;
         let drop_len = self.rule.dropout_samples as u64;
         let dropouts = self.dropouts_on();
-        type Work<'a> = (usize, &'a mut Option<Hampel>, &'a mut (u64, f64), &'a mut Option<u64>, &'a [f64], Vec<(u64, u64, u8)>);
+        type Work<'a> =
+            (usize, &'a mut Option<Hampel>, &'a mut (u64, f64), &'a mut Option<u64>, &'a [f64], Vec<(u64, u64, u8)>);
         let mut work: Vec<Work> = self
             .hampel
             .iter_mut()
@@ -391,7 +408,8 @@ impl InvalidStage {
             // Dropouts. Usually no two neighbours are equal: then the current run ends at the
             // block's first sample and the block's last sample starts the next one (a run of
             // one; dropouts are ≥ 2 samples), found without the per-sample loop below.
-            let no_repeats = || v.first().is_some_and(|&f| f != run.1) && v.windows(2).fold(true, |a, w| a & (w[0] != w[1]));
+            let no_repeats =
+                || v.first().is_some_and(|&f| f != run.1) && v.windows(2).fold(true, |a, w| a & (w[0] != w[1]));
             if dropouts && no_repeats() {
                 let (rs, rv) = **run;
                 if pos - rs >= drop_len && rv.is_finite() {

@@ -27,7 +27,7 @@ pub use resample::{ratio as resample_ratio, MAX_FACTOR as RESAMPLE_MAX_FACTOR};
 pub use spectral::{resample, BandPass};
 
 use crate::error::FileError;
-use crate::history::{ChannelInfo, MemorySource, BlockSource, TimeHistory};
+use crate::history::{BlockSource, ChannelInfo, MemorySource, TimeHistory};
 use std::collections::VecDeque;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::{Arc, Mutex};
@@ -126,7 +126,15 @@ impl Pipeline {
             Some(d) => Some(resample::ratio(dt, d)?).filter(|&(u, d)| u != d),
             None => None,
         };
-        Ok(Pipeline { steps: steps.clone(), channels: channels.to_vec(), dt, label: label.to_string(), taps, ratio, learned: Default::default() })
+        Ok(Pipeline {
+            steps: steps.clone(),
+            channels: channels.to_vec(),
+            dt,
+            label: label.to_string(),
+            taps,
+            ratio,
+            learned: Default::default(),
+        })
     }
 
     /// Sample interval of the output.
@@ -148,7 +156,10 @@ impl Pipeline {
 
     /// Opens the preprocessed stream of the record `open` opens. With `dezero = "mean"` the
     /// first call reads the record once more to learn the means.
-    pub fn open<'a>(&self, open: &mut dyn FnMut() -> Result<Box<dyn BlockSource + 'a>, FileError>) -> Result<Box<dyn BlockSource + 'a>, FileError> {
+    pub fn open<'a>(
+        &self,
+        open: &mut dyn FnMut() -> Result<Box<dyn BlockSource + 'a>, FileError>,
+    ) -> Result<Box<dyn BlockSource + 'a>, FileError> {
         let need_mean = self.steps.dezero == Some(Dezero::Mean) && self.lock().offsets.is_none();
         if need_mean {
             let mut s = self.stream(open()?, true)?;
@@ -172,7 +183,11 @@ impl Pipeline {
     /// that learns the means; nothing comes out).
     fn stream<'a>(&self, inner: Box<dyn BlockSource + 'a>, cleaned_only: bool) -> Result<Preprocessed<'a>, FileError> {
         if inner.channels().len() != self.channels.len() {
-            return Err(self.err(format!("the record has {} channels, the steps were planned for {}", inner.channels().len(), self.channels.len())));
+            return Err(self.err(format!(
+                "the record has {} channels, the steps were planned for {}",
+                inner.channels().len(),
+                self.channels.len()
+            )));
         }
         let l = self.lock();
         let nch = self.channels.len();
@@ -185,7 +200,11 @@ impl Pipeline {
             DezeroStage { n_static, offsets: l.offsets.clone(), held: vec![Vec::new(); nch], sum: vec![0.0; nch], n: 0 }
         });
         let stages = Stages {
-            invalid: self.steps.invalid.as_ref().map(|r| invalid::InvalidStage::new(r, names.clone(), l.stretches.clone())),
+            invalid: self
+                .steps
+                .invalid
+                .as_ref()
+                .map(|r| invalid::InvalidStage::new(r, names.clone(), l.stretches.clone())),
             dezero,
             fir: self.taps.as_ref().filter(|_| !cleaned_only).map(|h| fir::FirStage::new(h, nch)),
             resample: self.ratio.filter(|_| !cleaned_only).map(|(u, d)| resample::ResampleStage::new(u, d, nch)),
@@ -401,7 +420,11 @@ impl Stages {
             std::mem::swap(&mut a, &mut b);
         }
         if self.resample.is_some() {
-            let bad = a.iter().enumerate().filter(|(_, v)| !all_finite(v)).find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i)));
+            let bad = a
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| !all_finite(v))
+                .find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|i| (c, i)));
             if let Some((c, i)) = bad {
                 return Err(format!(
                     "channel {}: a non-finite sample (NaN or infinite) reaches the resampling ({i} samples into a block): enable invalid-stretch removal",

@@ -27,12 +27,33 @@ impl BandPass {
         let inv = p.plan_fft_inverse(m);
         let df = 1.0 / (m as f64 * dt);
         let gain = |f: f64| -> f64 {
-            let t = |d: f64| if edge_hz <= 0.0 { if d <= 0.0 { 1.0 } else { 0.0 } } else if d <= 0.0 { 1.0 } else if d >= edge_hz { 0.0 } else { 0.5 * (1.0 + (std::f64::consts::PI * d / edge_hz).cos()) };
+            let t = |d: f64| {
+                if edge_hz <= 0.0 {
+                    if d <= 0.0 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                } else if d <= 0.0 {
+                    1.0
+                } else if d >= edge_hz {
+                    0.0
+                } else {
+                    0.5 * (1.0 + (std::f64::consts::PI * d / edge_hz).cos())
+                }
+            };
             t(f_lo - f) * t(f - f_hi)
         };
         let mask = (0..m).map(|k| gain(k.min(m - k) as f64 * df)).collect();
         let scratch_len = fwd.get_inplace_scratch_len().max(inv.get_inplace_scratch_len());
-        BandPass { n, fwd, inv, mask, buf: vec![Complex64::default(); m], scratch: vec![Complex64::default(); scratch_len] }
+        BandPass {
+            n,
+            fwd,
+            inv,
+            mask,
+            buf: vec![Complex64::default(); m],
+            scratch: vec![Complex64::default(); scratch_len],
+        }
     }
 
     /// Filters `x` (length n) in place.
@@ -85,4 +106,3 @@ pub fn resample(x: &[f64], m: usize) -> Vec<f64> {
     let s = 1.0 / n as f64;
     b.iter().map(|c| c.re * s).collect()
 }
-

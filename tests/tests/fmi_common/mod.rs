@@ -156,7 +156,15 @@ impl Fmu {
         let cb = callbacks(env);
         let n = CString::new(name).unwrap();
         let c = unsafe {
-            (self.api.Instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, self.guid.as_ptr(), self.resource_uri.as_ptr(), &cb, 0, 1)
+            (self.api.Instantiate)(
+                n.as_ptr(),
+                FMI2_CO_SIMULATION,
+                self.guid.as_ptr(),
+                self.resource_uri.as_ptr(),
+                &cb,
+                0,
+                1,
+            )
         };
         assert!(!c.is_null(), "instantiate failed: {}", env.text());
         Instance { fmu: self, c }

@@ -29,7 +29,9 @@ fn bench(c: &mut Criterion) {
         k += 1;
         black_box((s, o[0]));
     };
-    c.bench_function("rr_actuator fmi2DoStep 0.25 ms (set 3 inputs, step, get 4 outputs), wall time", |b| b.iter(&mut one_step));
+    c.bench_function("rr_actuator fmi2DoStep 0.25 ms (set 3 inputs, step, get 4 outputs), wall time", |b| {
+        b.iter(&mut one_step)
+    });
     c.bench_function("rr_actuator fmi2DoStep 0.25 ms (set 3 inputs, step, get 4 outputs), CPU time", |b| {
         b.iter_custom(|n| cpu_time(n, &mut one_step))
     });

@@ -166,10 +166,27 @@ impl Model for RrActuator {
         for p in PARAMS {
             v.push(Var::real(p.name, p.vr).parameter((p.get)(&d)).unit(p.unit).describe(p.description));
         }
-        v.push(Var::real("v_max", vr::V_MAX).calculated_parameter().unit("m/s").describe("No-load rod speed at full spool opening"));
-        v.push(Var::real("F_max", vr::F_MAX).calculated_parameter().unit("N").describe("Largest hydraulic force (p_s - p_t)*A"));
-        v.push(Var::real("k_h", vr::K_H).calculated_parameter().unit("N/m").describe("Oil-column stiffness at mid-stroke"));
-        v.push(Var::real("Kv", vr::KV).calculated_parameter().unit("m3/(s.Pa0.5)").describe("Flow coefficient per metering edge"));
+        v.push(
+            Var::real("v_max", vr::V_MAX)
+                .calculated_parameter()
+                .unit("m/s")
+                .describe("No-load rod speed at full spool opening"),
+        );
+        v.push(
+            Var::real("F_max", vr::F_MAX)
+                .calculated_parameter()
+                .unit("N")
+                .describe("Largest hydraulic force (p_s - p_t)*A"),
+        );
+        v.push(
+            Var::real("k_h", vr::K_H).calculated_parameter().unit("N/m").describe("Oil-column stiffness at mid-stroke"),
+        );
+        v.push(
+            Var::real("Kv", vr::KV)
+                .calculated_parameter()
+                .unit("m3/(s.Pa0.5)")
+                .describe("Flow coefficient per metering edge"),
+        );
         Ok(v)
     }
 

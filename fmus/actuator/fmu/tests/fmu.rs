@@ -11,7 +11,8 @@ type Messages = Arc<Mutex<Vec<(Status, String)>>>;
 
 fn instance(msgs: Option<Messages>) -> Inst {
     let sink: Option<fmi_export::log::LogSink> = msgs.map(|m| {
-        Box::new(move |s: Status, _c: &str, t: &str| m.lock().unwrap().push((s, t.to_string()))) as fmi_export::log::LogSink
+        Box::new(move |s: Status, _c: &str, t: &str| m.lock().unwrap().push((s, t.to_string())))
+            as fmi_export::log::LogSink
     });
     Instance::<RrActuator>::new("act", None, Resources::none(), sink, true).expect("instantiate")
 }
@@ -150,7 +151,10 @@ fn internal_step_makes_a_quarter_millisecond_step_accurate() {
     let (a, r) = (run(Class::Vertical.params().h_int), run(1e-6));
     let amp = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let err = a.iter().zip(&r).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    eprintln!("F amplitude {amp:.0} N, max |F(h_int default) - F(1 µs)| = {err:.3e} N ({:.2e} of amplitude)", err / amp);
+    eprintln!(
+        "F amplitude {amp:.0} N, max |F(h_int default) - F(1 µs)| = {err:.3e} N ({:.2e} of amplitude)",
+        err / amp
+    );
     assert!(amp > 1e4);
     assert!(err / amp < 1e-4, "internal-step error {err} N of {amp} N");
 }
@@ -237,7 +241,9 @@ fn refused_at_init(name: &str, value: f64) -> String {
 
 #[test]
 fn bad_parameters_are_refused_naming_the_culprit() {
-    for (name, value) in [("A", -0.03), ("beta", 0.0), ("stroke", 0.0), ("stroke", -0.075), ("V_dead", 0.0), ("h_int", 0.0)] {
+    for (name, value) in
+        [("A", -0.03), ("beta", 0.0), ("stroke", 0.0), ("stroke", -0.075), ("V_dead", 0.0), ("h_int", 0.0)]
+    {
         let log = refused_at_init(name, value);
         eprintln!("{name} = {value}: {log}");
         assert!(log.contains(&format!("'{name}'")), "message does not name {name}: {log}");

@@ -41,8 +41,10 @@ impl Rig {
             State::from_array(&o)
         };
         let (k1, y1, v1) = self.deriv(&self.s, self.y, self.v, r(t));
-        let (k2, y2, v2) = self.deriv(&add(&self.s, dt / 2.0, &k1), self.y + dt / 2.0 * y1, self.v + dt / 2.0 * v1, r(t + dt / 2.0));
-        let (k3, y3, v3) = self.deriv(&add(&self.s, dt / 2.0, &k2), self.y + dt / 2.0 * y2, self.v + dt / 2.0 * v2, r(t + dt / 2.0));
+        let (k2, y2, v2) =
+            self.deriv(&add(&self.s, dt / 2.0, &k1), self.y + dt / 2.0 * y1, self.v + dt / 2.0 * v1, r(t + dt / 2.0));
+        let (k3, y3, v3) =
+            self.deriv(&add(&self.s, dt / 2.0, &k2), self.y + dt / 2.0 * y2, self.v + dt / 2.0 * v2, r(t + dt / 2.0));
         let (k4, y4, v4) = self.deriv(&add(&self.s, dt, &k3), self.y + dt * y3, self.v + dt * v3, r(t + dt));
         let (a, d1, d2, d3, d4) = (self.s.to_array(), k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
         let mut o = [0.0; actuator::actuator::N];

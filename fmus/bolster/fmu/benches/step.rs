@@ -61,17 +61,20 @@ fn bench(c: &mut Criterion) {
             .expect("rr_bolster initialised");
             let (mut t, mut k) = (0.0, 0u64);
             let mut u = u0.clone();
-            c.bench_function(&format!("rr_bolster {label}: set 45 inputs + fmi2DoStep 0.25 ms + get 27 outputs (C ABI)"), |b| {
-                b.iter(|| {
-                    if chatter {
-                        u[input::act_f(dynamics::AY)] = chatter_force(k);
-                    }
-                    let s = fmu.master_step(&in_vr, &u, t, H, &out_vr, &mut out);
-                    t += H;
-                    k += 1;
-                    black_box((s, out[15]))
-                })
-            });
+            c.bench_function(
+                &format!("rr_bolster {label}: set 45 inputs + fmi2DoStep 0.25 ms + get 27 outputs (C ABI)"),
+                |b| {
+                    b.iter(|| {
+                        if chatter {
+                            u[input::act_f(dynamics::AY)] = chatter_force(k);
+                        }
+                        let s = fmu.master_step(&in_vr, &u, t, H, &out_vr, &mut out);
+                        t += H;
+                        k += 1;
+                        black_box((s, out[15]))
+                    })
+                },
+            );
             c.bench_function(&format!("rr_bolster {label}: fmi2DoStep alone"), |b| {
                 b.iter(|| {
                     black_box(fmu.do_step(t, H));

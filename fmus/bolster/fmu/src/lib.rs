@@ -329,7 +329,11 @@ impl Model for Bolster {
             }
             v.push(var);
         }
-        v.push(Var::string("end", vr::END).parameter("A").describe("Rig end: A (x = +truck_center) or B (x = -truck_center)"));
+        v.push(
+            Var::string("end", vr::END)
+                .parameter("A")
+                .describe("Rig end: A (x = +truck_center) or B (x = -truck_center)"),
+        );
         for (i, (n, u, d)) in INPUTS.iter().enumerate() {
             v.push(Var::real(n, vr::input(i)).input(input_start(i, &rest)).unit(u).describe(d));
         }
@@ -382,7 +386,10 @@ impl Model for Bolster {
         let (mut q, mut v) = (self.q, self.v);
         let (qf, c) = dynamics::advance(&self.p, &d, &mut q, &mut v, h, n);
         if !q.iter().chain(v.iter()).all(|x| x.is_finite()) {
-            return Err(ModelError(format!("bolster state became non-finite at t = {} (q = {q:?}, v = {v:?})", io.time() + h)));
+            return Err(ModelError(format!(
+                "bolster state became non-finite at t = {} (q = {q:?}, v = {v:?})",
+                io.time() + h
+            )));
         }
         self.q = q;
         self.v = v;
@@ -391,7 +398,13 @@ impl Model for Bolster {
         if log.enabled("logModel") {
             log.log(
                 "logModel",
-                &format!("t={} substeps={n} radial_gap={} sb.d=({}, {})", io.time() + h, c.radial_gap, c.sb_d[0], c.sb_d[1]),
+                &format!(
+                    "t={} substeps={n} radial_gap={} sb.d=({}, {})",
+                    io.time() + h,
+                    c.radial_gap,
+                    c.sb_d[0],
+                    c.sb_d[1]
+                ),
             );
         }
         Ok(StepOutcome::Done)

@@ -37,7 +37,9 @@ fn undamped_repeated_contact_conserves_energy() {
         was_lifted = lifted;
     }
     let rel = worst / injected;
-    println!("injected {injected} J, {rim_hits} bowl-rim impacts, {lifts} rim lift-offs, max |ΔE| {worst} J = {rel:e} of it");
+    println!(
+        "injected {injected} J, {rim_hits} bowl-rim impacts, {lifts} rim lift-offs, max |ΔE| {worst} J = {rel:e} of it"
+    );
     assert!(injected > 50.0, "kick too weak: {injected} J");
     assert!(rim_hits >= 20 && lifts >= 5, "not enough contact events: {rim_hits} rim impacts, {lifts} lift-offs");
     // stated tolerance: 1e-3 of the injected energy over 2 s (measured: 1.8e-4 at ω·h_sub = 0.05)

@@ -67,23 +67,39 @@ fn two_millimetre_gap_hits_harder_than_one_millimetre() {
     let rv = vb / va;
     println!(
         "1 mm: peak Fy {:.0} N, body acc {:.3} m/s2, bolster acc {:.1} m/s2, {} impacts at {:.4} m/s",
-        a.peak_force, a.peak_body_acc, a.peak_bolster_acc, a.impact_speeds.len(), va
+        a.peak_force,
+        a.peak_body_acc,
+        a.peak_bolster_acc,
+        a.impact_speeds.len(),
+        va
     );
     println!(
         "2 mm: peak Fy {:.0} N, body acc {:.3} m/s2, bolster acc {:.1} m/s2, {} impacts at {:.4} m/s",
-        b.peak_force, b.peak_body_acc, b.peak_bolster_acc, b.impact_speeds.len(), vb
+        b.peak_force,
+        b.peak_body_acc,
+        b.peak_bolster_acc,
+        b.impact_speeds.len(),
+        vb
     );
     let vmax = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
     // impedance of the closed rim contact between bolster and body: a linear spring k_h on the reduced mass
     let m_eff = 2500.0 * M_BODY / (2500.0 + M_BODY);
     let z = (2.0e8 * m_eff).sqrt();
     let (wa, wb) = (vmax(&a.impact_speeds), vmax(&b.impact_speeds));
-    println!("ratios 2 mm / 1 mm: force {rf:.3}, body acc {ra:.3}, mean impact speed {rv:.3}, max impact speed {:.3}", wb / wa);
+    println!(
+        "ratios 2 mm / 1 mm: force {rf:.3}, body acc {ra:.3}, mean impact speed {rv:.3}, max impact speed {:.3}",
+        wb / wa
+    );
     // Why: the bolster's free excursion under the drive (F0/(m ω²) = 12 mm) far exceeds the gap, so it rattles
     // across the bowl and hits the rim at a speed that grows with the distance it flies. The peak force is the
     // impact of a linear spring on the reduced mass, v_max·sqrt(k_h m_eff), plus at most the drive's F0:
     for (run, v, gap) in [(&a, wa, "1 mm"), (&b, wb, "2 mm")] {
-        assert!(run.peak_force >= v * z && run.peak_force <= v * z + F0, "{gap}: peak {} vs impact {}", run.peak_force, v * z);
+        assert!(
+            run.peak_force >= v * z && run.peak_force <= v * z + F0,
+            "{gap}: peak {} vs impact {}",
+            run.peak_force,
+            v * z
+        );
     }
     // Flying twice the distance at constant relative acceleration gives √2 × the speed; a force still building
     // up during the flight gives more (2^(2/3) for a linear ramp); the rattle measured here gives ~1.85 (impact

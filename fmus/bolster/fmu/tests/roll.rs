@@ -58,11 +58,15 @@ fn slow_roll_lifts_rim_points_in_order_and_traces_the_side_bearing_law() {
     assert!(lift_time[0] > lift_time[3] && lift_time[2] > lift_time[3], "order {lift_time:?}");
     assert!((lift_time[0] - lift_time[2]).abs() <= 2.0 * H, "cp1/cp3 lift together: {lift_time:?}");
     assert!(lift_time[1].is_nan(), "cp2 lifted at {}", lift_time[1]);
-    assert!(sbr_off > lift_time[3] && sbr_off < lift_time[0], "right side bearing between cp4 and cp1/cp3: {sbr_off} vs {lift_time:?}");
+    assert!(
+        sbr_off > lift_time[3] && sbr_off < lift_time[0],
+        "right side bearing between cp4 and cp1/cp3: {sbr_off} vs {lift_time:?}"
+    );
     assert!(share0 < 0.03 && share_end > 0.5, "side bearing load share {share0} -> {share_end}");
     // slopes of the traced law, away from the two smoothed corners
     let fit = |lo: f64, hi: f64| {
-        let (xs, ys): (Vec<f64>, Vec<f64>) = d_l.iter().zip(&f_l).filter(|(d, _)| **d > lo && **d < hi).map(|(d, f)| (*d, *f)).unzip();
+        let (xs, ys): (Vec<f64>, Vec<f64>) =
+            d_l.iter().zip(&f_l).filter(|(d, _)| **d > lo && **d < hi).map(|(d, f)| (*d, *f)).unzip();
         assert!(xs.len() > 100, "only {} samples in ({lo}, {hi})", xs.len());
         (slope(&xs, &ys), xs.len())
     };

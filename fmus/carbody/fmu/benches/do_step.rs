@@ -21,7 +21,11 @@ fn bench(c: &mut Criterion) {
     let n_motion = carbody::ports::motion_ports().len() as u32;
     let n_acc = vars.iter().filter(|v| v.name.starts_with("acc.")).count() as u32;
     let n_g = vars.iter().filter(|v| v.name.starts_with("stress.")).count() as u32;
-    let outs: Vec<u32> = (0..n_motion).map(|i| vr::OUT0 + i).chain((0..n_acc).map(|a| vr::ACC0 + a)).chain((0..n_g).map(|g| vr::STRESS0 + g)).collect();
+    let outs: Vec<u32> = (0..n_motion)
+        .map(|i| vr::OUT0 + i)
+        .chain((0..n_acc).map(|a| vr::ACC0 + a))
+        .chain((0..n_g).map(|g| vr::STRESS0 + g))
+        .collect();
     let h = 2.5e-4;
     let file = carbody::ModalFile::read(&dir.join(rr_carbody::MODAL_RESOURCE)).expect("default modal file");
     let n_modes = file.n_modes();
@@ -49,7 +53,11 @@ fn bench(c: &mut Criterion) {
             k += 1;
             black_box((s, o[0]));
         };
-        let label = format!("rr_carbody fmi2DoStep 0.25 ms, {n_modes} modes (set {} inputs, step, get {} outputs), CPU time", ins.len(), outs.len());
+        let label = format!(
+            "rr_carbody fmi2DoStep 0.25 ms, {n_modes} modes (set {} inputs, step, get {} outputs), CPU time",
+            ins.len(),
+            outs.len()
+        );
         c.bench_function(&label, |b| b.iter_custom(|n| cpu_time(n, &mut one_step)));
         c.bench_function(&format!("rr_carbody fmi2DoStep alone, {n_modes} modes, CPU time"), |b| {
             b.iter_custom(|n| {

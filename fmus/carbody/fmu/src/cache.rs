@@ -23,7 +23,8 @@ struct FileKey {
 }
 
 fn key(path: &Path) -> Result<FileKey, ModelError> {
-    let meta = std::fs::metadata(path).map_err(|e| ModelError(format!("cannot read modal file {}: {e}", path.display())))?;
+    let meta =
+        std::fs::metadata(path).map_err(|e| ModelError(format!("cannot read modal file {}: {e}", path.display())))?;
     Ok(FileKey { path: path.to_path_buf(), len: meta.len(), modified: meta.modified().ok() })
 }
 

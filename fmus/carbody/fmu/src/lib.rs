@@ -49,7 +49,10 @@ pub mod vr {
 /// Static weight share of each end (A, B), N: moment balance of m·g about the two center plates.
 pub fn weight_split(file: &ModalFile, g: f64) -> [f64; 2] {
     let end_x = |e: &str| {
-        let xs: Vec<f64> = (1..=4).filter_map(|i| file.points.iter().find(|p| p.name == format!("{e}.cp{i}"))).map(|p| p.position[0]).collect();
+        let xs: Vec<f64> = (1..=4)
+            .filter_map(|i| file.points.iter().find(|p| p.name == format!("{e}.cp{i}")))
+            .map(|p| p.position[0])
+            .collect();
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
     };
     let (xa, xb) = (end_x("a"), end_x("b"));
@@ -82,7 +85,8 @@ fn settings_from(io: &Io) -> Result<Settings, ModelError> {
         rest_z: io.real(vr::REST_Z),
         band_hz: io.real(vr::DAMPING_BAND),
         zeta_above: io.real(vr::DAMPING_ABOVE),
-        overrides: parse_overrides(io.string(vr::DAMPING_OVERRIDES)).map_err(|e| ModelError(format!("parameter 'damping.overrides': {e}")))?,
+        overrides: parse_overrides(io.string(vr::DAMPING_OVERRIDES))
+            .map_err(|e| ModelError(format!("parameter 'damping.overrides': {e}")))?,
     })
 }
 
@@ -118,7 +122,14 @@ impl CarBody {
         let settings = settings_from(io)?;
         let sys = cache::system(&path, &file, &settings)?;
         let n_in = sys.n_inputs;
-        Ok(CarBody { resource, path, file, body: Body::new(sys), u: vec![0.0; n_in], input_names: force_ports().into_iter().map(|p| p.name).collect() })
+        Ok(CarBody {
+            resource,
+            path,
+            file,
+            body: Body::new(sys),
+            u: vec![0.0; n_in],
+            input_names: force_ports().into_iter().map(|p| p.name).collect(),
+        })
     }
 
     pub fn body(&self) -> &Body {
@@ -129,7 +140,12 @@ impl CarBody {
         for (k, u) in self.u.iter_mut().enumerate() {
             *u = io.real(vr::IN0 + k as u32);
             if !u.is_finite() {
-                return Err(ModelError(format!("input '{}' (value reference {}) = {} is not finite", self.input_names[k], vr::IN0 + k as u32, *u)));
+                return Err(ModelError(format!(
+                    "input '{}' (value reference {}) = {} is not finite",
+                    self.input_names[k],
+                    vr::IN0 + k as u32,
+                    *u
+                )));
             }
         }
         Ok(())
@@ -191,15 +207,35 @@ impl Model for CarBody {
             // From the state integrated over the last step with the inputs held: no direct feedthrough (what lets
             // a Gauss-Seidel master open the bolster–body loop here). At initialization they do depend on the
             // inputs (static equilibrium), which the undeclared initial dependencies say.
-            v.push(Var::real(&p.name, vr::OUT0 + i as u32).output().no_feedthrough().unit(if p.velocity { "m/s" } else { "m" }).describe(&p.description));
+            v.push(
+                Var::real(&p.name, vr::OUT0 + i as u32)
+                    .output()
+                    .no_feedthrough()
+                    .unit(if p.velocity { "m/s" } else { "m" })
+                    .describe(&p.description),
+            );
         }
-        v.push(Var::real("load_bar.F", vr::LOAD_BAR_F).output().no_feedthrough().unit("N").describe("Force of the load bar on the car body along x"));
+        v.push(
+            Var::real("load_bar.F", vr::LOAD_BAR_F)
+                .output()
+                .no_feedthrough()
+                .unit("N")
+                .describe("Force of the load bar on the car body along x"),
+        );
         for (a, p) in acc_ports(&file).iter().enumerate() {
             // p̈ = f − C ṗ − Λ p: the held force enters directly.
-            v.push(Var::real(&p.name, vr::ACC0 + a as u32).output().depends_on(&inputs).unit("m/s2").describe(&format!("Acceleration at measuring point {} along {}", p.point, carbody::ports::AXES[p.dir])));
+            v.push(Var::real(&p.name, vr::ACC0 + a as u32).output().depends_on(&inputs).unit("m/s2").describe(
+                &format!("Acceleration at measuring point {} along {}", p.point, carbody::ports::AXES[p.dir]),
+            ));
         }
         for (g, ga) in file.gauges.iter().enumerate() {
-            v.push(Var::real(&format!("stress.{}", ga.name), vr::STRESS0 + g as u32).output().no_feedthrough().unit("MPa").describe(&format!("Gauge {}: {} (calibration factor applied)", ga.name, ga.description)));
+            v.push(
+                Var::real(&format!("stress.{}", ga.name), vr::STRESS0 + g as u32)
+                    .output()
+                    .no_feedthrough()
+                    .unit("MPa")
+                    .describe(&format!("Gauge {}: {} (calibration factor applied)", ga.name, ga.description)),
+            );
         }
         for (r, name, unit, desc) in [
             (vr::MASS, "mass", "kg", "Total mass of the body (modal file)"),
@@ -214,7 +250,11 @@ impl Model for CarBody {
             }
             v.push(var);
         }
-        v.push(Var::integer("modes", vr::MODES).calculated_parameter().describe("Number of modes integrated (rigid, elastic, attachment)"));
+        v.push(
+            Var::integer("modes", vr::MODES)
+                .calculated_parameter()
+                .describe("Number of modes integrated (rigid, elastic, attachment)"),
+        );
         Ok(v)
     }
 
@@ -224,7 +264,11 @@ impl Model for CarBody {
 
     fn initialize(&mut self, io: &mut Io, log: &mut dyn Log) -> Result<(), ModelError> {
         let settings = settings_from(io)?;
-        let path = if io.string(vr::MODAL_FILE).is_empty() { self.resource.clone() } else { PathBuf::from(io.string(vr::MODAL_FILE)) };
+        let path = if io.string(vr::MODAL_FILE).is_empty() {
+            self.resource.clone()
+        } else {
+            PathBuf::from(io.string(vr::MODAL_FILE))
+        };
         if settings != self.body.sys.settings || path != self.path {
             *self = CarBody::load(self.resource.clone(), io)?;
         }
@@ -239,12 +283,27 @@ impl Model for CarBody {
         io.set_integer(vr::MODES, self.body.sys.n as i32);
         self.write_outputs(io);
         if rest.imbalance > 1e-9 && log.enabled("logStatusWarning") {
-            log.log("logStatusWarning", &format!("start forces and weight do not balance (relative imbalance {:.3e}): the body starts accelerating", rest.imbalance));
+            log.log(
+                "logStatusWarning",
+                &format!(
+                    "start forces and weight do not balance (relative imbalance {:.3e}): the body starts accelerating",
+                    rest.imbalance
+                ),
+            );
         }
         if log.enabled("logModel") {
             let s = &self.body.sys;
             let n_rigid = s.rigid.iter().filter(|&&r| r).count();
-            log.log("logModel", &format!("{}: {} modes ({n_rigid} rigid with the load bar), rest spread {:.3e} m, imbalance {:.3e}", self.path.display(), s.n, rest.spread, rest.imbalance));
+            log.log(
+                "logModel",
+                &format!(
+                    "{}: {} modes ({n_rigid} rigid with the load bar), rest spread {:.3e} m, imbalance {:.3e}",
+                    self.path.display(),
+                    s.n,
+                    rest.spread,
+                    rest.imbalance
+                ),
+            );
         }
         Ok(())
     }
@@ -271,9 +330,14 @@ impl Model for CarBody {
     fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let n = self.body.sys.n;
         if bytes.len() != 4 + 24 * n || u32::from_le_bytes(bytes[..4].try_into().unwrap_or([0; 4])) as usize != n {
-            return Err(ModelError(format!("rr_carbody model state must hold 3 × {n} modal values ({} bytes), got {} bytes", 4 + 24 * n, bytes.len())));
+            return Err(ModelError(format!(
+                "rr_carbody model state must hold 3 × {n} modal values ({} bytes), got {} bytes",
+                4 + 24 * n,
+                bytes.len()
+            )));
         }
-        let x: Vec<f64> = bytes[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+        let x: Vec<f64> =
+            bytes[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
         self.body.set_state(&x[..n], &x[n..2 * n], &x[2 * n..]).map_err(ModelError)
     }
 }

@@ -12,7 +12,8 @@ fn instantiate_with(text: &str) -> (Option<String>, Vec<String>) {
     std::fs::write(dir.path().join("modal.json"), text).unwrap();
     let log = Arc::new(Mutex::new(Vec::new()));
     let l2 = log.clone();
-    let sink: fmi_export::log::LogSink = Box::new(move |st, cat, msg| l2.lock().unwrap().push(format!("{st:?} {cat}: {msg}")));
+    let sink: fmi_export::log::LogSink =
+        Box::new(move |st, cat, msg| l2.lock().unwrap().push(format!("{st:?} {cat}: {msg}")));
     let r = Instance::<CarBody>::new("bad", None, Resources::at(dir.path()), Some(sink), true);
     let lines = log.lock().unwrap().clone();
     (r.err(), lines)
@@ -86,7 +87,9 @@ fn non_finite_input_is_an_error_naming_the_variable() {
 
 #[test]
 fn bad_parameters_are_refused_by_name() {
-    for (name, x, why) in [("load_bar.k", -1.0, "load_bar.k"), ("damping.above", 1.5, "damping.above"), ("g", f64::INFINITY, "g")] {
+    for (name, x, why) in
+        [("load_bar.k", -1.0, "load_bar.k"), ("damping.above", 1.5, "damping.above"), ("g", f64::INFINITY, "g")]
+    {
         let mut i = Instance::<CarBody>::new("p", None, Resources::at(resources()), None, false).unwrap();
         let vr = i.variables().iter().find(|v| v.name == name).unwrap().vr;
         let st = i.set_real(&[vr], &[x]);
@@ -96,7 +99,11 @@ fn bad_parameters_are_refused_by_name() {
             assert_eq!(i.exit_initialization_mode(), Status::Error, "{name} = {x} ({why})");
         }
     }
-    for (name, s) in [("damping.overrides", "3:0.5, x:1"), ("damping.overrides", "100000:0.02"), ("modal.file", "/nonexistent/modal.json")] {
+    for (name, s) in [
+        ("damping.overrides", "3:0.5, x:1"),
+        ("damping.overrides", "100000:0.02"),
+        ("modal.file", "/nonexistent/modal.json"),
+    ] {
         let mut i = Instance::<CarBody>::new("p", None, Resources::at(resources()), None, false).unwrap();
         let vr = i.variables().iter().find(|v| v.name == name).unwrap().vr;
         assert_eq!(i.set_string(&[vr], &[s]), Status::Ok);
@@ -112,7 +119,11 @@ fn damping_overrides_and_a_second_modal_file_are_used() {
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("mine.json");
     std::fs::copy(resources().join("modal.json"), &copy).unwrap();
-    let mut a = Fmu::new(&[("load_bar.k", 0.0)], &[("modal.file", copy.to_str().unwrap()), ("damping.overrides", "7:0.2")], &[]);
+    let mut a = Fmu::new(
+        &[("load_bar.k", 0.0)],
+        &[("modal.file", copy.to_str().unwrap()), ("damping.overrides", "7:0.2")],
+        &[],
+    );
     let mut b = Fmu::new(&[("load_bar.k", 0.0)], &[], &[]);
     for f in [&mut a, &mut b] {
         f.set("a.sbl.Fz", 3e4);

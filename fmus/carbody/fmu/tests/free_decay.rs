@@ -30,7 +30,10 @@ fn decay(settings: Settings, pick: &dyn Fn(&System) -> usize) {
         let s = body.stress(0);
         assert!((s - stress0 * q).abs() <= 1e-9 * (stress0 * 1e-3).abs() + 1e-300, "stress {s} vs {}", stress0 * q);
     }
-    println!("mode {j}: f = {:.4} Hz, zeta = {zeta:.4}, worst relative error over 1 s: {worst:.2e}", w2.sqrt() / (2.0 * std::f64::consts::PI));
+    println!(
+        "mode {j}: f = {:.4} Hz, zeta = {zeta:.4}, worst relative error over 1 s: {worst:.2e}",
+        w2.sqrt() / (2.0 * std::f64::consts::PI)
+    );
     assert!(worst <= 1e-9, "worst relative error {worst:e}");
 }
 
@@ -44,7 +47,11 @@ fn free_decay_of_the_first_torsion_mode() {
 #[test]
 fn free_decay_of_a_mode_above_the_band_and_of_an_attachment_mode() {
     let f = file();
-    let above = f.modes.iter().position(|m| m.kind == carbody::modal_file::ModeKind::Elastic && m.frequency_hz > 100.0).unwrap();
+    let above = f
+        .modes
+        .iter()
+        .position(|m| m.kind == carbody::modal_file::ModeKind::Elastic && m.frequency_hz > 100.0)
+        .unwrap();
     let att = f.modes.iter().position(|m| m.kind == carbody::modal_file::ModeKind::Attachment).unwrap();
     for j in [above, att] {
         decay(Settings { g: 0.0, load_bar_k: 0.0, load_bar_c: 0.0, ..Settings::default() }, &|s| {
@@ -70,16 +77,44 @@ fn free_decay_of_the_load_bar_mode() {
 #[test]
 fn impulse_at_a_side_bearing_gives_the_analytic_gauge_stresses() {
     let f = file();
-    let mut fmu = Fmu::new(&[("g", 0.0), ("load_bar.k", 0.0), ("load_bar.c", 0.0)], &[], &[("a.cp1.Fz", 0.0), ("a.cp2.Fz", 0.0), ("a.cp3.Fz", 0.0), ("a.cp4.Fz", 0.0), ("b.cp1.Fz", 0.0), ("b.cp2.Fz", 0.0), ("b.cp3.Fz", 0.0), ("b.cp4.Fz", 0.0)]);
+    let mut fmu = Fmu::new(
+        &[("g", 0.0), ("load_bar.k", 0.0), ("load_bar.c", 0.0)],
+        &[],
+        &[
+            ("a.cp1.Fz", 0.0),
+            ("a.cp2.Fz", 0.0),
+            ("a.cp3.Fz", 0.0),
+            ("a.cp4.Fz", 0.0),
+            ("b.cp1.Fz", 0.0),
+            ("b.cp2.Fz", 0.0),
+            ("b.cp3.Fz", 0.0),
+            ("b.cp4.Fz", 0.0),
+        ],
+    );
     let pt = f.points.iter().find(|p| p.name == "a.sbl").unwrap();
     let force = 1.0e4;
-    let zeta: Vec<f64> = f.modes.iter().map(|m| match m.kind {
-        carbody::modal_file::ModeKind::Rigid => 0.0,
-        _ if m.frequency_hz > 30.0 => 0.01,
-        _ => m.damping_ratio,
-    }).collect();
-    let w2: Vec<f64> = f.modes.iter().map(|m| if m.kind == carbody::modal_file::ModeKind::Rigid { 0.0 } else { (2.0 * std::f64::consts::PI * m.frequency_hz).powi(2) }).collect();
-    let after: Vec<(f64, f64)> = (0..f.n_modes()).map(|j| analytic(w2[j], zeta[j], 0.0, 0.0, pt.shape[2][j] * force, H)).collect();
+    let zeta: Vec<f64> = f
+        .modes
+        .iter()
+        .map(|m| match m.kind {
+            carbody::modal_file::ModeKind::Rigid => 0.0,
+            _ if m.frequency_hz > 30.0 => 0.01,
+            _ => m.damping_ratio,
+        })
+        .collect();
+    let w2: Vec<f64> = f
+        .modes
+        .iter()
+        .map(|m| {
+            if m.kind == carbody::modal_file::ModeKind::Rigid {
+                0.0
+            } else {
+                (2.0 * std::f64::consts::PI * m.frequency_hz).powi(2)
+            }
+        })
+        .collect();
+    let after: Vec<(f64, f64)> =
+        (0..f.n_modes()).map(|j| analytic(w2[j], zeta[j], 0.0, 0.0, pt.shape[2][j] * force, H)).collect();
     let gauges: Vec<String> = f.gauges.iter().map(|g| format!("stress.{}", g.name)).collect();
     fmu.set("a.sbl.Fz", force);
     fmu.step();
@@ -103,7 +138,12 @@ fn impulse_at_a_side_bearing_gives_the_analytic_gauge_stresses() {
         fmu.step();
     }
     for (g, name) in gauges.iter().enumerate() {
-        println!("{name}: peak {:.4e} MPa, max |FMU − analytic| {:.2e} MPa ({:.1e} relative)", scale[g], worst[g], worst[g] / scale[g]);
+        println!(
+            "{name}: peak {:.4e} MPa, max |FMU − analytic| {:.2e} MPa ({:.1e} relative)",
+            scale[g],
+            worst[g],
+            worst[g] / scale[g]
+        );
         assert!(scale[g] > 0.0 && worst[g] <= 1e-9 * scale[g], "{name}");
     }
 }

@@ -31,10 +31,19 @@ fn starts_at_rest_under_the_bolster_forces_and_stays_there() {
     let imbalance = fmu.get("rest.imbalance");
     let spread = fmu.get("rest.spread");
     let rest_z = fmu.get("rest.z");
-    println!("mass {:.1} kg, weight A/B {:.1} / {:.1} N, imbalance {imbalance:.2e}, spread {spread:.3e} m", f.rigid_body.mass, w[0], w[1]);
+    println!(
+        "mass {:.1} kg, weight A/B {:.1} / {:.1} N, imbalance {imbalance:.2e}, spread {spread:.3e} m",
+        f.rigid_body.mass, w[0], w[1]
+    );
     // CG on the centre line: the per-end weight on symmetric supports balances to round-off
     assert!(imbalance < 1e-12, "imbalance {imbalance}");
-    let motion: Vec<String> = fmu.names("a.").into_iter().chain(fmu.names("b.")).chain(["coupler.x".into(), "coupler.v".into()]).filter(|n| !n.ends_with(".Fz") && !n.ends_with(".Fx") && !n.ends_with(".Fy")).collect();
+    let motion: Vec<String> = fmu
+        .names("a.")
+        .into_iter()
+        .chain(fmu.names("b."))
+        .chain(["coupler.x".into(), "coupler.v".into()])
+        .filter(|n| !n.ends_with(".Fz") && !n.ends_with(".Fx") && !n.ends_with(".Fy"))
+        .collect();
     assert_eq!(motion.len(), 42);
     let start: Vec<f64> = motion.iter().map(|n| fmu.get(n)).collect();
     for (n, z) in motion.iter().zip(&start) {

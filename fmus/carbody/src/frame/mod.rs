@@ -132,8 +132,10 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
     let mut m = FeModel::default();
 
     // Underframe nodes.
-    let floor: Vec<Vec<usize>> = xs.iter().map(|&x| line_y.iter().map(|&y| m.add_node([x, y, 0.0])).collect()).collect();
-    let s_bolster = |sign: f64| xs.iter().position(|&x| (x - sign * p.bolster_x).abs() < 1e-9).expect("bolster station");
+    let floor: Vec<Vec<usize>> =
+        xs.iter().map(|&x| line_y.iter().map(|&y| m.add_node([x, y, 0.0])).collect()).collect();
+    let s_bolster =
+        |sign: f64| xs.iter().position(|&x| (x - sign * p.bolster_x).abs() < 1e-9).expect("bolster station");
     let bolster_stations = [s_bolster(1.0), s_bolster(-1.0)]; // [A, B]
     let s_end = [ns - 1, 0];
     let large: Vec<usize> = p
@@ -215,7 +217,8 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
             }
         }
         for s in 0..ns {
-            let post = if s_end.contains(&s) { (sec.corner_post, Member::CornerPost) } else { (sec.pillar, Member::Pillar) };
+            let post =
+                if s_end.contains(&s) { (sec.corner_post, Member::CornerPost) } else { (sec.pillar, Member::Pillar) };
             for k in 0..levels.len() - 1 {
                 beam(&mut m, wall[side][s][k], wall[side][s][k + 1], post.0, post.1);
             }
@@ -244,7 +247,11 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
             }
         }
         for k in 1..levels.len() {
-            let (s_, mem) = if k == levels.len() - 1 { (sec.end_top_chord, Member::EndTopChord) } else { (sec.end_belt, Member::EndBelt) };
+            let (s_, mem) = if k == levels.len() - 1 {
+                (sec.end_top_chord, Member::EndTopChord)
+            } else {
+                (sec.end_belt, Member::EndBelt)
+            };
             for c in 0..line_y.len() - 1 {
                 beam(&mut m, grid[e][c][k], grid[e][c + 1][k], s_, mem);
             }
@@ -270,7 +277,13 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
         let mass = rho * t * a * b;
         plate_mass += mass;
         for &n in &c {
-            m.masses.push(PointMass { node: n, mass: 0.25 * mass, offset: [0.0; 3], inertia: [0.0; 3], kind: MassKind::Plate });
+            m.masses.push(PointMass {
+                node: n,
+                mass: 0.25 * mass,
+                offset: [0.0; 3],
+                inertia: [0.0; 3],
+                kind: MassKind::Plate,
+            });
         }
     };
     for s in 0..ns - 1 {
@@ -309,11 +322,18 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
         for k in 0..levels.len() {
             // Half of each adjacent plate interval that carries stress.
             let below = if k > 0 && wall_plate_stiff(k - 1) { 0.5 * (levels[k] - levels[k - 1]) } else { 0.0 };
-            let above = if k + 1 < levels.len() && wall_plate_stiff(k) { 0.5 * (levels[k + 1] - levels[k]) } else { 0.0 };
+            let above =
+                if k + 1 < levels.len() && wall_plate_stiff(k) { 0.5 * (levels[k + 1] - levels[k]) } else { 0.0 };
             let area = p.side_plate * (below + above);
             for s in 0..ns - 1 {
                 if area > 0.0 {
-                    m.bars.push(Bar { n1: wall[side][s][k], n2: wall[side][s + 1][k], e: e_mod, area, kind: BarKind::MembraneStrip });
+                    m.bars.push(Bar {
+                        n1: wall[side][s][k],
+                        n2: wall[side][s + 1][k],
+                        e: e_mod,
+                        area,
+                        kind: BarKind::MembraneStrip,
+                    });
                 }
             }
         }
@@ -328,12 +348,24 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
         return Err(FrameError::Overweight { steel, couplers, target: p.body_mass });
     }
     for &s in &s_end {
-        m.masses.push(PointMass { node: floor[s][CENTER], mass: p.coupler_mass_per_end, offset: [0.0; 3], inertia: [0.0; 3], kind: MassKind::NonStructural });
+        m.masses.push(PointMass {
+            node: floor[s][CENTER],
+            mass: p.coupler_mass_per_end,
+            offset: [0.0; 3],
+            inertia: [0.0; 3],
+            kind: MassKind::NonStructural,
+        });
     }
     let n_floor = ns * line_y.len();
     for row in &floor {
         for &n in row {
-            m.masses.push(PointMass { node: n, mass: rest / n_floor as f64, offset: [0.0; 3], inertia: [0.0; 3], kind: MassKind::NonStructural });
+            m.masses.push(PointMass {
+                node: n,
+                mass: rest / n_floor as f64,
+                offset: [0.0; 3],
+                inertia: [0.0; 3],
+                kind: MassKind::NonStructural,
+            });
         }
     }
 
@@ -352,7 +384,11 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
             let dx = trib(&xs, s);
             let mc = cargo.mass * dx / floor_len;
             let hh = 2.0 * h;
-            let inertia = [mc * (floor_width * floor_width + hh * hh) / 12.0, mc * (dx * dx + hh * hh) / 12.0, mc * (dx * dx + floor_width * floor_width) / 12.0];
+            let inertia = [
+                mc * (floor_width * floor_width + hh * hh) / 12.0,
+                mc * (dx * dx + hh * hh) / 12.0,
+                mc * (dx * dx + floor_width * floor_width) / 12.0,
+            ];
             let dof = |l: usize, d: usize| 6 * floor[s][l] + d;
             let mean = |d: usize| -> Vec<(usize, f64)> { (0..line_y.len()).map(|l| (dof(l, d), w[l])).collect() };
             let roll: Vec<(usize, f64)> = (0..line_y.len()).map(|l| (dof(l, 2), w[l] * line_y[l] / wyy)).collect();
@@ -364,13 +400,26 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
             let mut ty = mean(1);
             ty.extend(roll.iter().map(|&(d, c)| (d, -h * c)));
             let tz = mean(2);
-            m.linked.push(LinkedMass { mass: mc, center: [xs[s], 0.0, h], inertia, translation: [tx, ty, tz], rotation: [roll, pitch, yaw], kind: MassKind::Cargo });
+            m.linked.push(LinkedMass {
+                mass: mc,
+                center: [xs[s], 0.0, h],
+                inertia,
+                translation: [tx, ty, tz],
+                rotation: [roll, pitch, yaw],
+                kind: MassKind::Cargo,
+            });
         }
     }
 
     // Contact and measuring points.
     let mut points = Vec::new();
-    let contact = |name: String, node: usize, dirs: Vec<usize>| NamedPoint { name, role: PointRole::Contact, node, load_directions: dirs, measure_direction: None };
+    let contact = |name: String, node: usize, dirs: Vec<usize>| NamedPoint {
+        name,
+        role: PointRole::Contact,
+        node,
+        load_directions: dirs,
+        measure_direction: None,
+    };
     for (e, end) in ["a", "b"].iter().enumerate() {
         let sb = bolster_stations[e];
         // cp1..4 at +x, +y, −x, −y of the plate centre.
@@ -387,7 +436,13 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
     // AZN.. read vertical, AYN.. lateral acceleration (docs/design.md, "Measuring points").
     let meas = |name: &str, node: usize| {
         let dir = if name.starts_with("AYN") { 1 } else { 2 };
-        NamedPoint { name: name.into(), role: PointRole::Measuring, node, load_directions: vec![], measure_direction: Some(dir) }
+        NamedPoint {
+            name: name.into(),
+            role: PointRole::Measuring,
+            node,
+            load_directions: vec![],
+            measure_direction: Some(dir),
+        }
     };
     let (sa, sbb) = (bolster_stations[0], bolster_stations[1]);
     points.push(meas("AZN11", floor[sa][3]));
@@ -401,17 +456,50 @@ pub fn build(p: &FrameParams, cargo: &CargoParams) -> Result<Frame, FrameError> 
     let cs = &sec.center_sill;
     let kappa = |name: &str| p.gauge_calibration.iter().find(|(n, _)| n == name).map(|(_, k)| *k).unwrap_or(1.0);
     let mid = cs_beams.iter().find(|(x0, _)| x0.abs() < 1e-9).expect("station at x = 0").1;
-    let outside_cp = cs_beams.iter().find(|(x0, _)| (x0 - (xs[sa] + r_cp)).abs() < 1e-9).expect("A-end centre-plate node").1;
+    let outside_cp =
+        cs_beams.iter().find(|(x0, _)| (x0 - (xs[sa] + r_cp)).abs() < 1e-9).expect("A-end centre-plate node").1;
     let mut gauges = vec![
-        GaugeDef { name: "SZ02".into(), beam: mid, xi: 0.0, fiber: [0.0, -0.5 * cs.depth], calibration_factor: kappa("SZ02"), description: "centre sill bottom flange, mid-length (x = 0)".into() },
-        GaugeDef { name: "SZ121".into(), beam: outside_cp, xi: 0.1, fiber: [0.5 * cs.width, -0.5 * cs.depth], calibration_factor: kappa("SZ121"), description: "centre sill bottom flange, left edge, just outboard of the A-end centre plate".into() },
-        GaugeDef { name: "SZ122".into(), beam: outside_cp, xi: 0.1, fiber: [-0.5 * cs.width, -0.5 * cs.depth], calibration_factor: kappa("SZ122"), description: "centre sill bottom flange, right edge, just outboard of the A-end centre plate".into() },
+        GaugeDef {
+            name: "SZ02".into(),
+            beam: mid,
+            xi: 0.0,
+            fiber: [0.0, -0.5 * cs.depth],
+            calibration_factor: kappa("SZ02"),
+            description: "centre sill bottom flange, mid-length (x = 0)".into(),
+        },
+        GaugeDef {
+            name: "SZ121".into(),
+            beam: outside_cp,
+            xi: 0.1,
+            fiber: [0.5 * cs.width, -0.5 * cs.depth],
+            calibration_factor: kappa("SZ121"),
+            description: "centre sill bottom flange, left edge, just outboard of the A-end centre plate".into(),
+        },
+        GaugeDef {
+            name: "SZ122".into(),
+            beam: outside_cp,
+            xi: 0.1,
+            fiber: [-0.5 * cs.width, -0.5 * cs.depth],
+            calibration_factor: kappa("SZ122"),
+            description: "centre sill bottom flange, right edge, just outboard of the A-end centre plate".into(),
+        },
     ];
     // SH1: A-end large crossbeam, bottom flange at the middle of its left half-span (centre sill → left stringer).
-    if let Some((_, ids)) = large_beams.iter().filter(|(s, _)| xs[*s] > 0.0).min_by(|a, b| xs[a.0].total_cmp(&xs[b.0])) {
+    if let Some((_, ids)) = large_beams.iter().filter(|(s, _)| xs[*s] > 0.0).min_by(|a, b| xs[a.0].total_cmp(&xs[b.0]))
+    {
         let lc = &sec.large_crossbeam;
-        let b = *ids.iter().find(|&&b| m.nodes[m.beams[b].n1][1].abs() < 1e-9 && m.nodes[m.beams[b].n2][1] > 0.0).expect("crossbeam segment");
-        gauges.push(GaugeDef { name: "SH1".into(), beam: b, xi: 0.5, fiber: [0.0, -0.5 * lc.depth], calibration_factor: kappa("SH1"), description: "A-end large crossbeam, bottom flange, middle of the left half-span".into() });
+        let b = *ids
+            .iter()
+            .find(|&&b| m.nodes[m.beams[b].n1][1].abs() < 1e-9 && m.nodes[m.beams[b].n2][1] > 0.0)
+            .expect("crossbeam segment");
+        gauges.push(GaugeDef {
+            name: "SH1".into(),
+            beam: b,
+            xi: 0.5,
+            fiber: [0.0, -0.5 * lc.depth],
+            calibration_factor: kappa("SH1"),
+            description: "A-end large crossbeam, bottom flange, middle of the left half-span".into(),
+        });
     }
 
     Ok(Frame {

@@ -14,10 +14,19 @@ pub fn empty() -> &'static ModalBuild {
 }
 
 pub fn print_table(name: &str, b: &ModalBuild) {
-    println!("{name}: {} nodes, {} DOF, {} modes ({} elastic, {} attachment); timings {:?}", b.frame.model.nodes.len(), b.k.nrows(), b.file.n_modes(), b.n_elastic, b.n_attachment, b.timings);
+    println!(
+        "{name}: {} nodes, {} DOF, {} modes ({} elastic, {} attachment); timings {:?}",
+        b.frame.model.nodes.len(),
+        b.k.nrows(),
+        b.file.n_modes(),
+        b.n_elastic,
+        b.n_attachment,
+        b.timings
+    );
     for nm in &b.named {
         println!("  {:<24} mode {:>3}  {:8.3} Hz  MAC {:.3}", nm.shape.label(), nm.mode, nm.frequency_hz, nm.mac);
     }
-    let freqs: Vec<String> = (6..(6 + b.n_elastic).min(36)).map(|i| format!("{:.2}", b.file.modes[i].frequency_hz)).collect();
+    let freqs: Vec<String> =
+        (6..(6 + b.n_elastic).min(36)).map(|i| format!("{:.2}", b.file.modes[i].frequency_hz)).collect();
     println!("  elastic: {}", freqs.join(" "));
 }

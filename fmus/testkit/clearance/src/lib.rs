@@ -44,13 +44,26 @@ pub struct Clearance {
 
 impl Clearance {
     fn build(io: &Io) -> Result<(ModalPlant, f64), ModelError> {
-        let (dt, n, f1, f2, zeta, gap) = (io.real(vr::DT), io.real(vr::N_MODES), io.real(vr::F1), io.real(vr::F2), io.real(vr::ZETA), io.real(vr::GAP));
+        let (dt, n, f1, f2, zeta, gap) = (
+            io.real(vr::DT),
+            io.real(vr::N_MODES),
+            io.real(vr::F1),
+            io.real(vr::F2),
+            io.real(vr::ZETA),
+            io.real(vr::GAP),
+        );
         let seed = io.real(vr::SEED);
-        if !(dt > 0.0 && dt.is_finite()) || !(n >= 1.0 && n <= 200.0 && n.fract() == 0.0) || !(seed >= 0.0 && seed.fract() == 0.0) {
+        if !(dt > 0.0 && dt.is_finite())
+            || !(n >= 1.0 && n <= 200.0 && n.fract() == 0.0)
+            || !(seed >= 0.0 && seed.fract() == 0.0)
+        {
             return Err(ModelError(format!("rr_clearance: need dt > 0, whole n_modes in 1..=200 and a whole seed ≥ 0 (dt {dt}, n_modes {n}, seed {seed})")));
         }
         if !(f1 > 0.0 && f2 >= f1 && f2 < 0.5 / dt && zeta > 0.0 && zeta < 1.0 && gap >= 0.0 && gap.is_finite()) {
-            return Err(ModelError(format!("rr_clearance: need 0 < f1 ≤ f2 < Nyquist ({} Hz), 0 < zeta < 1, gap ≥ 0", 0.5 / dt)));
+            return Err(ModelError(format!(
+                "rr_clearance: need 0 < f1 ≤ f2 < Nyquist ({} Hz), 0 < zeta < 1, gap ≥ 0",
+                0.5 / dt
+            )));
         }
         Ok((plant(dt, n as usize, f1, f2, zeta, seed as u64), gap))
     }
@@ -67,7 +80,12 @@ impl Model for Clearance {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: Some(0.005) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            tolerance: None,
+            step_size: Some(0.005),
+        }),
         log_categories: &[],
     };
 
@@ -75,18 +93,25 @@ impl Model for Clearance {
         let mut v = vec![
             Var::time(vr::TIME),
             Var::real("gap", vr::GAP).parameter(2e-4).unit("m").describe("Half-width of the free play on every drive"),
-            Var::real("seed", vr::SEED).parameter(7.0).describe("Seed of the modal participations and shapes (whole number)"),
+            Var::real("seed", vr::SEED)
+                .parameter(7.0)
+                .describe("Seed of the modal participations and shapes (whole number)"),
             Var::real("n_modes", vr::N_MODES).parameter(10.0).describe("Number of modes (whole number)"),
             Var::real("f1", vr::F1).parameter(1.5).unit("Hz").describe("Lowest mode"),
             Var::real("f2", vr::F2).parameter(30.0).unit("Hz").describe("Highest mode"),
             Var::real("zeta", vr::ZETA).parameter(0.03).describe("Modal damping ratio"),
-            Var::real("dt", vr::DT).parameter(0.005).unit("s").describe("Sample interval the plant is discretised for (= the communication step)"),
+            Var::real("dt", vr::DT)
+                .parameter(0.005)
+                .unit("s")
+                .describe("Sample interval the plant is discretised for (= the communication step)"),
         ];
         for j in 0..N_IN as u32 {
             v.push(Var::real(&format!("u{}", j + 1), vr::U0 + j).input(0.0).unit("m").describe("Drive displacement"));
         }
         for i in 0..N_OUT as u32 {
-            v.push(Var::real(&format!("y{}", i + 1), vr::Y0 + i).output().unit("m/s2").describe("Response acceleration"));
+            v.push(
+                Var::real(&format!("y{}", i + 1), vr::Y0 + i).output().unit("m/s2").describe("Response acceleration"),
+            );
         }
         Ok(v)
     }
@@ -112,7 +137,10 @@ impl Model for Clearance {
             return Err(ModelError("rr_clearance: step before initialization".into()));
         };
         if (h - p.dt).abs() > 1e-9 * p.dt {
-            return Err(ModelError(format!("rr_clearance: the plant is discretised for steps of dt = {} s, got {h} s", p.dt)));
+            return Err(ModelError(format!(
+                "rr_clearance: the plant is discretised for steps of dt = {} s, got {h} s",
+                p.dt
+            )));
         }
         let gap = io.real(vr::GAP);
         let mut v = [0.0; N_IN];
@@ -153,10 +181,16 @@ impl Model for Clearance {
             return Ok(());
         }
         let (Some(st), true) = (&mut self.state, bytes.len() % 8 == 0 && v.len() >= N_IN) else {
-            return Err(ModelError(format!("rr_clearance: state of {} bytes does not fit an initialized instance", bytes.len())));
+            return Err(ModelError(format!(
+                "rr_clearance: state of {} bytes does not fit an initialized instance",
+                bytes.len()
+            )));
         };
         if !st.set_from(&v[N_IN..]) {
-            return Err(ModelError(format!("rr_clearance: state holds {} modal values, the plant has another size", v.len() - N_IN)));
+            return Err(ModelError(format!(
+                "rr_clearance: state holds {} modal values, the plant has another size",
+                v.len() - N_IN
+            )));
         }
         self.pos.copy_from_slice(&v[..N_IN]);
         Ok(())

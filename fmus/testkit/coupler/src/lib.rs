@@ -7,7 +7,9 @@
 //! their derivatives (canInterpolateInputs, order 1), else held. The step is exact for that affine input, so the
 //! only error left is the master's coupling. `F` is computed with the inputs' values at the end of the step
 //! (direct feedthrough of `x1`, `v1`); `x`, `v` are states.
-use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{
+    DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
+};
 use sdof::affine as sdof_affine;
 
 pub mod vr {
@@ -37,7 +39,8 @@ struct P {
 }
 
 fn params(io: &Io) -> Result<P, ModelError> {
-    let p = P { m: io.real(vr::M), kg: io.real(vr::K_G), dg: io.real(vr::D_G), kc: io.real(vr::K_C), dc: io.real(vr::D_C) };
+    let p =
+        P { m: io.real(vr::M), kg: io.real(vr::K_G), dg: io.real(vr::D_G), kc: io.real(vr::K_C), dc: io.real(vr::D_C) };
     if !(p.m > 0.0 && p.kg >= 0.0 && p.kc >= 0.0 && p.kg + p.kc > 0.0 && p.dg >= 0.0 && p.dc >= 0.0) {
         return Err(ModelError(format!(
             "need m > 0, k_g, k_c, d_g, d_c >= 0 and k_g + k_c > 0 (m={}, k_g={}, k_c={}, d_g={}, d_c={})",
@@ -62,7 +65,12 @@ impl Model for Coupler {
         input_derivative_order: 1,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(1e-3) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
         log_categories: &[],
     };
 
@@ -85,8 +93,18 @@ impl Model for Coupler {
                 .describe("Coupling force on the other body (feedthrough of x1, v1)")
                 .depends_on_as(&[(vr::X1, Fixed), (vr::V1, Fixed)])
                 .initial_depends_on(&[vr::X1, vr::V1, vr::K_C, vr::D_C, vr::X0, vr::V0]),
-            Var::real("x", vr::X).output().unit("m").describe("Position (state)").no_feedthrough().initial_depends_on(&[vr::X0]),
-            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)").no_feedthrough().initial_depends_on(&[vr::V0]),
+            Var::real("x", vr::X)
+                .output()
+                .unit("m")
+                .describe("Position (state)")
+                .no_feedthrough()
+                .initial_depends_on(&[vr::X0]),
+            Var::real("v", vr::V)
+                .output()
+                .unit("m/s")
+                .describe("Velocity (state)")
+                .no_feedthrough()
+                .initial_depends_on(&[vr::V0]),
         ])
     }
 

@@ -1,7 +1,9 @@
 //! `rr_gain`: master test FMU. `y = k·u + b`, direct feedthrough, no state: the trivial FMU of the overhead
 //! benchmark (one multiply per step) and, in a ring, the algebraic loop of the abuse tests. Optional
 //! `fail_at`: a step ending after that time returns fmi2Error (tests of mid-run failures).
-use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{
+    DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
+};
 
 pub mod vr {
     pub const TIME: u32 = 0;
@@ -25,7 +27,12 @@ impl Model for Gain {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(1e-3) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
         log_categories: &[],
     };
 
@@ -35,9 +42,16 @@ impl Model for Gain {
             Var::real("u", vr::U).input(0.0).describe("Input"),
             Var::real("k", vr::K).parameter(1.0).describe("Gain"),
             Var::real("b", vr::B).parameter(0.0).describe("Offset"),
-            Var::real("fail_at", vr::FAIL_AT).parameter(f64::MAX).unit("s").describe("A step ending after this time fails"),
+            Var::real("fail_at", vr::FAIL_AT)
+                .parameter(f64::MAX)
+                .unit("s")
+                .describe("A step ending after this time fails"),
             // y = k·u + b: u enters with the fixed factor k (a ring of gains stays an algebraic loop).
-            Var::real("y", vr::Y).output().describe("Output k*u + b").depends_on_as(&[(vr::U, Fixed)]).initial_depends_on(&[vr::U, vr::K, vr::B]),
+            Var::real("y", vr::Y)
+                .output()
+                .describe("Output k*u + b")
+                .depends_on_as(&[(vr::U, Fixed)])
+                .initial_depends_on(&[vr::U, vr::K, vr::B]),
         ])
     }
 

@@ -115,7 +115,11 @@ impl Plant {
             return Err(format!("rr_linplant: need 0 < f1 ≤ f2, got f1 = {}, f2 = {}", params.f1, params.f2));
         }
         if !(h > 0.0 && params.f2 < 0.5 / h) {
-            return Err(format!("rr_linplant: f2 = {} Hz must lie below the Nyquist frequency {} Hz of the step {h} s", params.f2, 0.5 / h));
+            return Err(format!(
+                "rr_linplant: f2 = {} Hz must lie below the Nyquist frequency {} Hz of the step {h} s",
+                params.f2,
+                0.5 / h
+            ));
         }
         let (modes, b, c) = modal_data(&params);
         Ok(Plant { params, modal: ModalPlant::new(h, modes, b, c)? })
@@ -147,23 +151,37 @@ pub struct LinPlant {
 fn params_of(io: &Io) -> Result<Params, ModelError> {
     let (seed, n) = (io.integer(vr::SEED), io.integer(vr::N_MODES));
     if seed < 0 || !(1..=MAX_MODES).contains(&n) {
-        return Err(ModelError(format!("rr_linplant: seed = {seed} must be ≥ 0 and n_modes = {n} within 1…{MAX_MODES}")));
+        return Err(ModelError(format!(
+            "rr_linplant: seed = {seed} must be ≥ 0 and n_modes = {n} within 1…{MAX_MODES}"
+        )));
     }
-    Ok(Params { seed: seed as u64, n_modes: n as usize, f1: io.real(vr::F1), f2: io.real(vr::F2), zeta: io.real(vr::ZETA) })
+    Ok(Params {
+        seed: seed as u64,
+        n_modes: n as usize,
+        f1: io.real(vr::F1),
+        f2: io.real(vr::F2),
+        zeta: io.real(vr::ZETA),
+    })
 }
 
 impl Model for LinPlant {
     const INFO: ModelInfo = ModelInfo {
         identifier: "rr_linplant",
         name: "rr_linplant",
-        description: "RailRig test FMU: linear MIMO modal plant, 6 displacement drives to 12 accelerations, exact ZOH steps",
+        description:
+            "RailRig test FMU: linear MIMO modal plant, 6 displacement drives to 12 accelerations, exact ZOH steps",
         author: "RailRig",
         version: env!("CARGO_PKG_VERSION"),
         variable_step: false,
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: None, step_size: Some(0.005) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            tolerance: None,
+            step_size: Some(0.005),
+        }),
         log_categories: &[],
     };
 
@@ -171,7 +189,12 @@ impl Model for LinPlant {
         let d = Params::default();
         let mut v = vec![Var::time(vr::TIME)];
         for j in 0..N_IN {
-            v.push(Var::real(&format!("u{}", j + 1), vr::U1 + j as u32).input(0.0).unit("m").describe("Drive displacement, held over the step"));
+            v.push(
+                Var::real(&format!("u{}", j + 1), vr::U1 + j as u32)
+                    .input(0.0)
+                    .unit("m")
+                    .describe("Drive displacement, held over the step"),
+            );
         }
         for i in 0..N_OUT {
             v.push(
@@ -183,10 +206,33 @@ impl Model for LinPlant {
             );
         }
         v.push(Var::real("f1", vr::F1).parameter(d.f1).unit("Hz").min(0.0).describe("Lowest modal frequency"));
-        v.push(Var::real("f2", vr::F2).parameter(d.f2).unit("Hz").min(0.0).describe("Highest modal frequency (below Nyquist of the step)"));
-        v.push(Var::real("zeta", vr::ZETA).parameter(d.zeta).min(0.0).max(1.0).describe("Modal damping ratio of every mode"));
-        v.push(Var::integer("seed", vr::SEED).parameter(d.seed as i32).min(0.0).describe("Seed of the splitmix64 stream of b and c (docs/ports.md)"));
-        v.push(Var::integer("n_modes", vr::N_MODES).parameter(d.n_modes as i32).min(1.0).max(MAX_MODES as f64).describe("Number of modes, log-spaced over f1..f2"));
+        v.push(
+            Var::real("f2", vr::F2)
+                .parameter(d.f2)
+                .unit("Hz")
+                .min(0.0)
+                .describe("Highest modal frequency (below Nyquist of the step)"),
+        );
+        v.push(
+            Var::real("zeta", vr::ZETA)
+                .parameter(d.zeta)
+                .min(0.0)
+                .max(1.0)
+                .describe("Modal damping ratio of every mode"),
+        );
+        v.push(
+            Var::integer("seed", vr::SEED)
+                .parameter(d.seed as i32)
+                .min(0.0)
+                .describe("Seed of the splitmix64 stream of b and c (docs/ports.md)"),
+        );
+        v.push(
+            Var::integer("n_modes", vr::N_MODES)
+                .parameter(d.n_modes as i32)
+                .min(1.0)
+                .max(MAX_MODES as f64)
+                .describe("Number of modes, log-spaced over f1..f2"),
+        );
         Ok(v)
     }
 
@@ -211,7 +257,9 @@ impl Model for LinPlant {
             let mut st = PlantState::new(&p.modal);
             if let Some((hp, x)) = self.pending.take() {
                 if hp != h || !st.set_from(&x) {
-                    return Err(ModelError(format!("rr_linplant: restored state was for step {hp} s, this step is {h} s")));
+                    return Err(ModelError(format!(
+                        "rr_linplant: restored state was for step {hp} s, this step is {h} s"
+                    )));
                 }
             }
             self.plant = Some((h, p, st));
@@ -241,7 +289,10 @@ impl Model for LinPlant {
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         if bytes.len() < 8 || bytes.len() % 8 != 0 {
-            return Err(ModelError(format!("rr_linplant: model state of {} bytes is not h + modal state", bytes.len())));
+            return Err(ModelError(format!(
+                "rr_linplant: model state of {} bytes is not h + modal state",
+                bytes.len()
+            )));
         }
         let v: Vec<f64> = bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
         let (h, x) = (v[0], v[1..].to_vec());
@@ -254,7 +305,12 @@ impl Model for LinPlant {
             return Ok(());
         }
         if x.len() != 2 * self.params.n_modes {
-            return Err(ModelError(format!("rr_linplant: state holds {} modal values, n_modes = {} needs {}", x.len(), self.params.n_modes, 2 * self.params.n_modes)));
+            return Err(ModelError(format!(
+                "rr_linplant: state holds {} modal values, n_modes = {} needs {}",
+                x.len(),
+                self.params.n_modes,
+                2 * self.params.n_modes
+            )));
         }
         self.plant = None;
         self.pending = Some((h, x));
@@ -281,14 +337,24 @@ mod tests {
         let p = Plant::new(Params::default(), h).unwrap();
         let f = p.modal.modes[0].f_hz;
         let n = 40_000; // 200 s: e^{-ζωt} ≈ 4e-25 of the transient left
-        let u: Vec<Vec<f64>> = (0..N_IN).map(|j| (0..n).map(|k| if j == 2 { (2.0 * std::f64::consts::PI * f * k as f64 * h).cos() } else { 0.0 }).collect()).collect();
+        let u: Vec<Vec<f64>> = (0..N_IN)
+            .map(|j| {
+                (0..n)
+                    .map(|k| if j == 2 { (2.0 * std::f64::consts::PI * f * k as f64 * h).cos() } else { 0.0 })
+                    .collect()
+            })
+            .collect();
         let y = p.simulate(&u);
         let hk = p.frf(f);
         for i in 0..N_OUT {
             // After the transient: y_k = Re(H·e^{iωt_k}).
             let k = n - 37;
             let want = (hk[i * N_IN + 2] * C64::from_polar(1.0, 2.0 * std::f64::consts::PI * f * k as f64 * h)).re;
-            assert!((y[i][k] - want).abs() < 1e-9 * hk[i * N_IN + 2].norm().max(1.0), "output {i}: {} vs {want}", y[i][k]);
+            assert!(
+                (y[i][k] - want).abs() < 1e-9 * hk[i * N_IN + 2].norm().max(1.0),
+                "output {i}: {} vs {want}",
+                y[i][k]
+            );
         }
     }
 }

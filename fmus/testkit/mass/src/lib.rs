@@ -6,7 +6,9 @@
 //! Each step is the exact solution for that affine force ([`sdof_affine`]), so only the coupling of the master
 //! contributes error. Outputs `x`, `v` are states (no direct feedthrough); `a` depends on `F`.
 //! With `rr_coupler` it forms the two-mass stiff-spring system of the master's stability tests.
-use fmi_export::{DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
+use fmi_export::{
+    DefaultExperiment, DependencyKind::Fixed, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var,
+};
 
 pub mod vr {
     pub const TIME: u32 = 0;
@@ -48,7 +50,12 @@ impl Model for Mass {
         input_derivative_order: 1,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(1e-3) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
         log_categories: &[],
     };
 
@@ -62,8 +69,18 @@ impl Model for Mass {
             Var::real("x0", vr::X0).parameter(0.0).unit("m").describe("Initial position"),
             Var::real("v0", vr::V0).parameter(0.0).unit("m/s").describe("Initial velocity"),
             // x, v are states (F reaches them only through a step); a = (F − c·v − k·x)/m: factor 1/m, m fixed.
-            Var::real("x", vr::X).output().unit("m").describe("Position (state)").no_feedthrough().initial_depends_on(&[vr::X0]),
-            Var::real("v", vr::V).output().unit("m/s").describe("Velocity (state)").no_feedthrough().initial_depends_on(&[vr::V0]),
+            Var::real("x", vr::X)
+                .output()
+                .unit("m")
+                .describe("Position (state)")
+                .no_feedthrough()
+                .initial_depends_on(&[vr::X0]),
+            Var::real("v", vr::V)
+                .output()
+                .unit("m/s")
+                .describe("Velocity (state)")
+                .no_feedthrough()
+                .initial_depends_on(&[vr::V0]),
             Var::real("a", vr::A)
                 .output()
                 .unit("m/s2")
@@ -106,7 +123,8 @@ impl Model for Mass {
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let b: [u8; 8] = bytes.try_into().map_err(|_| ModelError(format!("rr_mass state is 8 bytes, got {}", bytes.len())))?;
+        let b: [u8; 8] =
+            bytes.try_into().map_err(|_| ModelError(format!("rr_mass state is 8 bytes, got {}", bytes.len())))?;
         self.f_end = f64::from_le_bytes(b);
         Ok(())
     }

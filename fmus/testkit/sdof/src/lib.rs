@@ -31,7 +31,6 @@ pub fn affine(m: f64, c: f64, k: f64, x0: f64, v0: f64, f0: f64, f1: f64, t: f64
     (y + a + b * t, yd + b)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

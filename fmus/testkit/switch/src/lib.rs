@@ -42,14 +42,20 @@ impl Model for Switch {
     const INFO: ModelInfo = ModelInfo {
         identifier: "rr_switch",
         name: "rr_switch",
-        description: "RailRig master test FMU: y = s*k*u with the sign s from the String input mode; String output sign of y",
+        description:
+            "RailRig master test FMU: y = s*k*u with the sign s from the String input mode; String output sign of y",
         author: "RailRig",
         version: env!("CARGO_PKG_VERSION"),
         variable_step: true,
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: None, step_size: Some(1e-3) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
         log_categories: &[],
     };
 
@@ -60,8 +66,17 @@ impl Model for Switch {
             Var::real("u", vr::U).input(0.0).describe("Input"),
             Var::real("k", vr::K).parameter(1.0).describe("Gain"),
             Var::string("mode", vr::MODE).input("+").discrete().describe("Sign applied to k*u: \"+\" or \"-\""),
-            Var::real("y", vr::Y).output().describe("s*k*u").depends_on(&ins).initial_depends_on(&[Known::real(vr::U), Known::real(vr::K), Known::string(vr::MODE)]),
-            Var::string("sign", vr::SIGN).output().discrete().describe("\"+\" if y >= 0, else \"-\"").depends_on(&ins).initial_depends_on(&[Known::real(vr::U), Known::real(vr::K), Known::string(vr::MODE)]),
+            Var::real("y", vr::Y).output().describe("s*k*u").depends_on(&ins).initial_depends_on(&[
+                Known::real(vr::U),
+                Known::real(vr::K),
+                Known::string(vr::MODE),
+            ]),
+            Var::string("sign", vr::SIGN)
+                .output()
+                .discrete()
+                .describe("\"+\" if y >= 0, else \"-\"")
+                .depends_on(&ins)
+                .initial_depends_on(&[Known::real(vr::U), Known::real(vr::K), Known::string(vr::MODE)]),
         ])
     }
 

@@ -111,24 +111,75 @@ pub fn variables() -> Vec<Var> {
     let inv = InverseSettings::default();
     let mut v = vec![Var::time(vr::TIME)];
     for i in 0..MAX_RESPONSES {
-        v.push(Var::real(&format!("y{}", i + 1), vr::Y1 + i as u32).input(0.0).describe("Response channel (as the target's channel of the same position); unused beyond the target's count"));
+        v.push(Var::real(&format!("y{}", i + 1), vr::Y1 + i as u32).input(0.0).describe(
+            "Response channel (as the target's channel of the same position); unused beyond the target's count",
+        ));
     }
     for j in 0..N_DRIVES {
-        v.push(Var::real(&format!("u{}", j + 1), vr::U1 + j as u32).output().unit("m").describe("Drive displacement (channel order of docs/design.md), sample for the coming step").no_feedthrough());
+        v.push(
+            Var::real(&format!("u{}", j + 1), vr::U1 + j as u32)
+                .output()
+                .unit("m")
+                .describe("Drive displacement (channel order of docs/design.md), sample for the coming step")
+                .no_feedthrough(),
+        );
     }
-    v.push(Var::real("u7", vr::U7).output().unit("N").describe("Coupler force from the target's coupler channel during passes (0 otherwise)").no_feedthrough());
-    v.push(Var::real("err_max", vr::ERR_MAX).output().describe("Worst RMS error (Eq. 6) of the last completed pass (0 before the first)").no_feedthrough());
+    v.push(
+        Var::real("u7", vr::U7)
+            .output()
+            .unit("N")
+            .describe("Coupler force from the target's coupler channel during passes (0 otherwise)")
+            .no_feedthrough(),
+    );
+    v.push(
+        Var::real("err_max", vr::ERR_MAX)
+            .output()
+            .describe("Worst RMS error (Eq. 6) of the last completed pass (0 before the first)")
+            .no_feedthrough(),
+    );
     for i in 0..MAX_RESPONSES {
-        v.push(Var::real(&format!("err{}", i + 1), vr::ERR1 + i as u32).output().describe("RMS error (Eq. 6) of response i in the last completed pass").no_feedthrough());
+        v.push(
+            Var::real(&format!("err{}", i + 1), vr::ERR1 + i as u32)
+                .output()
+                .describe("RMS error (Eq. 6) of response i in the last completed pass")
+                .no_feedthrough(),
+        );
     }
-    v.push(Var::real("beta", vr::BETA).output().describe("Update gain of the drive being played (alpha for pass 1)").no_feedthrough());
-    v.push(Var::integer("phase", vr::PHASE).output().describe("1 identification, 2 iteration passes, 3 done (drives 0)").no_feedthrough());
-    v.push(Var::integer("iteration", vr::ITERATION).output().describe("Pass being played (0 during identification; passes played when done)").no_feedthrough());
+    v.push(
+        Var::real("beta", vr::BETA)
+            .output()
+            .describe("Update gain of the drive being played (alpha for pass 1)")
+            .no_feedthrough(),
+    );
+    v.push(
+        Var::integer("phase", vr::PHASE)
+            .output()
+            .describe("1 identification, 2 iteration passes, 3 done (drives 0)")
+            .no_feedthrough(),
+    );
+    v.push(
+        Var::integer("iteration", vr::ITERATION)
+            .output()
+            .describe("Pass being played (0 during identification; passes played when done)")
+            .no_feedthrough(),
+    );
     v.push(Var::integer("alarm", vr::ALARM).output().discrete().describe("Limit alarm bits, latched: 1 displacement, 2 velocity, 4 predicted force (a drive backed off before it was played), 8 measured force (pass rejected)").no_feedthrough());
 
-    v.push(Var::string("target", vr::TARGET).parameter("").describe("Target file (.csv or RPC III), relative to resources/ or absolute"));
-    v.push(Var::string("coupler_channel", vr::COUPLER_CHANNEL).parameter("FC").describe("Target channel played as u7 (not a response target); absent: u7 = 0"));
-    v.push(Var::string("frf_file", vr::FRF_FILE).parameter("").describe("FRF file (.frf) to use instead of identifying; empty: identify first"));
+    v.push(
+        Var::string("target", vr::TARGET)
+            .parameter("")
+            .describe("Target file (.csv or RPC III), relative to resources/ or absolute"),
+    );
+    v.push(
+        Var::string("coupler_channel", vr::COUPLER_CHANNEL)
+            .parameter("FC")
+            .describe("Target channel played as u7 (not a response target); absent: u7 = 0"),
+    );
+    v.push(
+        Var::string("frf_file", vr::FRF_FILE)
+            .parameter("")
+            .describe("FRF file (.frf) to use instead of identifying; empty: identify first"),
+    );
     v.push(Var::string("limit.force_channels", vr::LIMIT_FORCE_CHANNELS).parameter("").describe("Target channels measuring the actuator forces, comma-separated in drive order (u3 and u6 lateral, the others vertical; an empty entry skips a drive); empty: no force limits"));
     let real = |v: &mut Vec<Var>, name: &str, r: u32, start: f64, unit: &str, d: &str| {
         let mut x = Var::real(name, r).parameter(start).describe(d);
@@ -137,7 +188,14 @@ pub fn variables() -> Vec<Var> {
         }
         v.push(x);
     };
-    real(&mut v, "settle", vr::SETTLE, 10.0, "s", "Zero drive after the noise and after every pass, for the rig to come to rest");
+    real(
+        &mut v,
+        "settle",
+        vr::SETTLE,
+        10.0,
+        "s",
+        "Zero drive after the noise and after every pass, for the rig to come to rest",
+    );
     real(&mut v, "noise.duration", vr::NOISE_DURATION, 600.0, "s", "Identification noise length");
     real(&mut v, "noise.rms", vr::NOISE_RMS, 1e-3, "m", "RMS displacement of each drive's noise");
     // one control band for the noise, the inverse and the errors (twr::ControlBand)
@@ -146,7 +204,14 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "noise.edge", vr::NOISE_EDGE, inv.taper_hz, "Hz", "Width of the band's cosine edges");
     real(&mut v, "noise.pink", vr::NOISE_PINK, 0.5, "", "Share of the noise variance that is pink (1/f)");
     real(&mut v, "noise.ramp", vr::NOISE_RAMP, 2.0, "s", "Cosine ramp in and out of the noise");
-    real(&mut v, "frf.zeta", vr::FRF_ZETA, 0.03, "", "Lowest modal damping expected (frame length: df <= zeta*f_min/2)");
+    real(
+        &mut v,
+        "frf.zeta",
+        vr::FRF_ZETA,
+        0.03,
+        "",
+        "Lowest modal damping expected (frame length: df <= zeta*f_min/2)",
+    );
     real(&mut v, "frf.f_min", vr::FRF_F_MIN, 1.5, "Hz", "Lowest modal frequency expected");
     real(&mut v, "frf.overlap", vr::FRF_OVERLAP, 0.5, "", "Welch frame overlap");
     real(&mut v, "inv.eps", vr::INV_EPS, 1e-3, "", "Tikhonov epsilon (inv.reg = 1)");
@@ -161,15 +226,67 @@ pub fn variables() -> Vec<Var> {
     real(&mut v, "iter.min_beta", vr::ITER_MIN_BETA, it.min_beta, "", "Stop (stalled) below this beta");
     real(&mut v, "iter.ramp", vr::ITER_RAMP, it.ramp_s, "s", "Cosine ramp in and out of every drive");
     real(&mut v, "limit.disp", vr::LIMIT_DISP, table1::DISP_M, "m", "Peak drive displacement allowed (Table 1: 75 mm)");
-    real(&mut v, "limit.vel", vr::LIMIT_VEL, table1::VEL_M_S, "m/s", "Peak drive velocity allowed (valves sized for about 0.4 m/s)");
-    real(&mut v, "limit.force_vertical", vr::LIMIT_FORCE_VERTICAL, table1::FORCE_VERTICAL_N, "N", "Peak force of the vertical actuators u1, u2, u4, u5 (Table 1: 630 kN), on their limit.force_channels");
-    real(&mut v, "limit.force_lateral", vr::LIMIT_FORCE_LATERAL, table1::FORCE_LATERAL_N, "N", "Peak force of the lateral actuators u3, u6 (Table 1: 400 kN), on their limit.force_channels");
-    v.push(Var::integer("noise.seed", vr::NOISE_SEED).parameter(1).min(0.0).describe("Seed of the noise (one stream per drive)"));
-    v.push(Var::integer("frf.nfft", vr::FRF_NFFT).parameter(0).min(0.0).describe("Welch frame length; 0: from frf.zeta and frf.f_min"));
-    v.push(Var::integer("frf.estimator", vr::FRF_ESTIMATOR).parameter(1).min(1.0).max(4.0).describe("1 H1, 2 H2, 3 Hv (Welch), 4 local polynomial method"));
-    v.push(Var::integer("inv.reg", vr::INV_REG).parameter(1).min(0.0).max(2.0).describe("0 plain pseudo-inverse, 1 Tikhonov, 2 truncation"));
-    v.push(Var::integer("iter.passes", vr::ITER_PASSES).parameter(it.passes as i32).min(1.0).describe("Maximum number of iteration passes"));
-    v.push(Var::boolean("iter.backoff", vr::ITER_BACKOFF).parameter(it.backoff).describe("Back off beta and return to the best drive on divergence"));
+    real(
+        &mut v,
+        "limit.vel",
+        vr::LIMIT_VEL,
+        table1::VEL_M_S,
+        "m/s",
+        "Peak drive velocity allowed (valves sized for about 0.4 m/s)",
+    );
+    real(
+        &mut v,
+        "limit.force_vertical",
+        vr::LIMIT_FORCE_VERTICAL,
+        table1::FORCE_VERTICAL_N,
+        "N",
+        "Peak force of the vertical actuators u1, u2, u4, u5 (Table 1: 630 kN), on their limit.force_channels",
+    );
+    real(
+        &mut v,
+        "limit.force_lateral",
+        vr::LIMIT_FORCE_LATERAL,
+        table1::FORCE_LATERAL_N,
+        "N",
+        "Peak force of the lateral actuators u3, u6 (Table 1: 400 kN), on their limit.force_channels",
+    );
+    v.push(
+        Var::integer("noise.seed", vr::NOISE_SEED)
+            .parameter(1)
+            .min(0.0)
+            .describe("Seed of the noise (one stream per drive)"),
+    );
+    v.push(
+        Var::integer("frf.nfft", vr::FRF_NFFT)
+            .parameter(0)
+            .min(0.0)
+            .describe("Welch frame length; 0: from frf.zeta and frf.f_min"),
+    );
+    v.push(
+        Var::integer("frf.estimator", vr::FRF_ESTIMATOR)
+            .parameter(1)
+            .min(1.0)
+            .max(4.0)
+            .describe("1 H1, 2 H2, 3 Hv (Welch), 4 local polynomial method"),
+    );
+    v.push(
+        Var::integer("inv.reg", vr::INV_REG)
+            .parameter(1)
+            .min(0.0)
+            .max(2.0)
+            .describe("0 plain pseudo-inverse, 1 Tikhonov, 2 truncation"),
+    );
+    v.push(
+        Var::integer("iter.passes", vr::ITER_PASSES)
+            .parameter(it.passes as i32)
+            .min(1.0)
+            .describe("Maximum number of iteration passes"),
+    );
+    v.push(
+        Var::boolean("iter.backoff", vr::ITER_BACKOFF)
+            .parameter(it.backoff)
+            .describe("Back off beta and return to the best drive on divergence"),
+    );
     v
 }
 
@@ -207,20 +324,36 @@ impl Config {
             0 => Regularisation::None,
             1 => Regularisation::Tikhonov { eps: r(vr::INV_EPS) },
             2 => Regularisation::Truncation { kappa: r(vr::INV_KAPPA) },
-            e => return Err(ModelError(format!("rr_twr: inv.reg = {e}; use 0 (none), 1 (Tikhonov) or 2 (truncation)"))),
+            e => {
+                return Err(ModelError(format!("rr_twr: inv.reg = {e}; use 0 (none), 1 (Tikhonov) or 2 (truncation)")))
+            }
         };
         let (seed, nfft, passes) = (io.integer(vr::NOISE_SEED), io.integer(vr::FRF_NFFT), io.integer(vr::ITER_PASSES));
         if seed < 0 || nfft < 0 || passes < 1 {
-            return Err(ModelError(format!("rr_twr: need noise.seed >= 0 ({seed}), frf.nfft >= 0 ({nfft}), iter.passes >= 1 ({passes})")));
+            return Err(ModelError(format!(
+                "rr_twr: need noise.seed >= 0 ({seed}), frf.nfft >= 0 ({nfft}), iter.passes >= 1 ({passes})"
+            )));
         }
         if !(r(vr::SETTLE) > 0.0 && r(vr::NOISE_RAMP) > 0.0 && r(vr::ITER_RAMP) > 0.0) {
-            return Err(ModelError("rr_twr: settle, noise.ramp and iter.ramp must be > 0 (every drive starts and ends at 0)".into()));
+            return Err(ModelError(
+                "rr_twr: settle, noise.ramp and iter.ramp must be > 0 (every drive starts and ends at 0)".into(),
+            ));
         }
         let pos = |x: f64| x > 0.0 && x.is_finite();
-        if !(pos(r(vr::FRF_ZETA)) && pos(r(vr::FRF_F_MIN)) && pos(r(vr::LIMIT_DISP)) && pos(r(vr::LIMIT_VEL)) && pos(r(vr::LIMIT_FORCE_VERTICAL)) && pos(r(vr::LIMIT_FORCE_LATERAL))) {
+        if !(pos(r(vr::FRF_ZETA))
+            && pos(r(vr::FRF_F_MIN))
+            && pos(r(vr::LIMIT_DISP))
+            && pos(r(vr::LIMIT_VEL))
+            && pos(r(vr::LIMIT_FORCE_VERTICAL))
+            && pos(r(vr::LIMIT_FORCE_LATERAL)))
+        {
             return Err(ModelError("rr_twr: frf.zeta, frf.f_min, limit.disp, limit.vel, limit.force_vertical and limit.force_lateral must be positive and finite".into()));
         }
-        let limits = DriveLimits { disp: vec![r(vr::LIMIT_DISP); N_DRIVES], vel: vec![r(vr::LIMIT_VEL); N_DRIVES], force: Vec::new() };
+        let limits = DriveLimits {
+            disp: vec![r(vr::LIMIT_DISP); N_DRIVES],
+            vel: vec![r(vr::LIMIT_VEL); N_DRIVES],
+            force: Vec::new(),
+        };
         Ok(Config {
             target: io.string(vr::TARGET).to_string(),
             coupler_channel: io.string(vr::COUPLER_CHANNEL).to_string(),
@@ -240,10 +373,21 @@ impl Config {
                 ramp_s: r(vr::NOISE_RAMP),
                 seed: seed as u64,
             },
-            welch: WelchSettings { nfft: nfft as usize, overlap: r(vr::FRF_OVERLAP), window: twr::Window::Hann, estimator },
+            welch: WelchSettings {
+                nfft: nfft as usize,
+                overlap: r(vr::FRF_OVERLAP),
+                window: twr::Window::Hann,
+                estimator,
+            },
             welch_zeta: r(vr::FRF_ZETA),
             welch_f_min: r(vr::FRF_F_MIN),
-            inverse: InverseSettings { reg, f_lo: r(vr::INV_F_LO), f_hi: r(vr::INV_F_HI), taper_hz: r(vr::INV_TAPER), weights: Vec::new() },
+            inverse: InverseSettings {
+                reg,
+                f_lo: r(vr::INV_F_LO),
+                f_hi: r(vr::INV_F_HI),
+                taper_hz: r(vr::INV_TAPER),
+                weights: Vec::new(),
+            },
             iterate: IterSettings {
                 alpha: r(vr::ITER_ALPHA),
                 beta: r(vr::ITER_BETA),
@@ -269,16 +413,25 @@ impl Config {
         if !self.force_channels.trim().is_empty() {
             let names: Vec<&str> = self.force_channels.split(',').map(str::trim).collect();
             if names.len() > N_DRIVES {
-                return Err(format!("rr_twr: limit.force_channels names {} channels, there are {N_DRIVES} drives", names.len()));
+                return Err(format!(
+                    "rr_twr: limit.force_channels names {} channels, there are {N_DRIVES} drives",
+                    names.len()
+                ));
             }
             for (j, n) in names.iter().enumerate().filter(|(_, n)| !n.is_empty()) {
                 let c = responses.iter().position(|ch| ch.name == *n).ok_or_else(|| {
-                    format!("rr_twr: limit.force_channels: '{n}' is not a response channel of the target ({})", responses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "))
+                    format!(
+                        "rr_twr: limit.force_channels: '{n}' is not a response channel of the target ({})",
+                        responses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                    )
                 })?;
                 if force.iter().any(|(x, _)| *x == c) {
                     return Err(format!("rr_twr: limit.force_channels names '{n}' twice"));
                 }
-                force.push((c, if table1::LATERAL_DRIVES.contains(&j) { self.force_lateral } else { self.force_vertical }));
+                force.push((
+                    c,
+                    if table1::LATERAL_DRIVES.contains(&j) { self.force_lateral } else { self.force_vertical },
+                ));
             }
         }
         if let Some(l) = self.iterate.limits.as_mut() {
@@ -289,7 +442,11 @@ impl Config {
 
     /// Welch settings at the step `h`: the resolution rule unless `frf.nfft` is given.
     pub fn welch_at(&self, h: f64) -> WelchSettings {
-        let mut w = if self.welch.nfft == 0 { WelchSettings::for_resolution(h, self.welch_zeta, self.welch_f_min) } else { self.welch };
+        let mut w = if self.welch.nfft == 0 {
+            WelchSettings::for_resolution(h, self.welch_zeta, self.welch_f_min)
+        } else {
+            self.welch
+        };
         w.overlap = self.welch.overlap;
         w.estimator = self.welch.estimator;
         w

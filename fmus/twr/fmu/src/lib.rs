@@ -26,7 +26,11 @@ pub struct TwrFmu {
 
 /// A relative path is inside resources/, an absolute one is taken as is.
 fn resolve(res: &Resources, p: &str) -> Result<std::path::PathBuf, String> {
-    if Path::new(p).is_absolute() { Ok(p.into()) } else { res.path(p) }
+    if Path::new(p).is_absolute() {
+        Ok(p.into())
+    } else {
+        res.path(p)
+    }
 }
 
 impl TwrFmu {
@@ -44,7 +48,10 @@ impl TwrFmu {
         let frf = if cfg.frf_file.is_empty() {
             None
         } else {
-            Some(twr::files::read_frf(&resolve(&self.res, &cfg.frf_file)?).map_err(|e| format!("rr_twr: frf_file: {e}"))?)
+            Some(
+                twr::files::read_frf(&resolve(&self.res, &cfg.frf_file)?)
+                    .map_err(|e| format!("rr_twr: frf_file: {e}"))?,
+            )
         };
         self.prepared = Some((target, frf));
         Ok(())
@@ -78,7 +85,8 @@ impl Model for TwrFmu {
     const INFO: ModelInfo = ModelInfo {
         identifier: "rr_twr",
         name: "rr_twr",
-        description: "RailRig TWR controller: identification noise, MIMO FRF, iterated drives (time waveform replication)",
+        description:
+            "RailRig TWR controller: identification noise, MIMO FRF, iterated drives (time waveform replication)",
         author: "RailRig",
         version: env!("CARGO_PKG_VERSION"),
         // The step is the drive's sample interval: the FRF and the drives are built for it.
@@ -86,7 +94,12 @@ impl Model for TwrFmu {
         input_derivative_order: 0,
         max_output_derivative_order: 0,
         needs_resources: false,
-        default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1000.0, tolerance: None, step_size: Some(0.005) }),
+        default_experiment: Some(DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1000.0,
+            tolerance: None,
+            step_size: Some(0.005),
+        }),
         log_categories: &[("logTwr", "Phases, FRF quality, per-pass errors, back-offs, limits")],
     };
 

@@ -28,7 +28,11 @@ impl Target {
         if keep.is_empty() || keep.len() > MAX_RESPONSES {
             return Err(format!("rr_twr: the target has {} response channels (besides '{coupler_name}'); 1…{MAX_RESPONSES} are possible", keep.len()));
         }
-        let responses = TimeHistory::new(th.dt, keep.iter().map(|&c| th.channels[c].clone()).collect(), keep.iter().map(|&c| th.data[c].clone()).collect())?;
+        let responses = TimeHistory::new(
+            th.dt,
+            keep.iter().map(|&c| th.channels[c].clone()).collect(),
+            keep.iter().map(|&c| th.data[c].clone()).collect(),
+        )?;
         Ok(Target { responses, coupler })
     }
     pub fn n_responses(&self) -> usize {
@@ -98,7 +102,16 @@ impl Run {
             frf: None,
             inverse: None,
             iteration: None,
-            out: Outputs { u: [0.0; N_DRIVES], u7: 0.0, phase: phase::IDENTIFY, iteration: 0, beta: 0.0, last: Vec::new(), err_max: 0.0, alarm: 0 },
+            out: Outputs {
+                u: [0.0; N_DRIVES],
+                u7: 0.0,
+                phase: phase::IDENTIFY,
+                iteration: 0,
+                beta: 0.0,
+                last: Vec::new(),
+                err_max: 0.0,
+                alarm: 0,
+            },
             warnings: Vec::new(),
         };
         match frf {
@@ -109,7 +122,12 @@ impl Run {
                         f.n_out, f.n_in, f.dt
                     ));
                 }
-                notes.push(format!("FRF from file: {} lines, {} averages, estimator {:?}", f.n_lines(), f.averages, f.estimator));
+                notes.push(format!(
+                    "FRF from file: {} lines, {} averages, estimator {:?}",
+                    f.n_lines(),
+                    f.averages,
+                    f.estimator
+                ));
                 run.start_iteration(f, notes)?;
             }
             None => {
@@ -118,7 +136,10 @@ impl Run {
                 let w = run.cfg.welch_at(h);
                 let n = (ns.duration_s / h).round() as usize;
                 if n < w.nfft {
-                    return Err(format!("rr_twr: noise.duration {} s gives {n} samples, less than one Welch frame ({})", ns.duration_s, w.nfft));
+                    return Err(format!(
+                        "rr_twr: noise.duration {} s gives {n} samples, less than one Welch frame ({})",
+                        ns.duration_s, w.nfft
+                    ));
                 }
                 let ex = noise(&ns, run.cfg.iterate.limits.as_ref()).map_err(|e| format!("rr_twr: noise: {e}"))?;
                 if ex.scale.iter().any(|s| *s < 1.0) {
@@ -159,13 +180,17 @@ impl Run {
 
     fn start_iteration(&mut self, frf: Frf, notes: &mut Notes) -> Result<(), String> {
         let inv = invert(&frf, &self.cfg.inverse).map_err(|e| format!("rr_twr: inverse: {e}"))?;
-        let mut it = Iteration::new(&inv, &self.target.responses, self.cfg.iterate.clone()).map_err(|e| format!("rr_twr: iteration: {e}"))?;
+        let mut it = Iteration::new(&inv, &self.target.responses, self.cfg.iterate.clone())
+            .map_err(|e| format!("rr_twr: iteration: {e}"))?;
         // Forces are predicted from the FRF's force rows before every drive is played, as displacement and
         // velocity are checked on the drive itself.
         it.set_force_model(&frf).map_err(|e| format!("rr_twr: iteration: {e}"))?;
         if let Some(l) = self.cfg.iterate.limits.as_ref().filter(|l| !l.force.is_empty()) {
             let names = &self.target.responses.channels;
-            notes.push(format!("force limits before every drive: {}", l.force.iter().map(|(c, f)| format!("{} ≤ {f:.4e} N", names[*c].name)).collect::<Vec<_>>().join(", ")));
+            notes.push(format!(
+                "force limits before every drive: {}",
+                l.force.iter().map(|(c, f)| format!("{} ≤ {f:.4e} N", names[*c].name)).collect::<Vec<_>>().join(", ")
+            ));
         }
         notes.extend(it.notes.iter().cloned());
         let n = it.drive()[0].len();
@@ -220,7 +245,8 @@ impl Run {
     fn finish_segment(&mut self, notes: &mut Notes) -> Result<(), String> {
         if self.phase == phase::IDENTIFY {
             let w = self.cfg.welch_at(self.h);
-            let frf = estimate(&self.drive, &self.rec, self.h, &w).map_err(|e| format!("rr_twr: identification: {e}"))?;
+            let frf =
+                estimate(&self.drive, &self.rec, self.h, &w).map_err(|e| format!("rr_twr: identification: {e}"))?;
             let band: Vec<f64> = (0..frf.n_lines())
                 .filter(|&k| frf.excited[k] && (self.cfg.inverse.f_lo..=self.cfg.inverse.f_hi).contains(&frf.freq(k)))
                 .flat_map(|k| frf.coherence[k * frf.n_out..(k + 1) * frf.n_out].to_vec())
@@ -238,7 +264,11 @@ impl Run {
         for ev in &last.limits {
             let bit = crate::config::alarm::bit(ev.kind);
             if self.out.alarm & bit == 0 {
-                self.warnings.push(format!("rr_twr alarm at t = {:.6} s (pass {}): {ev}", self.k as f64 * self.h, last.pass));
+                self.warnings.push(format!(
+                    "rr_twr alarm at t = {:.6} s (pass {}): {ev}",
+                    self.k as f64 * self.h,
+                    last.pass
+                ));
             }
             self.out.alarm |= bit;
         }
@@ -246,10 +276,17 @@ impl Run {
         if let Some(m) = &last.metrics {
             self.out.last = m.clone();
         }
-        notes.push(format!("pass {}: worst RMS error {:.5} ({:?}), next β {:.4}", last.pass, last.worst_rms_error, last.action, last.next_beta));
+        notes.push(format!(
+            "pass {}: worst RMS error {:.5} ({:?}), next β {:.4}",
+            last.pass, last.worst_rms_error, last.action, last.next_beta
+        ));
         match stop {
             Some(s) => {
-                notes.push(format!("iteration finished ({s:?}) after {} passes; best worst RMS error {:.5}", self.pass, it.best_score().unwrap_or(f64::NAN)));
+                notes.push(format!(
+                    "iteration finished ({s:?}) after {} passes; best worst RMS error {:.5}",
+                    self.pass,
+                    it.best_score().unwrap_or(f64::NAN)
+                ));
                 self.phase = phase::DONE;
             }
             None => {

@@ -85,7 +85,14 @@ fn mb(m: &ChannelMetrics) -> [B; 6] {
     [b(m.rms_error), b(m.peak_error), b(m.rms_ratio), b(m.damage_ratio_m3), b(m.damage_ratio_m5), b(m.rms_error_full)]
 }
 fn mf(m: &[B; 6]) -> ChannelMetrics {
-    ChannelMetrics { rms_error: f(m[0]), peak_error: f(m[1]), rms_ratio: f(m[2]), damage_ratio_m3: f(m[3]), damage_ratio_m5: f(m[4]), rms_error_full: f(m[5]) }
+    ChannelMetrics {
+        rms_error: f(m[0]),
+        peak_error: f(m[1]),
+        rms_ratio: f(m[2]),
+        damage_ratio_m3: f(m[3]),
+        damage_ratio_m5: f(m[4]),
+        rms_error_full: f(m[5]),
+    }
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -160,7 +167,11 @@ impl PassBits {
             next_beta: f(self.next_beta),
             drive_peak: self.drive_peak.into_iter().map(f).collect(),
             notes: self.notes,
-            limits: self.limits.into_iter().map(|(kind, channel, v, l)| LimitEvent { kind, channel, value: f(v), limit: f(l) }).collect(),
+            limits: self
+                .limits
+                .into_iter()
+                .map(|(kind, channel, v, l)| LimitEvent { kind, channel, value: f(v), limit: f(l) })
+                .collect(),
         }
     }
 }
@@ -219,9 +230,17 @@ pub fn load(bytes: &[u8], cfg: Config, target: Target) -> Result<Run, String> {
     let coupler = r.vec()?;
     let rec = r.mat()?;
     let frf_bytes = r.bytes()?;
-    let frf = if frf_bytes.is_empty() { None } else { Some(frf_from_bytes(&frf_bytes, "FMU state").map_err(|e| e.to_string())?) };
+    let frf = if frf_bytes.is_empty() {
+        None
+    } else {
+        Some(frf_from_bytes(&frf_bytes, "FMU state").map_err(|e| e.to_string())?)
+    };
     let n_y = target.n_responses();
-    if rec.len() != n_y || drive.len() != crate::config::N_DRIVES || rec.iter().any(|c| c.len() != drive[0].len()) || small.out_u.len() != crate::config::N_DRIVES {
+    if rec.len() != n_y
+        || drive.len() != crate::config::N_DRIVES
+        || rec.iter().any(|c| c.len() != drive[0].len())
+        || small.out_u.len() != crate::config::N_DRIVES
+    {
         return Err(format!("rr_twr: model state does not fit this target ({n_y} responses)"));
     }
     let (mut inverse, mut iteration) = (None, None);
@@ -234,8 +253,19 @@ pub fn load(bytes: &[u8], cfg: Config, target: Target) -> Result<Run, String> {
             None => None,
         };
         let history = is.history.into_iter().map(PassBits::record).collect();
-        let snap = Snapshot { drive: it_drive, gain: f(is.gain), beta: f(is.beta), best, history, notes: is.notes, done: is.done, channel_gain: Vec::new(), channel_best: Vec::new() };
-        let mut it = Iteration::resume(&inv, &target.responses, cfg.iterate.clone(), snap).map_err(|e| e.to_string())?;
+        let snap = Snapshot {
+            drive: it_drive,
+            gain: f(is.gain),
+            beta: f(is.beta),
+            best,
+            history,
+            notes: is.notes,
+            done: is.done,
+            channel_gain: Vec::new(),
+            channel_best: Vec::new(),
+        };
+        let mut it =
+            Iteration::resume(&inv, &target.responses, cfg.iterate.clone(), snap).map_err(|e| e.to_string())?;
         it.set_force_model(fr).map_err(|e| e.to_string())?;
         iteration = Some(it);
         inverse = Some(inv);

@@ -2,9 +2,9 @@
 //! a complete run, the FMU state (save mid-pass, finish, restore, finish again: identical), and bad
 //! inputs that must end in fmi2Error with a message, never a panic.
 use fmi_export::{Call, Instance, Resources, Status};
+use linplant::{LinPlant, Params, Plant};
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
-use linplant::{LinPlant, Params, Plant};
 use rr_twr::config::vr;
 use rr_twr::TwrFmu;
 use signals::{ChannelInfo, TimeHistory};
@@ -27,7 +27,10 @@ fn target(dir: &std::path::Path, n_y: usize, name: &str) -> std::path::PathBuf {
         .map(|_| {
             let mut x: Vec<f64> = (0..n).map(|_| nd.sample(&mut rng)).collect();
             bp.apply(&mut x);
-            x.iter().enumerate().map(|(k, v)| v * (std::f64::consts::PI * k as f64 / (n - 1) as f64).sin().powi(2)).collect()
+            x.iter()
+                .enumerate()
+                .map(|(k, v)| v * (std::f64::consts::PI * k as f64 / (n - 1) as f64).sin().powi(2))
+                .collect()
         })
         .collect();
     let mut y = p.simulate(&u);
@@ -50,7 +53,17 @@ fn twr_instance(target: &std::path::Path, log: &Log) -> Instance<TwrFmu> {
     assert_eq!(t.set_debug_logging(true, &["logTwr", "logStatusError"]), Status::Ok);
     assert_eq!(t.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(t.set_string(&[vr::TARGET], &[target.to_str().unwrap()]), Status::Ok);
-    for (r, v) in [(vr::SETTLE, 3.0), (vr::NOISE_DURATION, 310.0), (vr::NOISE_F_HI, 20.0), (vr::FRF_ZETA, 0.08), (vr::FRF_F_MIN, 3.0), (vr::INV_F_HI, 18.0), (vr::INV_EPS, 1e-4), (vr::ITER_BETA, 1.0), (vr::ITER_TOL, 0.0)] {
+    for (r, v) in [
+        (vr::SETTLE, 3.0),
+        (vr::NOISE_DURATION, 310.0),
+        (vr::NOISE_F_HI, 20.0),
+        (vr::FRF_ZETA, 0.08),
+        (vr::FRF_F_MIN, 3.0),
+        (vr::INV_F_HI, 18.0),
+        (vr::INV_EPS, 1e-4),
+        (vr::ITER_BETA, 1.0),
+        (vr::ITER_TOL, 0.0),
+    ] {
         assert_eq!(t.set_real(&[r], &[v]), Status::Ok);
     }
     assert_eq!(t.set_integer(&[vr::ITER_PASSES], &[3]), Status::Ok);
@@ -61,8 +74,14 @@ fn plant_instance() -> Instance<LinPlant> {
     let mut p = Instance::<LinPlant>::new("plant", None, Resources::none(), None, false).unwrap();
     let pp = params();
     assert_eq!(p.setup_experiment(None, 0.0, None), Status::Ok);
-    assert_eq!(p.set_integer(&[linplant::vr::SEED, linplant::vr::N_MODES], &[pp.seed as i32, pp.n_modes as i32]), Status::Ok);
-    assert_eq!(p.set_real(&[linplant::vr::F1, linplant::vr::F2, linplant::vr::ZETA], &[pp.f1, pp.f2, pp.zeta]), Status::Ok);
+    assert_eq!(
+        p.set_integer(&[linplant::vr::SEED, linplant::vr::N_MODES], &[pp.seed as i32, pp.n_modes as i32]),
+        Status::Ok
+    );
+    assert_eq!(
+        p.set_real(&[linplant::vr::F1, linplant::vr::F2, linplant::vr::ZETA], &[pp.f1, pp.f2, pp.zeta]),
+        Status::Ok
+    );
     p
 }
 
@@ -74,7 +93,13 @@ fn init(t: &mut Instance<TwrFmu>, p: &mut Instance<LinPlant>) -> Status {
 }
 
 /// Jacobi steps k0..k1; returns the drives u1..u6 at every communication point and the last status.
-fn run(t: &mut Instance<TwrFmu>, p: &mut Instance<LinPlant>, k0: usize, k1: usize, n_y: usize) -> (Vec<[f64; 7]>, Status) {
+fn run(
+    t: &mut Instance<TwrFmu>,
+    p: &mut Instance<LinPlant>,
+    k0: usize,
+    k1: usize,
+    n_y: usize,
+) -> (Vec<[f64; 7]>, Status) {
     let uv: Vec<u32> = (0..7).map(|j| vr::U1 + j).collect();
     let pu: Vec<u32> = (0..6).map(|j| linplant::vr::U1 + j).collect();
     let py: Vec<u32> = (0..12).map(|i| linplant::vr::Y1 + i).collect();
@@ -131,7 +156,10 @@ fn a_run_identifies_iterates_and_its_state_restores_exactly() {
     assert_eq!(pi, [3, 3], "done after 3 passes");
     let l = log.lock().unwrap().clone();
     eprintln!("{}", l.join("\n"));
-    assert!(l.iter().any(|m| m.contains("FRF identified")) && l.iter().filter(|m| m.contains("worst RMS error")).count() >= 3);
+    assert!(
+        l.iter().any(|m| m.contains("FRF identified"))
+            && l.iter().filter(|m| m.contains("worst RMS error")).count() >= 3
+    );
     // Errors per response: below 2 % after three passes on this reachable target; unused ports 0.
     assert!(e_a[0] > 0.0 && e_a[0] < 0.02, "err_max {}", e_a[0]);
     assert!(e_a[1..13].iter().all(|e| *e > 0.0 && *e <= e_a[0]) && e_a[13..17].iter().all(|e| *e == 0.0), "{e_a:?}");
@@ -249,5 +277,9 @@ fn force_limits_back_off_a_drive_before_it_is_played_and_raise_the_alarm() {
     let (mut t, mut p) = (twr_instance(&tp, &log), plant_instance());
     assert_eq!(t.set_string(&[vr::LIMIT_FORCE_CHANNELS], &["y1,F9"]), Status::Ok);
     assert_eq!(init(&mut t, &mut p), Status::Error);
-    assert!(log.lock().unwrap().last().is_some_and(|m| m.contains("'F9' is not a response channel")), "{:?}", log.lock().unwrap().last());
+    assert!(
+        log.lock().unwrap().last().is_some_and(|m| m.contains("'F9' is not a response channel")),
+        "{:?}",
+        log.lock().unwrap().last()
+    );
 }

@@ -2,10 +2,10 @@
 #![allow(dead_code)]
 use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
+use signals::preprocess::BandPass;
 use twr::excitation::{noise, NoiseSettings};
 use twr::frf::{estimate, Frf, WelchSettings};
 use twr::plant::ModalPlant;
-use signals::preprocess::BandPass;
 
 pub const FS: f64 = 200.0;
 pub const DT: f64 = 1.0 / FS;
@@ -18,7 +18,17 @@ pub fn plant() -> ModalPlant {
 }
 
 pub fn noise_settings(duration_s: f64, rms: f64, seed: u64) -> NoiseSettings {
-    NoiseSettings { dt: DT, duration_s, rms: vec![rms; 6], f_lo: 0.3, f_hi: 45.0, edge_hz: 2.0, pink_fraction: 0.5, ramp_s: 2.0, seed }
+    NoiseSettings {
+        dt: DT,
+        duration_s,
+        rms: vec![rms; 6],
+        f_lo: 0.3,
+        f_hi: 45.0,
+        edge_hz: 2.0,
+        pink_fraction: 0.5,
+        ramp_s: 2.0,
+        seed,
+    }
 }
 
 /// Adds seeded Gaussian noise of `rel` × each channel's RMS (measurement noise).
@@ -37,7 +47,13 @@ pub fn welch() -> WelchSettings {
 }
 
 /// Noise records (u, y) long enough for `averages` Welch frames.
-pub fn noise_records(p: &ModalPlant, averages: usize, rms: f64, out_noise: f64, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+pub fn noise_records(
+    p: &ModalPlant,
+    averages: usize,
+    rms: f64,
+    out_noise: f64,
+    seed: u64,
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let w = welch();
     let dur = ((averages + 1) * (w.nfft - w.noverlap())) as f64 * DT;
     let u = noise(&noise_settings(dur, rms, seed), None).unwrap().drives;

@@ -5,7 +5,8 @@ use rustfft::{num_complex::Complex64, FftPlanner};
 /// One-sided Welch PSD of x sampled at spacing d (Hann window, 50 % overlap): (frequencies [1/unit],
 /// PSD [x²·unit], averages).
 pub fn welch(x: &[f64], d: f64, seg: usize) -> (Vec<f64>, Vec<f64>, usize) {
-    let w: Vec<f64> = (0..seg).map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos())).collect();
+    let w: Vec<f64> =
+        (0..seg).map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / seg as f64).cos())).collect();
     let u: f64 = w.iter().map(|v| v * v).sum();
     let fft = FftPlanner::new().plan_fft_forward(seg);
     let mut acc = vec![0.0; seg / 2 + 1];

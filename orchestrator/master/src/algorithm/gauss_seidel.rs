@@ -42,9 +42,15 @@ impl GaussSeidel {
     /// loop from being opened at `j`.
     fn feeds_through(&self, c: &Coupling, j: usize, rest: &[usize]) -> bool {
         let out_feeds_rest = |o: usize| {
-            rest.iter().any(|&k| c.members[k].in_src.iter().any(|s| matches!(*s, InputSource::Output { member, index, .. } if member == j && index == o)))
+            rest.iter().any(|&k| {
+                c.members[k]
+                    .in_src
+                    .iter()
+                    .any(|s| matches!(*s, InputSource::Output { member, index, .. } if member == j && index == o))
+            })
         };
-        let in_from_rest = |i: usize| matches!(c.members[j].in_src[i], InputSource::Output { member, .. } if rest.contains(&member));
+        let in_from_rest =
+            |i: usize| matches!(c.members[j].in_src[i], InputSource::Output { member, .. } if rest.contains(&member));
         c.members[j].feedthrough.iter().any(|&(o, i)| in_from_rest(i) && out_feeds_rest(o))
     }
 }
@@ -127,7 +133,11 @@ impl Algorithm for GaussSeidel {
             let pick = match ready {
                 Some(j) => j,
                 // open a cycle: only members on one count, and only the pairs inside their own cycle
-                None => match rest.iter().copied().find(|&j| cycle_of(&f, &rest, j).is_some_and(|cyc| !self.feeds_through(c, j, &cyc))) {
+                None => match rest
+                    .iter()
+                    .copied()
+                    .find(|&j| cycle_of(&f, &rest, j).is_some_and(|cyc| !self.feeds_through(c, j, &cyc)))
+                {
                     Some(j) => j,
                     None => return Err(MasterError::AlgebraicLoop { cycle: cycle_text(c, &f, &rest) }),
                 },

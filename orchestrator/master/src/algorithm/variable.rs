@@ -5,7 +5,7 @@
 //! smaller. The extrapolation error is O(h²), so the step scales with `err^(-1/2)` (safety 0.9, change limited
 //! to [0.2, 2]). Offered only when every FMU can get and set its state and handle a variable step.
 use super::{require_complete, Algorithm};
-use crate::coupling::{Coupling, InputApprox, Snapshot, InputSource};
+use crate::coupling::{Coupling, InputApprox, InputSource, Snapshot};
 use crate::error::{MasterError, Result};
 use crate::time::{Duration, Time};
 
@@ -117,7 +117,12 @@ impl Algorithm for VariableStep {
                 return Ok(end);
             }
             if dt <= self.opts.min_step {
-                return Err(MasterError::StepTooSmall { t: t.secs(), min_step: self.opts.min_step.secs(), error: err, culprit });
+                return Err(MasterError::StepTooSmall {
+                    t: t.secs(),
+                    min_step: self.opts.min_step.secs(),
+                    error: err,
+                    culprit,
+                });
             }
             self.rejected += 1;
             c.restore_all(&self.snap)?;

@@ -16,7 +16,14 @@ pub struct CallbackFunctions {
 
 unsafe extern "C" {
     /// src/import/logger.c
-    pub fn railrig_fmi2_logger(env: *mut c_void, instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char, ...);
+    pub fn railrig_fmi2_logger(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: c_int,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
     pub fn calloc(n: usize, size: usize) -> *mut c_void;
     pub fn free(p: *mut c_void);
 }

@@ -17,8 +17,20 @@ struct LogEnv {
 /// the last lines, which explain a failure, must survive).
 const MAX_LOG_LINES: usize = 1000;
 
-unsafe extern "C" fn sink(env: *mut c_void, _instance: *const c_char, status: c_int, category: *const c_char, message: *const c_char) {
-    let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+unsafe extern "C" fn sink(
+    env: *mut c_void,
+    _instance: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() {
+            String::new()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
     // SAFETY: env is the LogEnv we passed to fmi2Instantiate; it outlives the instance.
     let env = unsafe { &*(env as *const LogEnv) };
     if let Ok(mut lines) = env.lines.lock() {
@@ -63,7 +75,8 @@ impl Fmi2Slave {
             call: "fmi2Instantiate",
             status: Status::Error,
             log: {
-                let mut l: Vec<LogLine> = std::mem::take(&mut *env.lines.lock().unwrap_or_else(|e| e.into_inner())).into();
+                let mut l: Vec<LogLine> =
+                    std::mem::take(&mut *env.lines.lock().unwrap_or_else(|e| e.into_inner())).into();
                 l.insert(0, LogLine { status: Status::Error, category: "master".into(), message: what });
                 l
             },
@@ -77,10 +90,20 @@ impl Fmi2Slave {
         if c.is_null() {
             return Err(fail(
                 &env,
-                format!("fmi2Instantiate returned NULL (GUID {} from modelDescription.xml of {})", fmu.md.guid, fmu.source.display()),
+                format!(
+                    "fmi2Instantiate returned NULL (GUID {} from modelDescription.xml of {})",
+                    fmu.md.guid,
+                    fmu.source.display()
+                ),
             ));
         }
-        let mut slave = Fmi2Slave { fmu, name: name.to_string(), c, env, _callbacks: callbacks, states: Vec::new(),
+        let mut slave = Fmi2Slave {
+            fmu,
+            name: name.to_string(),
+            c,
+            env,
+            _callbacks: callbacks,
+            states: Vec::new(),
             terminated: false,
             bool_buf: Vec::new(),
             order_buf: Vec::new(),
@@ -104,7 +127,9 @@ impl Fmi2Slave {
             .md
             .log_categories
             .iter()
-            .filter(|c| ["error", "warning", "discard", "fatal"].iter().any(|k| c.name.to_ascii_lowercase().contains(k)))
+            .filter(|c| {
+                ["error", "warning", "discard", "fatal"].iter().any(|k| c.name.to_ascii_lowercase().contains(k))
+            })
             .filter_map(|c| CString::new(c.name.clone()).ok())
             .collect();
         if wanted.is_empty() {
@@ -144,7 +169,11 @@ fn lens(call: &'static str, name: &str, a: usize, b: usize) -> SlaveResult<()> {
             instance: name.to_string(),
             call,
             status: Status::Error,
-            log: vec![LogLine { status: Status::Error, category: "master".into(), message: format!("{a} references but {b} values") }],
+            log: vec![LogLine {
+                status: Status::Error,
+                category: "master".into(),
+                message: format!("{a} references but {b} values"),
+            }],
         })
     }
 }
@@ -158,7 +187,14 @@ impl Slave for Fmi2Slave {
         let api = &self.fmu.api;
         // SAFETY: c is a live instance; plain values.
         let s = unsafe {
-            (api.setup_experiment)(self.c, tolerance.is_some() as c_int, tolerance.unwrap_or(0.0), start.secs(), stop.is_some() as c_int, stop.map_or(0.0, |t| t.secs()))
+            (api.setup_experiment)(
+                self.c,
+                tolerance.is_some() as c_int,
+                tolerance.unwrap_or(0.0),
+                start.secs(),
+                stop.is_some() as c_int,
+                stop.map_or(0.0, |t| t.secs()),
+            )
         };
         self.check("fmi2SetupExperiment", s)?;
         let s = unsafe { (self.fmu.api.enter_initialization_mode)(self.c) };
@@ -247,7 +283,15 @@ impl Slave for Fmi2Slave {
     fn set_real_input_derivatives(&mut self, vr: &[u32], values: &[f64]) -> SlaveResult<()> {
         lens("fmi2SetRealInputDerivatives", &self.name, vr.len(), values.len())?;
         self.order_buf.resize(vr.len(), 1);
-        let s = unsafe { (self.fmu.api.set_real_input_derivatives)(self.c, vr.as_ptr(), vr.len(), self.order_buf.as_ptr(), values.as_ptr()) };
+        let s = unsafe {
+            (self.fmu.api.set_real_input_derivatives)(
+                self.c,
+                vr.as_ptr(),
+                vr.len(),
+                self.order_buf.as_ptr(),
+                values.as_ptr(),
+            )
+        };
         self.check("fmi2SetRealInputDerivatives", s)
     }
 
@@ -284,7 +328,11 @@ impl Slave for Fmi2Slave {
             instance: self.name.clone(),
             call: "fmi2SetFMUstate",
             status: Status::Error,
-            log: vec![LogLine { status: Status::Error, category: "master".into(), message: format!("no saved state {}", id.0) }],
+            log: vec![LogLine {
+                status: Status::Error,
+                category: "master".into(),
+                message: format!("no saved state {}", id.0),
+            }],
         })?;
         let s = unsafe { (self.fmu.api.set_fmu_state)(self.c, st) };
         self.check("fmi2SetFMUstate", s)

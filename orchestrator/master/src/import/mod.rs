@@ -87,19 +87,30 @@ impl Fmu {
         unzip::extract(path, dir.path(), limits)?;
         let md_path = dir.path().join("modelDescription.xml");
         let bytes = std::fs::read(&md_path).map_err(|_| ImportError::NoModelDescription { fmu: fmu.clone() })?;
-        let md = ModelDescription::parse_bytes(&bytes).map_err(|source| ImportError::ModelDescription { fmu: fmu.clone(), source })?;
+        let md = ModelDescription::parse_bytes(&bytes)
+            .map_err(|source| ImportError::ModelDescription { fmu: fmu.clone(), source })?;
         let verdict = rules::judge(md.check(), strict);
         if !verdict.errors.is_empty() {
-            return Err(ImportError::Rules { fmu, violations: verdict.errors.iter().map(|v| v.to_string()).collect(), strict });
+            return Err(ImportError::Rules {
+                fmu,
+                violations: verdict.errors.iter().map(|v| v.to_string()).collect(),
+                strict,
+            });
         }
         let dependencies_trusted = !verdict.warnings.iter().any(|v| rules::breaks_dependencies(v.rule));
         let warnings: Vec<String> = verdict.warnings.iter().map(|v| v.to_string()).collect();
-        let identifier = md.co_simulation.as_ref().ok_or_else(|| ImportError::NotCoSimulation { fmu: fmu.clone() })?.model_identifier.clone();
+        let identifier = md
+            .co_simulation
+            .as_ref()
+            .ok_or_else(|| ImportError::NotCoSimulation { fmu: fmu.clone() })?
+            .model_identifier
+            .clone();
         let so = dir.path().join("binaries").join(PLATFORM).join(format!("{identifier}.so"));
         if !so.is_file() {
             let found = std::fs::read_dir(dir.path().join("binaries"))
                 .map(|rd| {
-                    let mut v: Vec<String> = rd.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+                    let mut v: Vec<String> =
+                        rd.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
                     v.sort();
                     v
                 })
@@ -107,9 +118,16 @@ impl Fmu {
             return Err(ImportError::NoBinary { fmu, identifier, found });
         }
         // SAFETY: loading a shared library runs its initialisers; that is what importing an FMU means.
-        let lib = unsafe { libloading::Library::new(&so) }
-            .map_err(|e| ImportError::Load { fmu: fmu.clone(), identifier: identifier.clone(), message: e.to_string() })?;
-        let api = ffi::Api::load(&lib).map_err(|symbol| ImportError::MissingSymbol { fmu: fmu.clone(), identifier: identifier.clone(), symbol })?;
+        let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| ImportError::Load {
+            fmu: fmu.clone(),
+            identifier: identifier.clone(),
+            message: e.to_string(),
+        })?;
+        let api = ffi::Api::load(&lib).map_err(|symbol| ImportError::MissingSymbol {
+            fmu: fmu.clone(),
+            identifier: identifier.clone(),
+            symbol,
+        })?;
         // SAFETY: fmi2GetVersion returns a static NUL-terminated string.
         let version = unsafe {
             let p = (api.get_version)();

@@ -23,7 +23,9 @@ pub enum Severity {
 /// The severity of a broken rule (see the module documentation for why).
 pub fn severity(rule: Rule) -> Severity {
     match rule {
-        Rule::FmiVersion | Rule::MissingInterface | Rule::ModelIdentifier | Rule::NoVariables | Rule::DuplicateName => Severity::Error,
+        Rule::FmiVersion | Rule::MissingInterface | Rule::ModelIdentifier | Rule::NoVariables | Rule::DuplicateName => {
+            Severity::Error
+        }
         Rule::IllegalName
         | Rule::NonRealContinuous
         | Rule::IllegalCausalityVariability

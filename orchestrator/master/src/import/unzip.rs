@@ -32,7 +32,9 @@ pub enum UnzipError {
     BadEntry { archive: PathBuf, entry: String, why: &'static str },
     #[error("{archive}: {count} entries, more than the limit of {limit}")]
     TooManyEntries { archive: PathBuf, count: usize, limit: usize },
-    #[error("{archive}: uncompressed contents exceed {limit} bytes (at entry '{entry}'): refusing a possible zip bomb")]
+    #[error(
+        "{archive}: uncompressed contents exceed {limit} bytes (at entry '{entry}'): refusing a possible zip bomb"
+    )]
     TooLarge { archive: PathBuf, entry: String, limit: u64 },
     #[error("{archive}: cannot write entry '{entry}' to {dest}: {source}")]
     Write { archive: PathBuf, entry: String, dest: PathBuf, source: io::Error },
@@ -51,7 +53,10 @@ impl ExtractDir {
         static COUNTER: AtomicU64 = AtomicU64::new(0);
         let base = std::env::temp_dir();
         for _ in 0..100 {
-            let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+            let nanos = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.subsec_nanos())
+                .unwrap_or(0);
             let name = format!("{prefix}-{}-{}-{nanos:x}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
             let p = base.join(name);
             match fs::create_dir(&p) {
@@ -102,7 +107,8 @@ fn unsafe_name(name: &str) -> Option<&'static str> {
 pub fn extract(archive: &Path, dest: &Path, limits: Limits) -> Result<(), UnzipError> {
     let a = || archive.to_path_buf();
     let file = fs::File::open(archive).map_err(|source| UnzipError::Io { archive: a(), source })?;
-    let mut zip = zip::ZipArchive::new(io::BufReader::new(file)).map_err(|e| UnzipError::Zip { archive: a(), message: e.to_string() })?;
+    let mut zip = zip::ZipArchive::new(io::BufReader::new(file))
+        .map_err(|e| UnzipError::Zip { archive: a(), message: e.to_string() })?;
     if zip.len() > limits.max_entries {
         return Err(UnzipError::TooManyEntries { archive: a(), count: zip.len(), limit: limits.max_entries });
     }
@@ -124,9 +130,18 @@ pub fn extract(archive: &Path, dest: &Path, limits: Limits) -> Result<(), UnzipE
     for i in 0..zip.len() {
         let mut e = zip.by_index(i).map_err(|e| UnzipError::Zip { archive: a(), message: e.to_string() })?;
         let name = e.name().to_string();
-        let rel = e.enclosed_name().ok_or_else(|| UnzipError::BadEntry { archive: a(), entry: name.clone(), why: "path leaves the extraction folder" })?;
+        let rel = e.enclosed_name().ok_or_else(|| UnzipError::BadEntry {
+            archive: a(),
+            entry: name.clone(),
+            why: "path leaves the extraction folder",
+        })?;
         let target = dest.join(rel);
-        let werr = |source: io::Error, dest: &Path| UnzipError::Write { archive: a(), entry: name.clone(), dest: dest.to_path_buf(), source };
+        let werr = |source: io::Error, dest: &Path| UnzipError::Write {
+            archive: a(),
+            entry: name.clone(),
+            dest: dest.to_path_buf(),
+            source,
+        };
         if e.is_dir() {
             fs::create_dir_all(&target).map_err(|s| werr(s, &target))?;
             continue;
@@ -134,7 +149,8 @@ pub fn extract(archive: &Path, dest: &Path, limits: Limits) -> Result<(), UnzipE
         if let Some(parent) = target.parent() {
             fs::create_dir_all(parent).map_err(|s| werr(s, parent))?;
         }
-        let mut out = fs::OpenOptions::new().write(true).create_new(true).open(&target).map_err(|s| werr(s, &target))?;
+        let mut out =
+            fs::OpenOptions::new().write(true).create_new(true).open(&target).map_err(|s| werr(s, &target))?;
         let budget = limits.max_total_bytes - total;
         let mut limited = (&mut e).take(budget + 1);
         let mut buf = [0u8; 64 * 1024];

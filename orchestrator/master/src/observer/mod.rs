@@ -39,7 +39,10 @@ impl Selection {
     /// Reads a selection file: one `component.variable` per line, `#` comments, an optional line
     /// `decimation = N`.
     pub fn read(path: &std::path::Path) -> Result<Selection> {
-        let text = std::fs::read_to_string(path).map_err(|e| MasterError::Io { what: format!("selection file {}", path.display()), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| MasterError::Io {
+            what: format!("selection file {}", path.display()),
+            message: e.to_string(),
+        })?;
         let mut s = Selection { variables: Vec::new(), decimation: 1 };
         for (i, line) in text.lines().enumerate() {
             let line = line.split('#').next().unwrap_or("").trim();

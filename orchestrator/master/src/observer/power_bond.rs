@@ -62,7 +62,12 @@ impl Observer for PowerBondObserver {
         self.probes.clear();
         for b in &self.bonds {
             let get = |n: &str| {
-                ex.probe(n).cloned().ok_or_else(|| MasterError::Structure(format!("power bond {}: '{n}' is not exposed (add it with --observe)", b.name)))
+                ex.probe(n).cloned().ok_or_else(|| {
+                    MasterError::Structure(format!(
+                        "power bond {}: '{n}' is not exposed (add it with --observe)",
+                        b.name
+                    ))
+                })
             };
             self.probes.push([get(&b.input_a)?, get(&b.output_a)?, get(&b.input_b)?, get(&b.output_b)?]);
         }

@@ -1,7 +1,10 @@
 //! SSD / SSV / SSM reader (roxmltree; errors carry file and line); nested systems are flattened ([`Flat`]).
 use super::{SspError, NS_SSD};
 use crate::import::{ExtractDir, Limits};
-use crate::system::{Component, Connection, ConnectorKind, DeclaredConnector, Endpoint, Linear, SystemConnector, SystemStructure, StartValue};
+use crate::system::{
+    Component, Connection, ConnectorKind, DeclaredConnector, Endpoint, Linear, StartValue, SystemConnector,
+    SystemStructure,
+};
 use roxmltree::{Document, Node};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -17,7 +20,10 @@ pub struct LoadedSystem {
 pub fn read(path: &Path) -> Result<LoadedSystem, SspError> {
     let is_ssp = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ssp"));
     let (dir, root) = if is_ssp {
-        let d = ExtractDir::new("railrig-ssp").map_err(|e| SspError::File { file: path.display().to_string(), message: format!("cannot create an extraction folder: {e}") })?;
+        let d = ExtractDir::new("railrig-ssp").map_err(|e| SspError::File {
+            file: path.display().to_string(),
+            message: format!("cannot create an extraction folder: {e}"),
+        })?;
         crate::import::unzip::extract(path, d.path(), Limits::default())?;
         let root = d.path().to_path_buf();
         (Some(d), root)
@@ -28,7 +34,11 @@ pub fn read(path: &Path) -> Result<LoadedSystem, SspError> {
     let label = if is_ssp { format!("{}!SystemStructure.ssd", path.display()) } else { path.display().to_string() };
     let text = std::fs::read_to_string(&ssd_path).map_err(|e| SspError::File {
         file: label.clone(),
-        message: if is_ssp { format!("the archive has no readable SystemStructure.ssd at its root: {e}") } else { format!("cannot read: {e}") },
+        message: if is_ssp {
+            format!("the archive has no readable SystemStructure.ssd at its root: {e}")
+        } else {
+            format!("cannot read: {e}")
+        },
     })?;
     let structure = parse_ssd(&text, &label, &root)?;
     Ok(LoadedSystem { structure, _dir: dir })
@@ -50,10 +60,15 @@ impl Ctx<'_> {
         self.text[..p].bytes().filter(|&b| b == b'\n').count() as u32 + 1
     }
     fn attr<'n>(&self, n: Node<'n, 'n>, name: &str) -> Result<&'n str, SspError> {
-        n.attribute(name).ok_or_else(|| self.err(n, format!("<{}> lacks the required attribute '{name}'", n.tag_name().name())))
+        n.attribute(name)
+            .ok_or_else(|| self.err(n, format!("<{}> lacks the required attribute '{name}'", n.tag_name().name())))
     }
     fn number(&self, n: Node, name: &str, s: &str) -> Result<f64, SspError> {
-        s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| self.err(n, format!("attribute {name}=\"{s}\" is not a finite number")))
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| self.err(n, format!("attribute {name}=\"{s}\" is not a finite number")))
     }
 }
 
@@ -67,14 +82,24 @@ fn child<'a, 'i>(n: Node<'a, 'i>, name: &'a str) -> Option<Node<'a, 'i>> {
 
 /// Parses SSD text; FMU sources are resolved against `root`. Nested systems are flattened (see [`Flat`]).
 pub fn parse_ssd(text: &str, file: &str, root: &Path) -> Result<SystemStructure, SspError> {
-    let doc = Document::parse(text).map_err(|e| SspError::At { file: file.into(), line: e.pos().row, message: format!("malformed XML: {e}") })?;
+    let doc = Document::parse(text).map_err(|e| SspError::At {
+        file: file.into(),
+        line: e.pos().row,
+        message: format!("malformed XML: {e}"),
+    })?;
     let cx = Ctx { file, text, root };
     let top = doc.root_element();
     if top.tag_name().name() != "SystemStructureDescription" {
-        return Err(cx.err(top, format!("root element is <{}>, expected <ssd:SystemStructureDescription>", top.tag_name().name())));
+        return Err(cx.err(
+            top,
+            format!("root element is <{}>, expected <ssd:SystemStructureDescription>", top.tag_name().name()),
+        ));
     }
     if top.tag_name().namespace().is_some_and(|ns| ns != NS_SSD) {
-        return Err(cx.err(top, format!("root element namespace is {}, expected {NS_SSD}", top.tag_name().namespace().unwrap_or(""))));
+        return Err(cx.err(
+            top,
+            format!("root element namespace is {}, expected {NS_SSD}", top.tag_name().namespace().unwrap_or("")),
+        ));
     }
     let mut sys = SystemStructure { name: top.attribute("name").unwrap_or("system").to_string(), ..Default::default() };
     let system = child(top, "System").ok_or_else(|| cx.err(top, "no <ssd:System> element"))?;
@@ -159,14 +184,21 @@ impl<'a, 'i> Flat<'a, 'i> {
                     "input" => "input",
                     "output" => "output",
                     k => {
-                        let at = if path.is_empty() { String::from("system connector") } else { format!("connector of system '{path}'") };
+                        let at = if path.is_empty() {
+                            String::from("system connector")
+                        } else {
+                            format!("connector of system '{path}'")
+                        };
                         return Err(cx.err(c, format!("{at} '{name}': kind '{k}' is not supported (input or output)")));
                     }
                 };
                 if path.is_empty() {
                     if let Some(t) = connector_type(c) {
                         if t != "Real" {
-                            return Err(cx.err(c, format!("system connector '{name}' is {t}; system-level connectors must be Real")));
+                            return Err(cx.err(
+                                c,
+                                format!("system connector '{name}' is {t}; system-level connectors must be Real"),
+                            ));
                         }
                     }
                     let kind = if kind == "input" { ConnectorKind::Input } else { ConnectorKind::Output };
@@ -185,7 +217,13 @@ impl<'a, 'i> Flat<'a, 'i> {
             }
             let name = join(path, cx.attr(e, "name")?);
             if let Some(prev) = self.elements.insert(name.clone(), e) {
-                return Err(cx.err(e, format!("element name '{name}' is already used (line {}); flattened names must be unique", cx.text_pos(prev))));
+                return Err(cx.err(
+                    e,
+                    format!(
+                        "element name '{name}' is already used (line {}); flattened names must be unique",
+                        cx.text_pos(prev)
+                    ),
+                ));
             }
             if kind == "System" {
                 self.systems.insert(name.clone(), Vec::new());
@@ -220,7 +258,11 @@ impl<'a, 'i> Flat<'a, 'i> {
         let mut comp = Component { name: name.clone(), source: src, parameters: Vec::new(), step_multiple: 1 };
         for n in e.descendants().filter(|n| n.is_element() && n.tag_name().name() == "StepMultiple") {
             let v = cx.attr(n, "value")?;
-            comp.step_multiple = v.parse().ok().filter(|&m: &u32| m >= 1).ok_or_else(|| cx.err(n, format!("stepMultiple '{v}' must be a whole number >= 1")))?;
+            comp.step_multiple = v
+                .parse()
+                .ok()
+                .filter(|&m: &u32| m >= 1)
+                .ok_or_else(|| cx.err(n, format!("stepMultiple '{v}' must be a whole number >= 1")))?;
         }
         if let Some(cs) = child(e, "Connectors") {
             for c in children(cs, "Connector") {
@@ -252,7 +294,10 @@ impl<'a, 'i> Flat<'a, 'i> {
         for (p, is_start) in [(&start, true), (&end, false)] {
             let Some(list) = self.systems.get(&p.owner) else { continue };
             let Some(&(_, kind)) = list.iter().find(|(n, _)| *n == p.connector) else {
-                return Err(cx.err(c, format!("connection {start} → {end}: system '{}' has no connector '{}'", p.owner, p.connector)));
+                return Err(cx.err(
+                    c,
+                    format!("connection {start} → {end}: system '{}' has no connector '{}'", p.owner, p.connector),
+                ));
             };
             // its own connector seen from inside, or a sub-system's seen from outside
             let inside = p.owner == path;
@@ -267,8 +312,12 @@ impl<'a, 'i> Flat<'a, 'i> {
         for t in c.children().filter(|n| n.is_element()) {
             match t.tag_name().name() {
                 "LinearTransformation" => transform = Some(linear(cx, t)?),
-                "BooleanMappingTransformation" | "IntegerMappingTransformation" | "EnumerationMappingTransformation" => {
-                    return Err(cx.err(t, format!("connection {start} → {end}: <{}> is not supported", t.tag_name().name())))
+                "BooleanMappingTransformation"
+                | "IntegerMappingTransformation"
+                | "EnumerationMappingTransformation" => {
+                    return Err(
+                        cx.err(t, format!("connection {start} → {end}: <{}> is not supported", t.tag_name().name()))
+                    )
                 }
                 _ => {}
             }
@@ -284,7 +333,15 @@ impl<'a, 'i> Flat<'a, 'i> {
         for (k, c) in self.connections.iter().enumerate() {
             if pass(&c.end) {
                 if let Some(prev) = feeder.insert(&c.end, k) {
-                    return Err(cx.err(c.node, format!("system connector {} is already fed by {} (line {})", c.end, self.connections[prev].start, cx.text_pos(self.connections[prev].node))));
+                    return Err(cx.err(
+                        c.node,
+                        format!(
+                            "system connector {} is already fed by {} (line {})",
+                            c.end,
+                            self.connections[prev].start,
+                            cx.text_pos(self.connections[prev].node)
+                        ),
+                    ));
                 }
             }
         }
@@ -303,10 +360,22 @@ impl<'a, 'i> Flat<'a, 'i> {
                 start = &f.start;
                 hops += 1;
                 if hops > self.connections.len() {
-                    return Err(cx.err(c.node, format!("connection {} → {}: the system connectors it passes through form a loop", c.start, c.end)));
+                    return Err(cx.err(
+                        c.node,
+                        format!(
+                            "connection {} → {}: the system connectors it passes through form a loop",
+                            c.start, c.end
+                        ),
+                    ));
                 }
             }
-            let ep = |p: &Point| if p.owner.is_empty() { Endpoint::system(&p.connector) } else { Endpoint::new(&p.owner, &p.connector) };
+            let ep = |p: &Point| {
+                if p.owner.is_empty() {
+                    Endpoint::system(&p.connector)
+                } else {
+                    Endpoint::new(&p.owner, &p.connector)
+                }
+            };
             sys.connections.push(Connection { start: ep(start), end: ep(&c.end), transform });
         }
         sys.components = self.components;
@@ -317,7 +386,10 @@ impl<'a, 'i> Flat<'a, 'i> {
         for (k, v, node) in self.system_bindings {
             let ep = sys.resolve_endpoint(&k);
             let Some(c) = ep.component.filter(|c| sys.components.iter().any(|x| x.name == *c)) else {
-                return Err(cx.err(node, format!("system-level parameter '{k}' does not name a component (expected component.variable)")));
+                return Err(cx.err(
+                    node,
+                    format!("system-level parameter '{k}' does not name a component (expected component.variable)"),
+                ));
             };
             sys.component_mut(&c).expect("checked").parameters.push((ep.variable, v));
         }
@@ -340,7 +412,11 @@ fn linear(cx: &Ctx, t: Node) -> Result<Linear, SspError> {
 }
 
 fn connector_type(c: Node) -> Option<String> {
-    c.children().filter(|n| n.is_element()).map(|n| n.tag_name().name()).find(|n| matches!(*n, "Real" | "Integer" | "Boolean" | "String" | "Enumeration" | "Binary")).map(String::from)
+    c.children()
+        .filter(|n| n.is_element())
+        .map(|n| n.tag_name().name())
+        .find(|n| matches!(*n, "Real" | "Integer" | "Boolean" | "String" | "Enumeration" | "Binary"))
+        .map(String::from)
 }
 
 fn resolve_source(cx: &Ctx, n: Node, source: &str) -> Result<PathBuf, SspError> {
@@ -363,13 +439,17 @@ fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, StartValue)>, SspError> {
         let set = match b.attribute("source") {
             Some(src) => {
                 let path = resolve_source(cx, b, src)?;
-                let text = std::fs::read_to_string(&path).map_err(|e| cx.err(b, format!("parameter file '{src}': {e}")))?;
+                let text =
+                    std::fs::read_to_string(&path).map_err(|e| cx.err(b, format!("parameter file '{src}': {e}")))?;
                 let label = format!("{} ({src})", cx.file);
                 parse_ssv(&text, &label)?
             }
             None => {
-                let pv = child(b, "ParameterValues").ok_or_else(|| cx.err(b, "<ssd:ParameterBinding> has neither a source nor <ssd:ParameterValues>"))?;
-                let ps = child(pv, "ParameterSet").ok_or_else(|| cx.err(pv, "<ssd:ParameterValues> holds no <ssv:ParameterSet>"))?;
+                let pv = child(b, "ParameterValues").ok_or_else(|| {
+                    cx.err(b, "<ssd:ParameterBinding> has neither a source nor <ssd:ParameterValues>")
+                })?;
+                let ps = child(pv, "ParameterSet")
+                    .ok_or_else(|| cx.err(pv, "<ssd:ParameterValues> holds no <ssv:ParameterSet>"))?;
                 parameter_set(cx, ps)?
             }
         };
@@ -377,7 +457,8 @@ fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, StartValue)>, SspError> {
             Some(m) => Some(parameter_mapping(cx, m)?),
             None => None,
         };
-        let set: Vec<(String, String, StartValue)> = set.into_iter().map(|(k, v)| (k.strip_prefix(prefix).unwrap_or(&k).to_string(), k, v)).collect();
+        let set: Vec<(String, String, StartValue)> =
+            set.into_iter().map(|(k, v)| (k.strip_prefix(prefix).unwrap_or(&k).to_string(), k, v)).collect();
         match mapping {
             None => out.extend(set.into_iter().map(|(name, _, v)| (name, v))),
             Some(m) => {
@@ -387,7 +468,10 @@ fn bindings(cx: &Ctx, pb: Node) -> Result<Vec<(String, StartValue)>, SspError> {
                         return Err(SspError::At {
                             file: m.file.clone(),
                             line: e.line,
-                            message: format!("mapping entry '{}' → '{}': the parameter source has no parameter '{}'", e.source, e.target, e.source),
+                            message: format!(
+                                "mapping entry '{}' → '{}': the parameter source has no parameter '{}'",
+                                e.source, e.target, e.source
+                            ),
                         });
                     }
                 }
@@ -438,17 +522,23 @@ struct Mapping {
 fn parameter_mapping(cx: &Ctx, m: Node) -> Result<Mapping, SspError> {
     if let Some(t) = m.attribute("type") {
         if t != "application/x-ssp-parameter-mapping" {
-            return Err(cx.err(m, format!("parameter mapping type '{t}' is not supported (application/x-ssp-parameter-mapping)")));
+            return Err(cx.err(
+                m,
+                format!("parameter mapping type '{t}' is not supported (application/x-ssp-parameter-mapping)"),
+            ));
         }
     }
     match m.attribute("source") {
         Some(src) => {
             let path = resolve_source(cx, m, src)?;
-            let text = std::fs::read_to_string(&path).map_err(|e| cx.err(m, format!("parameter mapping file '{src}': {e}")))?;
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| cx.err(m, format!("parameter mapping file '{src}': {e}")))?;
             parse_ssm(&text, &format!("{} ({src})", cx.file))
         }
         None => {
-            let inline = child(m, "ParameterMapping").ok_or_else(|| cx.err(m, "<ssd:ParameterMapping> has neither a source nor an inline <ssm:ParameterMapping>"))?;
+            let inline = child(m, "ParameterMapping").ok_or_else(|| {
+                cx.err(m, "<ssd:ParameterMapping> has neither a source nor an inline <ssm:ParameterMapping>")
+            })?;
             Ok(Mapping { file: cx.file.to_string(), entries: mapping_entries(cx, inline)? })
         }
     }
@@ -456,11 +546,17 @@ fn parameter_mapping(cx: &Ctx, m: Node) -> Result<Mapping, SspError> {
 
 /// Reads an `.ssm` parameter mapping.
 fn parse_ssm(text: &str, file: &str) -> Result<Mapping, SspError> {
-    let doc = Document::parse(text).map_err(|e| SspError::At { file: file.into(), line: e.pos().row, message: format!("malformed XML: {e}") })?;
+    let doc = Document::parse(text).map_err(|e| SspError::At {
+        file: file.into(),
+        line: e.pos().row,
+        message: format!("malformed XML: {e}"),
+    })?;
     let cx = Ctx { file, text, root: Path::new("") };
     let top = doc.root_element();
     if top.tag_name().name() != "ParameterMapping" {
-        return Err(cx.err(top, format!("root element is <{}>, expected <ssm:ParameterMapping>", top.tag_name().name())));
+        return Err(
+            cx.err(top, format!("root element is <{}>, expected <ssm:ParameterMapping>", top.tag_name().name()))
+        );
     }
     Ok(Mapping { file: file.to_string(), entries: mapping_entries(&cx, top)? })
 }
@@ -471,14 +567,22 @@ fn mapping_entries(cx: &Ctx, pm: Node) -> Result<Vec<MappingEntry>, SspError> {
         let source = cx.attr(e, "source")?.to_string();
         let target = cx.attr(e, "target")?.to_string();
         if source.is_empty() || target.is_empty() {
-            return Err(cx.err(e, format!("mapping entry '{source}' → '{target}': source and target must both name a parameter")));
+            return Err(cx.err(
+                e,
+                format!("mapping entry '{source}' → '{target}': source and target must both name a parameter"),
+            ));
         }
         let mut transform = None;
         for t in e.children().filter(|n| n.is_element()) {
             match t.tag_name().name() {
                 "LinearTransformation" => transform = Some(linear(cx, t)?),
-                "BooleanMappingTransformation" | "IntegerMappingTransformation" | "EnumerationMappingTransformation" => {
-                    return Err(cx.err(t, format!("mapping entry '{source}' → '{target}': <{}> is not supported", t.tag_name().name())))
+                "BooleanMappingTransformation"
+                | "IntegerMappingTransformation"
+                | "EnumerationMappingTransformation" => {
+                    return Err(cx.err(
+                        t,
+                        format!("mapping entry '{source}' → '{target}': <{}> is not supported", t.tag_name().name()),
+                    ))
                 }
                 _ => {}
             }
@@ -490,7 +594,11 @@ fn mapping_entries(cx: &Ctx, pm: Node) -> Result<Vec<MappingEntry>, SspError> {
 
 /// Reads an `.ssv` parameter set.
 pub fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, StartValue)>, SspError> {
-    let doc = Document::parse(text).map_err(|e| SspError::At { file: file.into(), line: e.pos().row, message: format!("malformed XML: {e}") })?;
+    let doc = Document::parse(text).map_err(|e| SspError::At {
+        file: file.into(),
+        line: e.pos().row,
+        message: format!("malformed XML: {e}"),
+    })?;
     let cx = Ctx { file, text, root: Path::new("") };
     let top = doc.root_element();
     if top.tag_name().name() != "ParameterSet" {
@@ -504,13 +612,18 @@ fn parameter_set(cx: &Ctx, ps: Node) -> Result<Vec<(String, StartValue)>, SspErr
     let Some(params) = child(ps, "Parameters") else { return Ok(out) };
     for p in children(params, "Parameter") {
         let name = cx.attr(p, "name")?.to_string();
-        let v = p.children().find(|n| n.is_element()).ok_or_else(|| cx.err(p, format!("parameter '{name}' has no value element")))?;
+        let v = p
+            .children()
+            .find(|n| n.is_element())
+            .ok_or_else(|| cx.err(p, format!("parameter '{name}' has no value element")))?;
         let value = cx.attr(v, "value");
         let val = match v.tag_name().name() {
             "Real" => StartValue::Real(cx.number(v, "value", value?)?),
             "Integer" | "Enumeration" if v.tag_name().name() == "Integer" => {
                 let s = value?;
-                StartValue::Integer(s.trim().parse().map_err(|_| cx.err(v, format!("parameter '{name}': '{s}' is not an Integer")))?)
+                StartValue::Integer(
+                    s.trim().parse().map_err(|_| cx.err(v, format!("parameter '{name}': '{s}' is not an Integer")))?,
+                )
             }
             "Boolean" => match value?.trim() {
                 "true" | "1" => StartValue::Boolean(true),

@@ -2,7 +2,7 @@
 //! or bound variable with kind and type from the FMU's modelDescription; bindings are inline
 //! `ssv:ParameterSet`s, all named [`PARAMETER_SET`]; the base step goes into the OSP annotation libcosim reads.
 use super::{SspError, NS_OSP, NS_RAILRIG, NS_SSC, NS_SSD, NS_SSV};
-use crate::system::{ConnectorKind, SystemStructure, StartValue};
+use crate::system::{ConnectorKind, StartValue, SystemStructure};
 use modeldesc::ModelDescription;
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -45,7 +45,8 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
     let mut resources: BTreeMap<String, std::path::PathBuf> = BTreeMap::new();
     let mut source_of = Vec::new();
     for c in &sys.components {
-        let stem = c.source.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| format!("{}.fmu", c.name));
+        let stem =
+            c.source.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| format!("{}.fmu", c.name));
         let mut name = stem.clone();
         let mut k = 1;
         while resources.get(&name).is_some_and(|p| *p != c.source) {
@@ -70,14 +71,21 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
         x.push_str("    <ssd:Connectors>\n");
         for k in &sys.connectors {
             let kind = if k.kind == ConnectorKind::Input { "input" } else { "output" };
-            x.push_str(&format!("      <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:Real/></ssd:Connector>\n", esc(&k.name)));
+            x.push_str(&format!(
+                "      <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:Real/></ssd:Connector>\n",
+                esc(&k.name)
+            ));
         }
         x.push_str("    </ssd:Connectors>\n");
     }
     x.push_str("    <ssd:Elements>\n");
     for (i, c) in sys.components.iter().enumerate() {
         let md = &mds[i];
-        x.push_str(&format!("      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\">\n", esc(&c.name), esc(&source_of[i])));
+        x.push_str(&format!(
+            "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\">\n",
+            esc(&c.name),
+            esc(&source_of[i])
+        ));
         // connectors: connected variables and bound ones, in model order
         let mut used: Vec<&str> = Vec::new();
         for conn in &sys.connections {
@@ -102,7 +110,11 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
                 modeldesc::Causality::CalculatedParameter => "calculatedParameter",
                 _ => continue,
             };
-            conns.push_str(&format!("          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>\n", esc(&v.name), v.value.base_type().as_str()));
+            conns.push_str(&format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>\n",
+                esc(&v.name),
+                v.value.base_type().as_str()
+            ));
         }
         if !conns.is_empty() {
             x.push_str("        <ssd:Connectors>\n");
@@ -113,7 +125,11 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
             x.push_str("        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n");
             x.push_str(&format!("              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">\n                <ssv:Parameters>\n"));
             for (p, v) in &c.parameters {
-                x.push_str(&format!("                  <ssv:Parameter name=\"{}\">{}</ssv:Parameter>\n", esc(p), value_xml(v)));
+                x.push_str(&format!(
+                    "                  <ssv:Parameter name=\"{}\">{}</ssv:Parameter>\n",
+                    esc(p),
+                    value_xml(v)
+                ));
             }
             x.push_str("                </ssv:Parameters>\n              </ssv:ParameterSet>\n            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>\n");
         }
@@ -172,7 +188,8 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
     z.write_all(x.as_bytes()).map_err(|e| ferr(e.to_string()))?;
     let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     for (name, src) in &resources {
-        let bytes = std::fs::read(src).map_err(|e| SspError::File { file: src.display().to_string(), message: format!("cannot read: {e}") })?;
+        let bytes = std::fs::read(src)
+            .map_err(|e| SspError::File { file: src.display().to_string(), message: format!("cannot read: {e}") })?;
         z.start_file(format!("resources/{name}"), stored).map_err(|e| ferr(e.to_string()))?;
         z.write_all(&bytes).map_err(|e| ferr(e.to_string()))?;
     }

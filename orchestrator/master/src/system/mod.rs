@@ -128,7 +128,12 @@ impl SystemStructure {
     }
 
     pub fn add_component(&mut self, name: &str, source: impl Into<PathBuf>) -> &mut Component {
-        self.components.push(Component { name: name.into(), source: source.into(), parameters: Vec::new(), step_multiple: 1 });
+        self.components.push(Component {
+            name: name.into(),
+            source: source.into(),
+            parameters: Vec::new(),
+            step_multiple: 1,
+        });
         self.components.last_mut().unwrap()
     }
 
@@ -148,7 +153,9 @@ impl SystemStructure {
         let owner = self
             .components
             .iter()
-            .filter(|c| s.len() > c.name.len() + 1 && s.starts_with(c.name.as_str()) && s.as_bytes()[c.name.len()] == b'.')
+            .filter(|c| {
+                s.len() > c.name.len() + 1 && s.starts_with(c.name.as_str()) && s.as_bytes()[c.name.len()] == b'.'
+            })
             .max_by_key(|c| c.name.len());
         match owner {
             Some(c) => Endpoint::new(&c.name, &s[c.name.len() + 1..]),

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 pub fn workspace_root() -> PathBuf {
-    railrig::package::find_workspace_root(Path::new(env!("CARGO_MANIFEST_DIR"))).expect("the tests run inside the workspace")
+    railrig::package::find_workspace_root(Path::new(env!("CARGO_MANIFEST_DIR")))
+        .expect("the tests run inside the workspace")
 }
 
 /// The project venv's python (`scripts/setup-venv.sh` creates it); tests needing it fail with this hint.
@@ -42,7 +43,12 @@ pub fn test_fmus() -> &'static TestFmus {
         // the FMUs declare their own output dependencies (x, v of the masses are states: no feedthrough)
         railrig::package::package_selected(&root, &dir, Some(&["rr_mass", "rr_coupler", "rr_gain"]))
             .unwrap_or_else(|e| panic!("packaging the master test FMUs failed: {e:#}"));
-        TestFmus { mass: dir.join("rr_mass.fmu"), coupler: dir.join("rr_coupler.fmu"), gain: dir.join("rr_gain.fmu"), dir }
+        TestFmus {
+            mass: dir.join("rr_mass.fmu"),
+            coupler: dir.join("rr_coupler.fmu"),
+            gain: dir.join("rr_gain.fmu"),
+            dir,
+        }
     })
 }
 
@@ -59,7 +65,12 @@ pub fn two_mass(f: &TestFmus, kc: f64, zeta_c: f64, x0: f64) -> (SystemStructure
     let dg2 = 2.0 * 0.05 * (kg * m2).sqrt();
     let mut s = SystemStructure { name: "two_mass".into(), ..Default::default() };
     s.add_component("mass", &f.mass).real("m", m1).real("k", kg).real("c", dg1).real("x0", x0);
-    s.add_component("spring", &f.coupler).real("m", m2).real("k_g", kg).real("d_g", dg2).real("k_c", kc).real("d_c", dc);
+    s.add_component("spring", &f.coupler)
+        .real("m", m2)
+        .real("k_g", kg)
+        .real("d_g", dg2)
+        .real("k_c", kc)
+        .real("d_c", dc);
     s.connect("spring.F", "mass.F");
     s.connect("mass.x", "spring.x1");
     s.connect("mass.v", "spring.v1");
@@ -73,7 +84,8 @@ pub fn switch_fmu() -> &'static Path {
         let root = workspace_root();
         let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"));
         let dir = target.join("master-test-fmus");
-        railrig::package::package_selected(&root, &dir, Some(&["rr_switch"])).unwrap_or_else(|e| panic!("packaging rr_switch failed: {e:#}"));
+        railrig::package::package_selected(&root, &dir, Some(&["rr_switch"]))
+            .unwrap_or_else(|e| panic!("packaging rr_switch failed: {e:#}"));
         dir.join("rr_switch.fmu")
     })
 }

@@ -41,7 +41,10 @@ pub fn system(name: &str, (input, output): (&str, &str), elements: &str, binding
 /// Inline Real parameter values as the ParameterBindings of a component or system, followed inside the
 /// binding by `mapping` (an inline ParameterMapping, or "").
 pub fn values(set: &str, params: &[(&str, f64)], mapping: &str) -> String {
-    let p: String = params.iter().map(|(n, v)| format!(r#"<ssv:Parameter name="{n}"><ssv:Real value="{v}"/></ssv:Parameter>"#)).collect();
+    let p: String = params
+        .iter()
+        .map(|(n, v)| format!(r#"<ssv:Parameter name="{n}"><ssv:Real value="{v}"/></ssv:Parameter>"#))
+        .collect();
     format!(
         r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
   <ssv:ParameterSet version="1.0" name="{set}"><ssv:Parameters>{p}</ssv:Parameters></ssv:ParameterSet>
@@ -63,8 +66,11 @@ pub fn rig(outer_bindings: &str) -> String {
     let outer = system(
         "outer",
         ("in", "y"),
-        &format!(r#"<ssd:Component name="g" source="resources/gain.fmu">{}</ssd:Component>
-{inner}"#, values("g", &[("k", 3.0)], "")),
+        &format!(
+            r#"<ssd:Component name="g" source="resources/gain.fmu">{}</ssd:Component>
+{inner}"#,
+            values("g", &[("k", 3.0)], "")
+        ),
         outer_bindings,
         r#"<ssd:Connection startConnector="in" endElement="g" endConnector="u"/>
 <ssd:Connection startElement="g" startConnector="y" endElement="inner" endConnector="u"/>

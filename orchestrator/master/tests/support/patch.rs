@@ -31,6 +31,8 @@ pub const K_ELEMENT: &str = r#"causality="parameter" variability="fixed">
 /// rr_gain with `k` declared `max="0.25"` while its start is 1.0: breaks the `bounds` rule only.
 pub fn out_of_bounds_gain(dir: &Path) -> PathBuf {
     let p = dir.join("rr_gain_bounds.fmu");
-    patched(&test_fmus().gain, &p, |x| x.replacen(K_ELEMENT, &K_ELEMENT.replace(r#"start="1.0""#, r#"start="1.0" max="0.25""#), 1));
+    patched(&test_fmus().gain, &p, |x| {
+        x.replacen(K_ELEMENT, &K_ELEMENT.replace(r#"start="1.0""#, r#"start="1.0" max="0.25""#), 1)
+    });
     p
 }

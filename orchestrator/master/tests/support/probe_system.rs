@@ -27,7 +27,12 @@ pub fn system() -> SystemStructure {
 }
 
 pub fn ours(sys: &SystemStructure, zero_init: bool, vars: &[&str]) -> Vec<Vec<f64>> {
-    let mut opts = Options::new(Time(0), Time(STEP_NS * STEPS as i64), Duration(STEP_NS), AlgorithmChoice::Jacobi(InputApprox::Hold));
+    let mut opts = Options::new(
+        Time(0),
+        Time(STEP_NS * STEPS as i64),
+        Duration(STEP_NS),
+        AlgorithmChoice::Jacobi(InputApprox::Hold),
+    );
     opts.zero_initial_connections = zero_init;
     opts.observe = vars.iter().map(|v| v.to_string()).collect();
     let mut ex = Execution::new(sys, opts).unwrap();
@@ -48,7 +53,11 @@ pub fn agree(label: &str, a: &[f64], b: &[f64]) {
     let mut worst = 0.0f64;
     for (i, (&x, &y)) in a.iter().zip(b).enumerate() {
         let d = (x - y).abs();
-        assert!(d <= 1e-12 || d <= 1e-9 * x.abs().max(y.abs()), "{label} step {}: railrig {x} vs {y} (diff {d:e})", i + 1);
+        assert!(
+            d <= 1e-12 || d <= 1e-9 * x.abs().max(y.abs()),
+            "{label} step {}: railrig {x} vs {y} (diff {d:e})",
+            i + 1
+        );
         worst = worst.max(d / x.abs().max(y.abs()).max(1e-300));
     }
     let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));

@@ -26,7 +26,12 @@ impl Rig {
     }
     pub fn instantiate() -> Rig {
         let inst = Instance::<Bolster>::new("test", None, Resources::none(), None, false).expect("instantiate");
-        let vrs = inst.variables().iter().filter(|v| v.kind == fmi_export::Kind::Real).map(|v| (v.name.clone(), v.vr)).collect();
+        let vrs = inst
+            .variables()
+            .iter()
+            .filter(|v| v.kind == fmi_export::Kind::Real)
+            .map(|v| (v.name.clone(), v.vr))
+            .collect();
         Rig { inst, vrs, t: 0.0 }
     }
     pub fn vr(&self, name: &str) -> u32 {

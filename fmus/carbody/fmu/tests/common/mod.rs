@@ -24,7 +24,8 @@ pub struct Fmu {
 impl Fmu {
     /// Instantiated, parameters set, initialised with `inputs` (name, value) set in initialization mode.
     pub fn new(params: &[(&str, f64)], strings: &[(&str, &str)], inputs: &[(&str, f64)]) -> Fmu {
-        let mut i = Instance::<CarBody>::new("carbody", None, Resources::at(resources()), None, false).expect("instantiate");
+        let mut i =
+            Instance::<CarBody>::new("carbody", None, Resources::at(resources()), None, false).expect("instantiate");
         let vr: HashMap<String, u32> = i.variables().iter().map(|v| (v.name.clone(), v.vr)).collect();
         for (n, x) in params {
             assert_eq!(i.set_real(&[vr[*n]], &[*x]), Status::Ok, "{n}");
@@ -53,7 +54,8 @@ impl Fmu {
         self.t += H;
     }
     pub fn names(&self, prefix: &str) -> Vec<String> {
-        let mut v: Vec<String> = self.i.variables().iter().filter(|v| v.name.starts_with(prefix)).map(|v| v.name.clone()).collect();
+        let mut v: Vec<String> =
+            self.i.variables().iter().filter(|v| v.name.starts_with(prefix)).map(|v| v.name.clone()).collect();
         v.sort();
         v
     }

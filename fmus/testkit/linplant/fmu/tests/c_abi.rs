@@ -17,8 +17,11 @@ fn exported_steps_equal_the_library_plant() {
     })
     .expect("rr_linplant initialised");
     // Drives: a different sine per input (0.5..3 Hz, well inside the band), deterministic.
-    let u: Vec<Vec<f64>> =
-        (0..N_IN).map(|j| (0..n).map(|k| 1e-3 * (2.0 * std::f64::consts::PI * (0.5 + 0.5 * j as f64) * k as f64 * h).sin()).collect()).collect();
+    let u: Vec<Vec<f64>> = (0..N_IN)
+        .map(|j| {
+            (0..n).map(|k| 1e-3 * (2.0 * std::f64::consts::PI * (0.5 + 0.5 * j as f64) * k as f64 * h).sin()).collect()
+        })
+        .collect();
     let want = Plant::new(p, h).unwrap().simulate(&u);
     let in_vr: Vec<u32> = (0..N_IN as u32).map(|j| vr::U1 + j).collect();
     let out_vr: Vec<u32> = (0..N_OUT as u32).map(|i| vr::Y1 + i).collect();
@@ -31,7 +34,13 @@ fn exported_steps_equal_the_library_plant() {
         assert_eq!(fmu.master_step(&in_vr, &uk, k as f64 * h, h, &out_vr, &mut y), 0, "step {k}");
         for i in 0..N_OUT {
             // Same equations in the same order: equal to rounding of the largest value.
-            assert!((y[i] - want[i][k]).abs() <= 1e-12 * peak, "y{} after step {k}: FMU {} vs library {}", i + 1, y[i], want[i][k]);
+            assert!(
+                (y[i] - want[i][k]).abs() <= 1e-12 * peak,
+                "y{} after step {k}: FMU {} vs library {}",
+                i + 1,
+                y[i],
+                want[i][k]
+            );
         }
     }
 }
