@@ -1,16 +1,10 @@
 //! `railrig compare` on records made here: a file against itself (zero error, damage ratio 1), a
 //! response with a known gain g (RMS error |g − 1| in the full and the control band, damage ratio
 //! g^m on single-slope Basquin curves), the text table, and refused input.
-use serde_json::Value;
+mod cli;
+use cli::{json, railrig};
 use signals::{ChannelInfo, TimeHistory};
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("railrig_compare_{name}_{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 /// Two channels of tones in 0.5–30 Hz plus an offset, 40 s at 200 Hz.
 fn record(path: &Path, gain: f64) {
@@ -30,24 +24,9 @@ fn record(path: &Path, gain: f64) {
     th.write(path).unwrap();
 }
 
-fn railrig(args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_railrig")).args(args).output().unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = railrig(args);
-    assert!(ok, "railrig {args:?} failed: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
-}
-
 #[test]
 fn a_file_against_itself() {
-    let d = dir("self");
+    let d = cli::dir("compare", "self");
     let a = d.join("a.rsp");
     record(&a, 1.0);
     let v = json(&[
@@ -77,7 +56,7 @@ fn a_file_against_itself() {
 
 #[test]
 fn a_known_gain() {
-    let d = dir("gain");
+    let d = cli::dir("compare", "gain");
     let (a, b) = (d.join("target.csv"), d.join("response.csv"));
     let g = 0.93;
     record(&a, 1.0);
@@ -119,7 +98,7 @@ fn a_known_gain() {
 
 #[test]
 fn bad_input_is_refused() {
-    let d = dir("bad");
+    let d = cli::dir("compare", "bad");
     let a = d.join("a.csv");
     record(&a, 1.0);
     let other = d.join("other.csv");

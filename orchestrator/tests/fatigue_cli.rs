@@ -2,16 +2,11 @@
 //! against hand calculation (EN 1993-1-9 and IIW), equivalent mileage, test time with a
 //! playback-speed factor, the paper's 734 passes / 499.1 h / 3.142 million km, a two-state duty
 //! cycle by hand, the rig's alarms, and the errors of bad input.
+mod cli;
+use cli::{json, railrig};
 use serde_json::Value;
 use signals::{ChannelInfo, TimeHistory};
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("railrig_fatigue_{name}_{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 /// A triangle wave between 0 and `range` with 20 samples per cycle, `cycles` cycles.
 fn triangle(range: f64, cycles: usize) -> Vec<f64> {
@@ -23,21 +18,6 @@ fn write(path: &Path, dt: f64, cols: Vec<(&str, &str, Vec<f64>)>) {
     let ch = cols.iter().map(|(a, u, _)| ChannelInfo::new(*a, *u)).collect();
     let data = cols.into_iter().map(|c| c.2[..n].to_vec()).collect();
     TimeHistory::new(dt, ch, data).unwrap().write(path).unwrap();
-}
-
-fn railrig(args: &[&str]) -> (bool, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_railrig")).args(args).output().unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = railrig(args);
-    assert!(ok, "railrig {args:?} failed: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
 fn point<'a>(v: &'a Value, name: &str) -> &'a Value {
@@ -61,7 +41,7 @@ fn n_en1993_71(s: f64) -> f64 {
 
 #[test]
 fn constant_amplitude_mileage_by_hand() {
-    let d = dir("ca");
+    let d = cli::dir("fatigue", "ca");
     let (line, rsp) = (d.join("line.csv"), d.join("rig.csv"));
     // Line record: 3000 cycles in 600 s; SZ1 100 MPa (m = 3 segment), SZ2 40 MPa (m = 5 segment),
     // SZ3 20 MPa (below the 28.7 MPa cut-off of category 71 on the line, 35 MPa on the rig), AZ an
@@ -170,7 +150,7 @@ fn constant_amplitude_mileage_by_hand() {
 
 #[test]
 fn the_papers_test_734_passes_499_h_3142_million_km() {
-    let d = dir("paper");
+    let d = cli::dir("fatigue", "paper");
     let (line, rsp) = (d.join("line.csv"), d.join("drive_response.csv"));
     // The compressed drive is 0.352 h (Table 2, 29 MPa); the line record 44.1 h. Coarse sampling
     // keeps the files small: only durations and the distance enter the arithmetic.
@@ -206,7 +186,7 @@ fn the_papers_test_734_passes_499_h_3142_million_km() {
 
 #[test]
 fn duty_cycle_weighting_by_hand() {
-    let d = dir("duty");
+    let d = cli::dir("fatigue", "duty");
     // Loaded: 60 % of the km, 1000 cycles of 100 MPa in a 200 s line record at 90 km/h (5 km);
     // empty: 40 %, 1000 cycles of 60 MPa in 200 s at 36 km/h (2 km). Rig passes: 100 cycles each,
     // loaded at 100 MPa, empty at 66 MPa. Curve: Basquin 100 MPa at 1e6 cycles, m = 3.
@@ -251,7 +231,7 @@ fn duty_cycle_weighting_by_hand() {
 
 #[test]
 fn compression_retention_and_alarms_are_reported() {
-    let d = dir("alarms");
+    let d = cli::dir("fatigue", "alarms");
     let (line, tgt, rsp, case) = (d.join("line.rsp"), d.join("target.rsp"), d.join("rig.rsp"), d.join("case.toml"));
     write(
         &line,
@@ -316,7 +296,7 @@ fn compression_retention_and_alarms_are_reported() {
 
 #[test]
 fn bad_input_is_refused_with_a_reason() {
-    let d = dir("bad");
+    let d = cli::dir("fatigue", "bad");
     let (line, rsp) = (d.join("line.csv"), d.join("rig.csv"));
     write(&line, 0.01, vec![("SZ1", "MPa", triangle(100.0, 10))]);
     write(&rsp, 0.01, vec![("SZ1", "MPa", triangle(100.0, 10))]);
