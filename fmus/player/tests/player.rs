@@ -2,7 +2,7 @@
 //! sample instants, linear/hold between them, repeats, scale and offset, another file by parameter, and every
 //! bad file or setting as fmi2Error with a message naming the file or parameter.
 use fmi_export::log::LogSink;
-use fmi_export::testing::{check, Fmu};
+use fmi_export::testing::Fmu;
 use fmi_export::{Instance, Resources, Status};
 use rr_player::{vr, Player};
 use signals::TimeHistory;
