@@ -15,7 +15,7 @@
 //! fresh one on every base step in between (slowest-first in effect when the slow member comes first in the
 //! order); a slower consumer stepping after a faster source extrapolates the line through the source's
 //! published and fresh values over its longer step.
-use super::{require_complete, Algorithm};
+use super::{fixed_step, Algorithm};
 use crate::coupling::{Coupling, InputApprox, InputSource};
 use crate::error::{MasterError, Result};
 use crate::time::Time;
@@ -150,25 +150,6 @@ impl Algorithm for GaussSeidel {
     }
 
     fn step(&mut self, c: &mut Coupling, t: Time, limit: Time) -> Result<Time> {
-        let h = c.step;
-        let n = t.since(c.start).0 / h.0;
-        let end = t.after(h).min(limit);
-        c.transfer_discrete()?;
-        for &j in &self.order {
-            let multiple = c.members[j].multiple;
-            if n % multiple != 0 {
-                continue;
-            }
-            let dt = t.after(h.times(multiple)).min(limit).since(t);
-            c.set_inputs(j, t, self.approx, true)?;
-            let r = c.step_member(j, t, dt)?;
-            require_complete(c, j, t, r)?;
-        }
-        for j in 0..c.members.len() {
-            if c.members[j].fresh_time == end && c.members[j].out_time < end {
-                c.publish(j);
-            }
-        }
-        Ok(end)
+        fixed_step(c, t, limit, self.order.iter().copied(), self.approx, true)
     }
 }

@@ -2,7 +2,7 @@
 //! multiples (libcosim's decimation): member `j` steps `multiple·h` every `multiple` base steps and publishes
 //! when the base clock reaches the end of its step; its consumers see its values held (or extrapolated)
 //! in between.
-use super::{require_complete, Algorithm};
+use super::{fixed_step, Algorithm};
 use crate::coupling::{Coupling, InputApprox};
 use crate::error::Result;
 use crate::time::Time;
@@ -27,26 +27,8 @@ impl Algorithm for Jacobi {
     }
 
     fn step(&mut self, c: &mut Coupling, t: Time, limit: Time) -> Result<Time> {
-        let h = c.step;
-        let n = t.since(c.start).0 / h.0;
-        let end = t.after(h).min(limit);
-        c.transfer_discrete()?;
-        // Inputs come from published values only, which change after the loop: stepping in any order is Jacobi.
-        for j in 0..c.members.len() {
-            let multiple = c.members[j].multiple;
-            if n % multiple != 0 {
-                continue;
-            }
-            let dt = t.after(h.times(multiple)).min(limit).since(t);
-            c.set_inputs(j, t, self.approx, false)?;
-            let r = c.step_member(j, t, dt)?;
-            require_complete(c, j, t, r)?;
-        }
-        for j in 0..c.members.len() {
-            if c.members[j].fresh_time == end && c.members[j].out_time < end {
-                c.publish(j);
-            }
-        }
-        Ok(end)
+        // Inputs come from published values only, which change after the pass: stepping in any order is Jacobi.
+        let n = c.members.len();
+        fixed_step(c, t, limit, 0..n, self.approx, false)
     }
 }

@@ -12,7 +12,7 @@ pub use gauss_seidel::GaussSeidel;
 pub use jacobi::Jacobi;
 pub use variable::{VariableStep, VariableStepOptions};
 
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, InputApprox};
 use crate::error::Result;
 use crate::time::Time;
 
@@ -41,4 +41,38 @@ pub(crate) fn require_complete(c: &mut Coupling, j: usize, t: Time, r: crate::sl
         return Err(crate::error::MasterError::Discarded { component: m.name.clone(), t: t.secs(), log: log.concat() });
     }
     Ok(())
+}
+
+/// One fixed base step from `t` (at most to `limit`) of the members in `order`: each member due at this base step
+/// (per its step multiple) takes its inputs (`fresh`: its sources' newest values, else the published ones),
+/// steps, and must complete; then every member whose step ends here publishes. Returns the time reached.
+/// Jacobi and Gauss-Seidel differ only in `order` and `fresh`.
+pub(crate) fn fixed_step(
+    c: &mut Coupling,
+    t: Time,
+    limit: Time,
+    order: impl IntoIterator<Item = usize>,
+    approx: InputApprox,
+    fresh: bool,
+) -> Result<Time> {
+    let h = c.step;
+    let n = t.since(c.start).0 / h.0;
+    let end = t.after(h).min(limit);
+    c.transfer_discrete()?;
+    for j in order {
+        let multiple = c.members[j].multiple;
+        if n % multiple != 0 {
+            continue;
+        }
+        let dt = t.after(h.times(multiple)).min(limit).since(t);
+        c.set_inputs(j, t, approx, fresh)?;
+        let r = c.step_member(j, t, dt)?;
+        require_complete(c, j, t, r)?;
+    }
+    for j in 0..c.members.len() {
+        if c.members[j].fresh_time == end && c.members[j].out_time < end {
+            c.publish(j);
+        }
+    }
+    Ok(end)
 }
