@@ -29,7 +29,8 @@ pub mod vr {
 
 /// Names of the packaged drive, in the order they are looked for.
 pub const RESOURCE_NAMES: [&str; 4] = ["drive.drv", "drive.rsp", "drive.tim", "drive.csv"];
-const RESERVED: [&str; 8] = ["time", "file", "interpolation", "repeats", "start", "pass", "finished", "record.length"];
+const RESERVED: [&str; 9] =
+    ["time", "file", "interpolation", "repeats", "start", "pass", "finished", "record.length", "record.dt"];
 
 /// The packaged drive file in `res`.
 fn resource_file(res: &Resources) -> Result<PathBuf, ModelError> {
