@@ -120,6 +120,36 @@ fn demo_runs_level_matched_and_reports_its_verdict() {
     eprintln!("{}", c["statement"]);
 }
 
+#[test]
+fn the_coupler_actuator_plays_the_line_coupler_force() {
+    // the line record has FC: every pass plays it as u7 (not iterated), and the kept drive carries it beside
+    // u1..u6, equal to the compressed target's FC inside the ramps
+    let (s, out) = demo();
+    let cpl = &s["iteration"]["coupler"];
+    assert_eq!(cpl["channel"], "FC", "{cpl}");
+    assert_eq!(cpl["input"], "u7");
+    let drive = signals::TimeHistory::read(&out.join("drive.drv")).unwrap();
+    let target = signals::TimeHistory::read(&out.join("target.rsp")).unwrap();
+    let names: Vec<&str> = drive.channels.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["u1", "u2", "u3", "u4", "u5", "u6", "u7"]);
+    assert_eq!(drive.channels[6].unit, "N");
+    let (u7, fc) = (&drive.data[6], &target.data[target.channel_index("FC").unwrap()]);
+    assert_eq!(u7.len(), fc.len());
+    let ramp = (1.0 / drive.dt).round() as usize; // the demo's 1 s ramps
+    let peak = fc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(peak > 1e4, "FC peaks at {peak} N");
+    let worst = u7[ramp..u7.len() - ramp]
+        .iter()
+        .zip(&fc[ramp..fc.len() - ramp])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // float32 samples in both files
+    assert!(worst <= 1e-6 * peak, "u7 differs from FC by {worst} N (peak {peak} N)");
+    assert!(u7[0].abs() < 1e-9 * peak && u7[u7.len() - 1].abs() < 1e-9 * peak, "u7 is not faded in and out");
+    let rms = (u7.iter().map(|v| v * v).sum::<f64>() / u7.len() as f64).sqrt();
+    assert!((cpl["rms_n"].as_f64().unwrap() / rms - 1.0).abs() < 1e-5);
+}
+
 /// The acceptance figures of the method on the virtual rig. Ignored: the rig misses them at the line
 /// target's drive level (measured figures and the reason in docs/pipeline.md, "Demo figures").
 #[test]

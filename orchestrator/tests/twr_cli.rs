@@ -769,3 +769,23 @@ fn model_update_learns_the_operating_level() {
         &["--model-update", "SYSTEM"],
     );
 }
+
+#[test]
+fn coupler_needs_a_system_and_a_target_channel_in_newtons() {
+    let dir = scratch("coupler_refused");
+    let sys = Sys::linplant();
+    let (frf, _, _) = identify(&dir, &sys, 30, 1e-3);
+    let n = (20.0 / DT) as usize;
+    let target = dir.join("target.rsp");
+    write_target(&target, &sys.inst(), linplant().simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 3)), DT);
+    let out = dir.join("x.drv");
+    let offline = ["iterate", "--frf", s(&frf), "--target", s(&target), "--out", s(&out), "--coupler", "FC"];
+    fails_with(&railrig(&offline), &["--coupler", "SYSTEM"]);
+    let mut args: Vec<String> = vec!["iterate".into()];
+    args.extend(sys.args());
+    for a in ["--frf", s(&frf), "--target", s(&target), "--out", s(&out), "--coupler", "FC"] {
+        args.push(a.to_string());
+    }
+    fails_with(&railrig(&args.iter().map(String::as_str).collect::<Vec<_>>()), &["--coupler FC", "no such channel"]);
+    assert!(!out.exists(), "a refused run wrote {}", out.display());
+}

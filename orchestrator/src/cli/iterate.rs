@@ -20,6 +20,9 @@ use signals::{ChannelInfo, TimeHistory};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The rig's coupler actuator force command (the seventh drive channel).
+const COUPLER_INPUT: &str = railrig::rig::DRIVES[6].0;
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played. Omit it with --drive/--response
@@ -99,6 +102,10 @@ pub struct Args {
     /// docs/twr.md, with `twr::ModelUpdate`'s defaults); recorded in the --history manifest. On a system only.
     #[arg(long)]
     pub model_update: bool,
+    /// Target channel the coupler actuator (u7) plays in every pass as it is, not iterated (the line's coupler
+    /// force, e.g. FC [N]); it leaves the target and joins the written drive. On a system only.
+    #[arg(long, value_name = "CHANNEL")]
+    pub coupler: Option<String>,
     /// Width of the band's cosine edges [Hz], default 0.5.
     #[arg(long)]
     pub taper: Option<f64>,
@@ -247,6 +254,8 @@ struct Report {
     dt: f64,
     samples: usize,
     drives: Vec<String>,
+    /// The target channel played as u7 (`--coupler`).
+    coupler: Option<String>,
     responses: Vec<String>,
     stop: Stop,
     best_pass: usize,
@@ -448,8 +457,26 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let Some(out_path) = a.out.clone() else { bail!("give --out for the drive to write") };
     let frf = ::twr::files::read_frf(frf_path)?;
-    let target = TimeHistory::read(target_path).with_context(|| format!("target {}", target_path.display()))?;
+    let mut target = TimeHistory::read(target_path).with_context(|| format!("target {}", target_path.display()))?;
     let (inv, s) = settings(&a, frf.n_in, &frf.out_names, None)?;
+    let coupler = match &a.coupler {
+        Some(_) if a.system.is_none() || a.drive.is_some() => {
+            bail!("--coupler needs a SYSTEM to play the coupler force on")
+        }
+        Some(name) => {
+            let i = target.channel_index(name).ok_or_else(|| {
+                anyhow::anyhow!("--coupler {name}: target {} has no such channel", target_path.display())
+            })?;
+            if !matches!(target.channels[i].unit.as_str(), "N" | "") {
+                bail!("--coupler {name}: the channel is in {}, the coupler actuator plays N", target.channels[i].unit);
+            }
+            let x = railrig::twr::run::fixed_drive(&target, i, frf.dt, s.ramp_s);
+            target.channels.remove(i);
+            target.data.remove(i);
+            Some((name.clone(), x))
+        }
+        None => None,
+    };
     let (lo, hi) = (s.band.f_lo, s.band.f_hi);
     let limits = s.limits.clone();
     if a.model_update && (a.system.is_none() || a.drive.is_some()) {
@@ -473,6 +500,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         bail!("--record names {} channels, the FRF has {} responses", opts.responses.len(), frf.n_out);
     }
     let mut rig = SystemRig::open(&system, opts)?;
+    if let Some((_, x)) = &coupler {
+        rig.set_fixed_drive(COUPLER_INPUT, x.clone())?;
+    }
     let quiet = a.json;
     let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let b = indicatif::ProgressBar::new(s.passes as u64);
@@ -575,17 +605,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let out = result.with_context(|| format!("iterating on {}", system.display()))?;
     let it = &out.iteration;
-    let drive_names = if frf.in_names.len() == frf.n_in {
+    let mut drive_names = if frf.in_names.len() == frf.n_in {
         frf.in_names.clone()
     } else {
         (1..=frf.n_in).map(|j| format!("u{j}")).collect()
     };
-    let th = TimeHistory::new(
-        it.dt(),
-        drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(),
-        out.drive().to_vec(),
-    )
-    .map_err(anyhow::Error::msg)?;
+    let mut channels: Vec<ChannelInfo> = drive_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect();
+    let mut data = out.drive().to_vec();
+    if let Some((_, x)) = &coupler {
+        // the written drive replays what the rig played: the coupler force beside the iterated drives
+        channels.push(ChannelInfo::new(COUPLER_INPUT, "N"));
+        data.push(x.clone());
+        drive_names.push(COUPLER_INPUT.to_string());
+    }
+    let th = TimeHistory::new(it.dt(), channels, data).map_err(anyhow::Error::msg)?;
     th.write(&out_path).with_context(|| format!("writing {}", out_path.display()))?;
     if let Some(hd) = hist.as_mut() {
         hd.finish(out.stop, out.best_pass, &out.notes)?;
@@ -600,6 +633,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         dt: it.dt(),
         samples: th.len(),
         drives: drive_names,
+        coupler: coupler.map(|c| c.0),
         responses: names.clone(),
         stop: out.stop,
         best_pass: out.best_pass,

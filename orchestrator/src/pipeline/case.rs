@@ -74,6 +74,14 @@ pub struct PipelineCase {
     /// Per-channel gains (true) or the paper's worst-channel law (false).
     #[serde(default = "d_true")]
     pub per_channel: bool,
+    /// Line channel the coupler actuator plays as it was recorded during every pass (not iterated); unset:
+    /// `FC` when the record has it, `""`: none.
+    #[serde(default)]
+    pub coupler: Option<String>,
+    /// Inner edges [Hz] splitting the update into bands, each with its own back-off per channel
+    /// (`twr::iterate::BandGains`, crossovers 0.5 Hz wide); empty: one band.
+    #[serde(default)]
+    pub band_edges: Vec<f64>,
     /// Every pass updates the FRF it inverts from the passes' own drives and responses (`twr::ModelUpdate`
     /// defaults), or the identified FRF is inverted throughout (false).
     #[serde(default = "d_true")]

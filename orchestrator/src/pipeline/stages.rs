@@ -18,6 +18,11 @@ use signals::{BlockSource, ChannelInfo, FileError, TimeHistory};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The rig's coupler actuator force command (the seventh drive channel).
+const COUPLER_INPUT: &str = rig::DRIVES[6].0;
+/// Width of the crossovers between the bands of `[pipeline] band_edges` [Hz].
+const BAND_CROSSOVER_HZ: f64 = 0.5;
+
 pub(crate) struct Ctx<'a, 'b> {
     pub case: &'a Case,
     pub dir: &'a Path,
@@ -129,7 +134,19 @@ pub(crate) fn key(ctx: &mut Ctx, name: &str) -> Result<String> {
             let p = &c.p;
             k.text(&format!(
                 "{:?}",
-                (p.passes, p.alpha, p.beta, p.tol, p.band, p.taper_hz, &p.reg, p.ramp_s, p.per_channel, p.model_update)
+                (
+                    p.passes,
+                    p.alpha,
+                    p.beta,
+                    p.tol,
+                    p.band,
+                    p.taper_hz,
+                    &p.reg,
+                    p.ramp_s,
+                    p.per_channel,
+                    p.model_update,
+                    &p.coupler
+                )
             ));
             k.text(&format!("{:?}", (&p.targets, &p.validation)));
         }
@@ -572,6 +589,30 @@ pub(crate) fn iteration_target(dir: &Path, chans: &[(String, String, f64)]) -> R
     Ok((TimeHistory::new(t.dt, info, data).map_err(anyhow::Error::msg)?, line_info))
 }
 
+/// The coupler force the coupler actuator plays during the passes: the line channel `[pipeline] coupler`
+/// (unset: `FC` when the compressed target has it) as a fixed drive at the drives' interval `dt`. None when
+/// there is none.
+fn coupler_force(c: &Case, dir: &Path, dt: f64) -> Result<Option<(String, Vec<f64>)>> {
+    let t = TimeHistory::read(&dir.join("target.rsp")).context("compressed target")?;
+    let name = match c.p.coupler.as_deref() {
+        Some("") => return Ok(None),
+        Some(n) => n.to_string(),
+        None if t.channel_index("FC").is_some() => "FC".to_string(),
+        None => return Ok(None),
+    };
+    let i = t.channel_index(&name).ok_or_else(|| {
+        anyhow!("case file {}: [pipeline] coupler = \"{name}\": the line record has no such channel", c.path.display())
+    })?;
+    if !matches!(t.channels[i].unit.as_str(), "N" | "") {
+        bail!(
+            "case file {}: [pipeline] coupler = \"{name}\" is in {}, the coupler actuator plays N",
+            c.path.display(),
+            t.channels[i].unit
+        );
+    }
+    Ok(Some((name, crate::twr::run::fixed_drive(&t, i, dt, c.p.ramp_s))))
+}
+
 fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
     let c = ctx.case;
     let p = &c.p;
@@ -592,6 +633,11 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
     let (mut rig, _) = open_rig(ctx, frf.out_names.clone())?;
     let (aligned, align_note) = crate::twr::run::align_target(&frf, &target)?;
     let mut notes: Vec<String> = align_note.into_iter().collect();
+    let coupler = coupler_force(c, ctx.dir, frf.dt)?;
+    if let Some((name, x)) = &coupler {
+        rig.set_fixed_drive(COUPLER_INPUT, x.clone())?;
+        notes.push(format!("the coupler actuator ({COUPLER_INPUT}) plays the line's {name} in every pass"));
+    }
     let hdir = ctx.dir.join("iterate");
     let key_file = ctx.dir.join("iterate.key");
     let h = rig.step(frf.dt);
@@ -636,6 +682,14 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
             if let Some(u) = update {
                 it.set_model_update(&frf, &inv, u)?;
             }
+            let bands = (!p.band_edges.is_empty()).then(|| ::twr::iterate::BandGains {
+                edges_hz: p.band_edges.clone(),
+                beta: Vec::new(),
+                crossover_hz: BAND_CROSSOVER_HZ,
+            });
+            if let Some(b) = &bands {
+                it.set_band_gains(b.clone()).with_context(|| format!("{what}: [pipeline] band_edges"))?;
+            }
             let mut hd = HistoryDir::create(
                 &hdir,
                 "the virtual rig (railrig::rig, case [rig])",
@@ -649,6 +703,9 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
             )?;
             if let Some(u) = update {
                 hd.set_model_update(u)?;
+            }
+            if let Some(b) = bands {
+                hd.set_band_gains(b)?;
             }
             std::fs::write(&key_file, key).with_context(|| format!("writing {}", key_file.display()))?;
             (hd, it, BTreeMap::new())
@@ -677,10 +734,14 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
         .ok_or_else(|| anyhow!("no pass of the iteration produced a finite response: {}", notes.join("; ")))?;
     notes.extend(it.notes.iter().cloned());
     hist.finish(stop, best_pass, &notes)?;
-    let best_drive = it.best_drive().ok_or_else(|| anyhow!("no best drive"))?.to_vec();
-    let drive =
-        TimeHistory::new(it.dt(), frf.in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect(), best_drive)
-            .map_err(anyhow::Error::msg)?;
+    let mut best_drive = it.best_drive().ok_or_else(|| anyhow!("no best drive"))?.to_vec();
+    let mut drive_channels: Vec<ChannelInfo> = frf.in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect();
+    if let Some((_, x)) = &coupler {
+        // the drive file replays what the rig played: the coupler force beside the iterated drives
+        best_drive.push(x.clone());
+        drive_channels.push(ChannelInfo::new(COUPLER_INPUT, "N"));
+    }
+    let drive = TimeHistory::new(it.dt(), drive_channels, best_drive).map_err(anyhow::Error::msg)?;
     drive.write(&ctx.dir.join("drive.drv"))?;
     // the best pass's response, named and in the units of the line record: the fatigue evaluation's input
     let y = responses.get(&best_pass).ok_or_else(|| anyhow!("no response of the best pass {best_pass}"))?;
@@ -715,6 +776,7 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
         "samples": drive.len(),
         "stop": stop,
         "best_pass": best_pass,
+        "coupler": coupler.as_ref().map(|(name, x)| json!({"channel": name, "input": COUPLER_INPUT, "rms_n": (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt(), "peak_n": x.iter().fold(0.0f64, |m, v| m.max(v.abs()))})),
         "passes": passes,
         "convergence": verdict,
         "notes": notes,

@@ -88,6 +88,9 @@ pub struct Manifest {
     /// The passes update the FRF they invert (`twr::ModelUpdate`); absent = the identified FRF throughout.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_update: Option<::twr::ModelUpdate>,
+    /// The update is split into frequency bands with their own gains (`twr::iterate::BandGains`); absent = one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band_gains: Option<::twr::iterate::BandGains>,
 }
 
 pub struct HistoryDir {
@@ -177,6 +180,7 @@ impl HistoryDir {
             parent: None,
             rolled_back: Vec::new(),
             model_update: None,
+            band_gains: None,
         };
         let h = HistoryDir { dir: dir.to_path_buf(), manifest };
         h.write_manifest()?;
@@ -190,6 +194,16 @@ impl HistoryDir {
             return Err(io(&self.dir, "the model update is set before the first pass"));
         }
         self.manifest.model_update = Some(u);
+        self.write_manifest()
+    }
+
+    /// Records the band gains the passes of this history are made with (before the first pass), so a rebuild
+    /// makes the same drives.
+    pub fn set_band_gains(&mut self, b: ::twr::iterate::BandGains) -> Result<(), TwrRunError> {
+        if !self.manifest.passes.is_empty() {
+            return Err(io(&self.dir, "the band gains are set before the first pass"));
+        }
+        self.manifest.band_gains = Some(b);
         self.write_manifest()
     }
 
@@ -403,6 +417,9 @@ impl HistoryDir {
         it.set_force_model(&frf)?;
         if let Some(u) = m.model_update {
             it.set_model_update(&frf, &m.inverse, u)?;
+        }
+        if let Some(b) = &m.band_gains {
+            it.set_band_gains(b.clone())?;
         }
         for e in &m.passes[..upto] {
             if let Some(stop) = it.finished() {

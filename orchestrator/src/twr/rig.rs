@@ -59,6 +59,8 @@ pub struct SystemRig {
     names: Vec<String>,
     /// Drives played so far (passes, noise runs).
     pub runs: usize,
+    /// Inputs played beside every drive and not steered by it ([`SystemRig::set_fixed_drive`]).
+    fixed: Vec<(String, Vec<f64>)>,
     /// Keeps an extracted `.ssp` alive while the rig runs.
     _loaded: Option<cosim::ssp::LoadedSystem>,
 }
@@ -94,7 +96,7 @@ impl SystemRig {
                 .ok_or_else(|| TwrRunError::Input(format!("parameter override {c}.{v}: no component named '{c}'")))?
                 .real(v, *x);
         }
-        Ok(SystemRig { sys, names: opts.responses.clone(), opts, runs: 0, _loaded: None })
+        Ok(SystemRig { sys, names: opts.responses.clone(), opts, runs: 0, fixed: Vec::new(), _loaded: None })
     }
 
     /// Opens a system file ([`load_system`]) as a rig.
@@ -135,6 +137,18 @@ impl SystemRig {
     /// Response channel names (known after the first run if none were given).
     pub fn response_names(&self) -> &[String] {
         &self.names
+    }
+
+    /// Plays `samples` onto the input `name` in every later run, beside the drive given to
+    /// [`SystemRig::play`] and at its interval, as long as it: a load the iteration does not steer (the
+    /// coupler force of a line record, which the coupler actuator plays as it was measured).
+    pub fn set_fixed_drive(&mut self, name: &str, samples: Vec<f64>) -> Result<(), TwrRunError> {
+        if let Some(i) = samples.iter().position(|v| !v.is_finite()) {
+            return Err(TwrRunError::Input(format!("fixed drive {name}: sample {i} is NaN or infinite")));
+        }
+        self.fixed.retain(|(n, _)| n != name);
+        self.fixed.push((name.to_string(), samples));
+        Ok(())
     }
 
     /// Plays `drive` (`[channel][sample]` at `dt`, channels named `names`) from the system's initial state.
@@ -178,8 +192,16 @@ impl SystemRig {
         let step = Duration::from_secs("step", h).map_err(MasterError::from)?;
         let t0 = Time::from_secs("start", start).map_err(MasterError::from)?;
         let stop = t0.after(step.times(per as i64 * len as i64));
+        let (mut names, mut data) = (names.to_vec(), drive.to_vec());
+        for (n, x) in &self.fixed {
+            if x.len() != len {
+                return Err(TwrRunError::Input(format!("fixed drive {n} has {} samples, the drive {len}", x.len())));
+            }
+            names.push(n.clone());
+            data.push(x.clone());
+        }
         let mut o = Options::new(t0, stop, step, self.opts.algorithm);
-        o.drive = Some(DriveSignal { t0: start, dt, names: names.to_vec(), data: drive.to_vec() });
+        o.drive = Some(DriveSignal { t0: start, dt, names, data });
         o.drive_map = self.opts.drive_map.clone();
         o.observe = self.names.clone();
         let mut ex = Execution::new(&self.sys, o)?;

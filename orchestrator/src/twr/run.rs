@@ -77,6 +77,19 @@ pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Opt
     }
 }
 
+/// Channel `i` of `th` as a drive played beside the iterated ones ([`SystemRig::set_fixed_drive`]): at the
+/// iteration's interval `dt` (resampled as [`Iteration::new`] resamples its target, so it is as long as the
+/// drives) and faded in and out with the drives' ramp.
+pub fn fixed_drive(th: &TimeHistory, i: usize, dt: f64, ramp_s: f64) -> Vec<f64> {
+    let x = if (th.dt - dt).abs() > 1e-9 * dt {
+        signals::preprocess::resample(&th.data[i], (th.len() as f64 * th.dt / dt).round() as usize)
+    } else {
+        th.data[i].clone()
+    };
+    let ramp = ::twr::excitation::ramp(x.len(), (ramp_s / dt).round() as usize);
+    x.iter().zip(&ramp).map(|(v, r)| v * r).collect()
+}
+
 /// Inverts the FRF and iterates the drive on the rig until the iteration stops, with the model update from
 /// the passes when `update` is given. `progress` sees every pass: its record, the iteration (whose drive is
 /// already the next one), the drive played and the response.
