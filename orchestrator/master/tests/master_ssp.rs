@@ -15,6 +15,12 @@ fn ssp_round_trip_keeps_the_system() {
     let sys = system();
     let path = scratch("round-trip").join("two_mass.ssp");
     cosim::ssp::write_ssp(&sys, &path).unwrap();
+    // written through a temporary file renamed into place: nothing else is left beside the archive
+    let beside: Vec<String> = std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(beside, ["two_mass.ssp"], "files beside the archive");
     let back = cosim::ssp::read(&path).unwrap();
     let s = &back.structure;
     assert_eq!(s.components.len(), 3);

@@ -193,7 +193,8 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
     x.push_str(&de);
     x.push_str("</ssd:SystemStructureDescription>\n");
 
-    let file = std::fs::File::create(out).map_err(|e| ferr(format!("cannot create: {e}")))?;
+    // complete or absent: a run that fails or is killed on the way leaves the previous archive (or none)
+    let file = signals::file::atomic::AtomicFile::create(out).map_err(|e| ferr(format!("cannot create: {e}")))?;
     let mut z = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     z.start_file("SystemStructure.ssd", opts).map_err(|e| ferr(e.to_string()))?;
@@ -205,6 +206,6 @@ pub fn write_ssp(sys: &SystemStructure, out: &Path) -> Result<(), SspError> {
         z.start_file(format!("resources/{name}"), stored).map_err(|e| ferr(e.to_string()))?;
         z.write_all(&bytes).map_err(|e| ferr(e.to_string()))?;
     }
-    z.finish().map_err(|e| ferr(e.to_string()))?;
+    z.finish().map_err(|e| ferr(e.to_string()))?.commit().map_err(|e| ferr(format!("cannot write: {e}")))?;
     Ok(())
 }
