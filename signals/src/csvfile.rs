@@ -342,7 +342,10 @@ struct Plain {
     line: u64,
     /// Where the `csv` crate would report the next record: just past the previous record's
     /// terminator — its `\r` for CRLF, its `\n` otherwise; skipped blank lines do not move it.
-    next: csv::Position,
+    /// Kept as numbers and made a `csv::Position` only when the crate takes over.
+    next_byte: u64,
+    next_line: u64,
+    next_record: u64,
     fields: usize,
 }
 
@@ -356,7 +359,9 @@ impl Plain {
             eof: false,
             byte: pos.byte(),
             line: pos.line(),
-            next: pos,
+            next_byte: pos.byte(),
+            next_line: pos.line(),
+            next_record: pos.record(),
             fields,
         }
     }
@@ -384,9 +389,24 @@ impl Plain {
     }
 
     fn next(&mut self, out: &mut Vec<f64>) -> std::io::Result<Line> {
+        // Most lines: parsed straight from the buffer, and taken when the cells end at the
+        // line's `\n` (`\r\n`) — no search for the line's end first.
+        out.clear();
+        let unread = &self.buf[self.start..self.end];
+        if let Some((time, stop)) = parse_cells(unread, self.fields, out) {
+            let raw = match unread.get(stop..stop + 2) {
+                Some([b'\n', _]) => Some(stop),
+                Some([b'\r', b'\n']) => Some(stop + 1),
+                _ => None,
+            };
+            if let Some(raw) = raw {
+                return Ok(Line::Row(self.take_row(time, raw, true)));
+            }
+        }
+        // Otherwise line by line: blank lines, the last line, and lines the crate must read.
         loop {
             let Some((a, b)) = self.line()? else { return Ok(Line::End) };
-            let raw = (b - a) as u64;
+            let raw = b - a;
             let newline = b < self.end;
             if raw == 0 {
                 // A blank line (or the LF of a CRLF the crate stopped at): skipped.
@@ -396,26 +416,38 @@ impl Plain {
                 continue;
             }
             out.clear();
-            let time = match parse_plain(&self.buf[a..b], self.fields, out) {
-                Some(Time::Approx(x, y)) => Time::Approx(a + x, a + y),
-                Some(Time::Exact) => Time::Exact,
-                None => return Ok(Line::Other(self.next.clone())),
-            };
-            let crlf = self.buf[b - 1] == b'\r';
-            let mut next = csv::Position::new();
-            if newline && !crlf {
-                next.set_byte(self.byte + raw + 1).set_line(self.line + 1);
-            } else {
-                next.set_byte(self.byte + raw).set_line(self.line);
-            }
-            next.set_record(self.next.record() + 1);
-            self.next = next;
-            let used = raw + u64::from(newline);
-            self.start += used as usize;
-            self.byte += used;
-            self.line += u64::from(newline);
-            return Ok(Line::Row(time));
+            let line = &self.buf[a..b];
+            let cells = line.strip_suffix(b"\r").unwrap_or(line);
+            return Ok(match parse_cells(cells, self.fields, out) {
+                Some((time, stop)) if stop == cells.len() => Line::Row(self.take_row(time, raw, newline)),
+                _ => {
+                    let mut pos = csv::Position::new();
+                    pos.set_byte(self.next_byte).set_line(self.next_line).set_record(self.next_record);
+                    Line::Other(pos)
+                }
+            });
         }
+    }
+
+    /// Moves past a row of `raw` bytes starting at `start` (its `\r` included, its `\n` not),
+    /// followed by `\n` when `newline`; the time cell's bytes are made absolute in `buf`.
+    fn take_row(&mut self, time: Time, raw: usize, newline: bool) -> Time {
+        let crlf = self.buf[self.start + raw - 1] == b'\r';
+        if newline && !crlf {
+            (self.next_byte, self.next_line) = (self.byte + raw as u64 + 1, self.line + 1);
+        } else {
+            (self.next_byte, self.next_line) = (self.byte + raw as u64, self.line);
+        }
+        self.next_record += 1;
+        let time = match time {
+            Time::Approx(x, y) => Time::Approx(self.start + x, self.start + y),
+            Time::Exact => Time::Exact,
+        };
+        let used = raw + usize::from(newline);
+        self.start += used;
+        self.byte += used as u64;
+        self.line += u64::from(newline);
+        time
     }
 }
 
@@ -427,34 +459,90 @@ fn skip_blanks(s: &[u8], mut p: usize) -> usize {
     p
 }
 
-/// The time cell as `[+-]digits[.digits]` (at most 18 digits), read as m · 10^−k: within
-/// 2 ulp of the correctly rounded value. Returns the value and the bytes used; None for any other
-/// spelling.
+/// Up to 8 bytes of `s` from `p` as a little-endian word (the first byte lowest), zero bytes
+/// past the end of `s`.
+#[inline(always)]
+fn word_at(s: &[u8], p: usize) -> u64 {
+    match s.get(p..p + 8) {
+        Some(b) => u64::from_le_bytes(b.try_into().expect("8 bytes")),
+        None => {
+            let mut b = [0u8; 8];
+            let rest = s.get(p..).unwrap_or(&[]);
+            b[..rest.len()].copy_from_slice(rest);
+            u64::from_le_bytes(b)
+        }
+    }
+}
+
+/// How many of a word's bytes, from the first, are ASCII digits (0..=8), and the word with
+/// `'0'` cleared from every byte (which leaves the digit's value in a digit's byte).
+#[inline(always)]
+fn leading_digits(w: u64) -> (usize, u64) {
+    let x = w ^ 0x3030_3030_3030_3030;
+    // A byte of x above 9 gets its top bit set by the addition (or had it set); a carry out of
+    // a byte only disturbs the bytes after it, so the first such byte is found exactly.
+    let not_digit = (x.wrapping_add(0x7676_7676_7676_7676) | x) & 0x8080_8080_8080_8080;
+    ((not_digit.trailing_zeros() / 8) as usize, x)
+}
+
+/// The number written by the first `n` (≤ 8) digit values of a word (from `leading_digits`):
+/// moved to the top of the word with zeros (leading zeros) below, then summed in pairs, quads
+/// and halves (three multiplications instead of eight).
+#[inline(always)]
+fn digits_value(x: u64, n: usize) -> u64 {
+    let v = x.checked_shl(64 - 8 * n as u32).unwrap_or(0);
+    let v = v.wrapping_mul(10).wrapping_add(v >> 8);
+    let pairs_hi = (v & 0x0000_00FF_0000_00FF).wrapping_mul(100 + (1_000_000 << 32));
+    let pairs_lo = ((v >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32));
+    (pairs_hi.wrapping_add(pairs_lo) >> 32) as u32 as u64
+}
+
+const POW10: [u64; 19] = {
+    let mut t = [1u64; 19];
+    let mut i = 1;
+    while i < t.len() {
+        t[i] = t[i - 1] * 10;
+        i += 1;
+    }
+    t
+};
+
+/// The time cell as `[+-]digits[.digits]` (at most 7 digits before the point and 18 in all),
+/// read as m · 10^−k: within 2 ulp of the correctly rounded value. Returns the value and the
+/// bytes used; None for any other spelling. The digits are taken eight at a time (a loop over
+/// them mispredicts its end on nearly every row, the cell's length changing with the time).
 #[inline]
 fn time_cell(s: &[u8]) -> Option<(f64, usize)> {
     const INV10: [f64; 19] = [
         1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15, 1e-16,
         1e-17, 1e-18,
     ];
-    let mut p = usize::from(matches!(s.first(), Some(b'-' | b'+')));
-    let (mut m, mut digits, mut frac) = (0i64, 0usize, 0usize);
-    let mut seen_dot = false;
-    while let Some(&c) = s.get(p) {
-        match c {
-            b'0'..=b'9' => {
-                m = m.wrapping_mul(10).wrapping_add((c - b'0') as i64);
-                digits += 1;
-                frac += usize::from(seen_dot);
-            }
-            b'.' if !seen_dot => seen_dot = true,
-            _ => break,
-        }
-        p += 1;
-    }
-    if digits == 0 || digits > 18 || matches!(s.get(p), Some(b'e' | b'E' | b'.')) {
+    let sign = usize::from(matches!(s.first(), Some(b'-' | b'+')));
+    let (int_digits, x) = leading_digits(word_at(s, sign));
+    if int_digits == 8 {
         return None;
     }
-    let v = m as f64 * INV10[frac];
+    let mut m = digits_value(x, int_digits);
+    let mut p = sign + int_digits;
+    let mut frac = 0;
+    if s.get(p) == Some(&b'.') {
+        p += 1;
+        // Both words of the fraction are read at once; the second counts when the first is
+        // all digits.
+        let (n1, x1) = leading_digits(word_at(s, p));
+        let (n2, x2) = leading_digits(word_at(s, p + 8));
+        let n2 = if n1 == 8 { n2 } else { 0 };
+        frac = n1 + n2;
+        let f = digits_value(x1, n1).wrapping_mul(POW10[n2]) + digits_value(x2, n2);
+        m = m.wrapping_mul(POW10[frac]).wrapping_add(f);
+        p += frac;
+    }
+    let digits = int_digits + frac;
+    if digits == 0 || digits > 18 || matches!(s.get(p), Some(b'e' | b'E' | b'.' | b'0'..=b'9')) {
+        return None;
+    }
+    // m < 10^18 < 2^63: the signed conversion is one instruction, the unsigned one several.
+    let v = m as i64 as f64 * INV10[frac];
     Some((if s[0] == b'-' { -v } else { v }, p))
 }
 
@@ -465,57 +553,57 @@ enum Time {
     Approx(usize, usize),
 }
 
-/// Parses a plain line of `fields` cells into `out` (the time first); None (with `out` in any
-/// state) when the line is not plain. The time cell may not be empty.
-fn parse_plain(line: &[u8], fields: usize, out: &mut Vec<f64>) -> Option<Time> {
-    let line = line.strip_suffix(b"\r").unwrap_or(line);
-    let mut p = skip_blanks(line, 0);
-    let time = match time_cell(&line[p..]) {
+/// Parses the `fields` cells of a plain line at the start of `s` into `out` (the time first):
+/// how the time cell was read and where the cells end (blanks after the last one included).
+/// None (with `out` in any state) when the cells are not plain. The time cell may not be empty.
+fn parse_cells(s: &[u8], fields: usize, out: &mut Vec<f64>) -> Option<(Time, usize)> {
+    let mut p = skip_blanks(s, 0);
+    let time = match time_cell(&s[p..]) {
         Some((t, used)) => {
             out.push(t);
             let cell = (p, p + used);
-            p = skip_blanks(line, p + used);
+            p = skip_blanks(s, p + used);
             Time::Approx(cell.0, cell.1)
         }
         None => Time::Exact,
     };
     let first = if out.is_empty() { 0 } else { 1 };
     if first == 1 && fields > 1 {
-        if line.get(p) != Some(&b',') {
+        if s.get(p) != Some(&b',') {
             return None;
         }
         p += 1;
     }
     for k in first..fields {
-        p = skip_blanks(line, p);
-        match line.get(p) {
+        p = skip_blanks(s, p);
+        match s.get(p) {
             None | Some(b',') => {
                 if k == 0 {
                     return None;
                 }
                 out.push(f64::NAN);
             }
-            Some(b'0'..=b'9' | b'-' | b'+' | b'.') => match fast_float2::parse_partial::<f64, _>(&line[p..]) {
+            Some(b'0'..=b'9' | b'-' | b'+' | b'.') => match fast_float2::parse_partial::<f64, _>(&s[p..]) {
                 Ok((v, used)) => {
                     out.push(v);
-                    p = skip_blanks(line, p + used);
+                    p = skip_blanks(s, p + used);
                 }
                 Err(_) => return None,
             },
-            Some(b'N') if line[p..].starts_with(b"NaN") => {
+            Some(b'N') if s[p..].starts_with(b"NaN") => {
                 out.push(f64::NAN);
-                p = skip_blanks(line, p + 3);
+                p = skip_blanks(s, p + 3);
             }
             Some(_) => return None,
         }
         if k + 1 < fields {
-            if line.get(p) != Some(&b',') {
+            if s.get(p) != Some(&b',') {
                 return None;
             }
             p += 1;
         }
     }
-    (p == line.len()).then_some(time)
+    Some((time, p))
 }
 
 /// Streaming CSV writer.
@@ -585,4 +673,76 @@ pub fn write(path: &Path, th: &TimeHistory) -> Result<(), FileError> {
 pub fn read(path: &Path) -> Result<TimeHistory, FileError> {
     let mut r = CsvReader::open(path)?;
     crate::history::read_all(&mut r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digit_words_read_like_the_digits_one_by_one() {
+        // Every prefix length, with a non-digit (or the end of the slice) after it.
+        for text in
+            ["", "7", "12.5", "0000", "98765432", "123456789", "4\n", "99-1", "3/5", "5:", "\u{b0}1", "1\u{ff}2"]
+        {
+            let s = text.as_bytes();
+            for from in 0..=s.len() {
+                let (n, x) = leading_digits(word_at(s, from));
+                let want = s[from..].iter().take(8).take_while(|b| b.is_ascii_digit()).count();
+                assert_eq!(n, want, "{text:?} from {from}");
+                let value = s[from..from + n].iter().fold(0u64, |v, &d| 10 * v + u64::from(d - b'0'));
+                assert_eq!(digits_value(x, n), value, "{text:?} from {from}");
+            }
+        }
+    }
+
+    #[test]
+    fn time_cells_are_within_two_ulp_and_end_where_the_number_does() {
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        let mut st = 3u64;
+        let mut cells: Vec<String> = [
+            "0",
+            "-0",
+            "+1",
+            ".5",
+            "1.",
+            "-.25",
+            "2.0020000000000002",
+            "0.30000000000000004",
+            "1234567.89",
+            "19999.998",
+            "9999999",
+            "0.000000000000000001",
+            "123456789012345678",
+        ]
+        .map(String::from)
+        .to_vec();
+        for _ in 0..100_000 {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let int = (st >> 40) % 10u64.pow((st % 8) as u32);
+            let frac_digits = ((st >> 8) % 17) as usize;
+            let frac: String = (0..frac_digits).map(|k| char::from(b'0' + ((st >> (k % 20 * 3)) % 10) as u8)).collect();
+            cells.push(if frac_digits == 0 { format!("{int}") } else { format!("{int}.{frac}") });
+        }
+        for cell in &cells {
+            for tail in ["", ",1", "\n", " ", "\r\n"] {
+                let text = format!("{cell}{tail}");
+                let digits = cell.bytes().filter(u8::is_ascii_digit).count();
+                let int_digits = cell.trim_start_matches(['-', '+']).split('.').next().unwrap().len();
+                let frac_digits = cell.split('.').nth(1).map_or(0, str::len);
+                match time_cell(text.as_bytes()) {
+                    Some((v, used)) => {
+                        assert_eq!(used, cell.len(), "{text:?}");
+                        let exact: f64 = cell.parse().unwrap();
+                        assert!(ulps(v, exact) <= 2, "{text:?}: {v} vs {exact}");
+                    }
+                    // Left to the exact parse: more than 18 digits, 8 before the point or 16 after it.
+                    None => assert!(digits > 18 || int_digits >= 8 || frac_digits > 16, "{text:?} refused"),
+                }
+            }
+        }
+        for refused in ["", "-", "+.", ".", "1e5", "1.5E3", "1.2.3", "12345678", "NaN", "1234567.123456789012"] {
+            assert!(time_cell(refused.as_bytes()).is_none(), "{refused:?}");
+        }
+    }
 }

@@ -80,6 +80,14 @@ pub trait BlockSource {
     fn want_only(&mut self, _ranges: &[(u64, u64)]) {}
 }
 
+/// Index of the first sample for which `bad` holds. Chunks are tested whole, without an early
+/// exit (which vectorises); the position is looked up only in a chunk that has one.
+pub(crate) fn first_sample(x: &[f64], bad: impl Fn(f64) -> bool + Copy) -> Option<usize> {
+    const CHUNK: usize = 64;
+    let (k, chunk) = x.chunks(CHUNK).enumerate().find(|(_, c)| c.iter().fold(false, |any, &v| any | bad(v)))?;
+    chunk.iter().position(|&v| bad(v)).map(|i| k * CHUNK + i)
+}
+
 /// Opens a record afresh, for each pass of a multi-pass algorithm.
 pub type Opener<'a> = dyn FnMut() -> Result<Box<dyn BlockSource + 'a>, FileError> + 'a;
 

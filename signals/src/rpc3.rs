@@ -395,7 +395,7 @@ impl BlockSource for Rpc3Reader {
                 self.decode(c, self.group_pos, take, o);
                 // int16 × a scale checked at open is finite; float32 samples may be ±inf.
                 if self.layout.data_type == DataType::Float32 {
-                    if let Some(k) = o[at..].iter().position(|x| x.is_infinite()) {
+                    if let Some(k) = crate::history::first_sample(&o[at..], f64::is_infinite) {
                         return Err(FileError::rpc3(
                             &self.path,
                             format!(

@@ -48,7 +48,7 @@ pub fn count<S: CycleSink>(
             break;
         }
         for &c in sel {
-            if let Some(i) = block[c][..got].iter().position(|v| v.is_nan()) {
+            if let Some(i) = crate::history::first_sample(&block[c][..got], f64::is_nan) {
                 return Err(FileError::Invalid {
                     path: format!("channel '{}'", src.channels()[c].name),
                     msg: format!(

@@ -104,11 +104,17 @@ impl Largest {
         Largest { heap: BinaryHeap::new(), keep, floor: f64::INFINITY, skip_exact: false }
     }
 
-    #[inline]
+    #[inline(always)]
     fn cycle(&mut self, c: Cycle) {
         if self.keep == 0 || (self.skip_exact && c.range.total_cmp(&self.floor).is_lt()) {
             return;
         }
+        self.insert(c);
+    }
+
+    /// A cycle that may belong among the largest (out of line: the counter's loop stays small).
+    #[inline(never)]
+    fn insert(&mut self, c: Cycle) {
         self.heap.push(ByRange(c));
         if self.heap.len() > self.keep {
             self.heap.pop();
@@ -152,12 +158,20 @@ fn split(a: f64) -> (f64, f64) {
     (hi, a - hi)
 }
 
-/// Dekker's exact product: a·b = p + e.
+/// Dekker's exact product: a·b = p + e (where no term under- or overflows).
 #[inline(always)]
 fn two_prod(a: f64, b: f64) -> (f64, f64) {
     let p = a * b;
     let ((ah, al), (bh, bl)) = (split(a), split(b));
     (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// The same product by a fused multiply-add: e = a·b − p rounded once, which is exact wherever
+/// Dekker's is, so the two give the same bits there.
+#[inline(always)]
+fn two_prod_fused(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
 }
 
 /// S³ and S⁵ of a range.
@@ -167,12 +181,48 @@ fn cube_fifth(s: f64) -> (f64, f64) {
         // Where the error terms would under- or overflow (and for 0, NaN): the plain powers.
         return if s > 0.0 { (s.powf(3.0), s.powf(5.0)) } else { (0.0, 0.0) };
     }
+    cube_fifth_with(s, two_prod)
+}
+
+/// S³ and S⁵ as double-double products, each rounded once at the end.
+#[inline(always)]
+fn cube_fifth_with(s: f64, two_prod: impl Fn(f64, f64) -> (f64, f64)) -> (f64, f64) {
     let (s2, e2) = two_prod(s, s);
     let (p3, q3) = two_prod(s2, s);
     let e3 = q3 + e2 * s;
     let (p5, q5) = two_prod(p3, s2);
     let e5 = q5 + (p3 * e2 + e3 * s2);
     (p3 + e3, p5 + e5)
+}
+
+/// The ranges whose powers `batch_powers` gives: there every error term of the products lies
+/// far above the subnormals, where Dekker's and the fused product are both exact.
+#[inline(always)]
+fn batch_fits(s: f64) -> bool {
+    s > 1e-30 && s < 1e60
+}
+
+/// `cube_fifth` of every range that `batch_fits` (anything for the others) in a branch-free
+/// loop that vectorises (with fused products, four lanes at a time, where the CPU has AVX2 and
+/// FMA).
+fn batch_powers(ranges: &[f64], cube: &mut [f64], fifth: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has both features.
+        unsafe { batch_powers_fused(ranges, cube, fifth) };
+        return;
+    }
+    for ((&s, p3), p5) in ranges.iter().zip(cube).zip(fifth) {
+        (*p3, *p5) = cube_fifth_with(s, two_prod);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn batch_powers_fused(ranges: &[f64], cube: &mut [f64], fifth: &mut [f64]) {
+    for ((&s, p3), p5) in ranges.iter().zip(cube).zip(fifth) {
+        (*p3, *p5) = cube_fifth_with(s, two_prod_fused);
+    }
 }
 
 #[inline(always)]
@@ -184,17 +234,48 @@ fn neumaier(acc: &mut (f64, f64), d: f64) {
 }
 
 impl PowerSums {
-    #[inline]
-    fn cycle(&mut self, c: &Cycle) {
-        let (p3, p5) = cube_fifth(c.range);
-        neumaier(&mut self.s3, c.count * p3);
-        neumaier(&mut self.s5, c.count * p5);
+    /// Adds a batch of cycles (`ranges[i]` counted `counts[i]` times) in order: the powers of
+    /// the whole batch first, then the two compensated sums.
+    fn add(&mut self, ranges: &[f64], counts: &[f64]) {
+        let (mut cube, mut fifth) = ([0.0; BATCH], [0.0; BATCH]);
+        batch_powers(ranges, &mut cube, &mut fifth);
+        for (i, (&s, &n)) in ranges.iter().zip(counts).enumerate() {
+            let (p3, p5) = if batch_fits(s) { (cube[i], fifth[i]) } else { cube_fifth(s) };
+            neumaier(&mut self.s3, n * p3);
+            neumaier(&mut self.s5, n * p5);
+        }
     }
 }
 
 #[inline]
 fn bin_of(range: f64, w: f64) -> usize {
-    (range / w).ceil().max(0.0) as usize
+    let x = range / w;
+    if (0.0..TWO_POW_52).contains(&x) {
+        // ceil(x) without a call to libm's `ceil` (the baseline x86-64 target has no rounding
+        // instruction); exact here, where the truncation t is an integer below 2^52.
+        let t = x as i64;
+        return (t + i64::from((t as f64) < x)) as usize;
+    }
+    x.ceil().max(0.0) as usize
+}
+
+const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
+
+/// The histogram of the kept ranges: whole and half cycles tallied per bin as integers, which
+/// gives the same f64 sums as adding 1 and 0.5 (every partial sum is exact below 2^52) without
+/// a chain of floating-point additions through memory.
+fn bin_deferred(full: &[f64], half: &[f64], w: f64) -> Vec<f64> {
+    let mut tally: Vec<[u64; 2]> = Vec::new();
+    for (ranges, kind) in [(full, 0), (half, 1)] {
+        for &r in ranges {
+            let k = bin_of(r, w);
+            if tally.len() <= k {
+                tally.resize(k + 1, [0, 0]);
+            }
+            tally[k][kind] += 1;
+        }
+    }
+    tally.iter().map(|&[f, h]| f as f64 + 0.5 * h as f64).collect()
 }
 
 fn add_to(hist: &mut Vec<f64>, k: usize, count: f64) {
@@ -218,6 +299,9 @@ enum Hist {
     Later,
 }
 
+/// Cycles handed to the power sums and the histogram at a time.
+const BATCH: usize = 256;
+
 struct StatsSink<'a, E: CycleSink> {
     full: u64,
     half: u64,
@@ -232,10 +316,71 @@ struct StatsSink<'a, E: CycleSink> {
     extra: &'a mut E,
     /// The first range that could not be binned (not finite, or past `MAX_HISTOGRAM_BINS` bins).
     unbinnable: Option<f64>,
+    /// Cycles not yet in `powers` and `hist`, in record order. The counter's loop only appends
+    /// here and `flush` works through a batch in a tight loop: in the counter's loop a branch
+    /// mispredicts every few samples, which would discard the arithmetic of the powers queued
+    /// behind it.
+    batch_range: [f64; BATCH],
+    batch_count: [f64; BATCH],
+    batched: usize,
+}
+
+impl<E: CycleSink> StatsSink<'_, E> {
+    /// Adds the batched cycles to the power sums and the histogram.
+    #[inline(never)]
+    fn flush(&mut self) {
+        let n = std::mem::take(&mut self.batched);
+        let (ranges, counts) = (&self.batch_range[..n], &self.batch_count[..n]);
+        self.powers.add(ranges, counts);
+        match &mut self.hist {
+            Hist::Binned { w, counts: hist } => {
+                for (&range, &count) in ranges.iter().zip(counts) {
+                    if !range.is_finite() {
+                        self.unbinnable.get_or_insert(range);
+                    }
+                    let k = bin_of(range, *w);
+                    if k < MAX_HISTOGRAM_BINS {
+                        add_to(hist, k, count)
+                    } else {
+                        self.unbinnable.get_or_insert(range);
+                    }
+                }
+            }
+            Hist::Deferred { full, half } => {
+                note_unbinnable(&mut self.unbinnable, ranges);
+                // As many as the budget shared by all channels still holds; the cycle that
+                // finds it spent sends this channel to a second pass.
+                let take = n.min(self.buffer - self.kept.get());
+                self.kept.set(self.kept.get() + take);
+                if counts[..take].iter().all(|&c| c == 1.0) {
+                    full.extend_from_slice(&ranges[..take]);
+                } else {
+                    for (&range, &count) in ranges[..take].iter().zip(counts) {
+                        if count == 1.0 {
+                            full.push(range)
+                        } else {
+                            half.push(range)
+                        }
+                    }
+                }
+                if take < n {
+                    self.hist = Hist::Later;
+                }
+            }
+            Hist::Later => note_unbinnable(&mut self.unbinnable, ranges),
+        }
+    }
+}
+
+/// Keeps the first range that is not finite (unless one is kept already).
+fn note_unbinnable(unbinnable: &mut Option<f64>, ranges: &[f64]) {
+    if unbinnable.is_none() {
+        *unbinnable = ranges.iter().copied().find(|r| !r.is_finite());
+    }
 }
 
 impl<E: CycleSink> CycleSink for StatsSink<'_, E> {
-    #[inline]
+    #[inline(always)]
     fn cycle(&mut self, c: Cycle) {
         if c.count == 1.0 {
             self.full += 1;
@@ -244,32 +389,11 @@ impl<E: CycleSink> CycleSink for StatsSink<'_, E> {
         }
         self.count += c.count;
         self.max_range = self.max_range.max(c.range);
-        self.powers.cycle(&c);
-        if !c.range.is_finite() {
-            self.unbinnable.get_or_insert(c.range);
-        }
-        match &mut self.hist {
-            Hist::Binned { w, counts } => {
-                let k = bin_of(c.range, *w);
-                if k < MAX_HISTOGRAM_BINS {
-                    add_to(counts, k, c.count)
-                } else {
-                    self.unbinnable.get_or_insert(c.range);
-                }
-            }
-            Hist::Deferred { full, half } => {
-                if self.kept.get() < self.buffer {
-                    self.kept.set(self.kept.get() + 1);
-                    if c.count == 1.0 {
-                        full.push(c.range)
-                    } else {
-                        half.push(c.range)
-                    }
-                } else {
-                    self.hist = Hist::Later;
-                }
-            }
-            Hist::Later => {}
+        self.batch_range[self.batched] = c.range;
+        self.batch_count[self.batched] = c.count;
+        self.batched += 1;
+        if self.batched == BATCH {
+            self.flush();
         }
         self.top.cycle(c);
         self.extra.cycle(c);
@@ -350,6 +474,9 @@ fn rainflow_buffered<E: CycleSink>(
             buffer,
             extra: e,
             unbinnable: None,
+            batch_range: [0.0; BATCH],
+            batch_count: [0.0; BATCH],
+            batched: 0,
         })
         .collect();
     let mut lo = vec![f64::INFINITY; sel.len()];
@@ -364,6 +491,9 @@ fn rainflow_buffered<E: CycleSink>(
     })?;
     let names: Vec<String> = sel.iter().map(|&c| src.channels()[c].name.clone()).collect();
     drop(src);
+    for s in &mut sinks {
+        s.flush();
+    }
     for (s, name) in sinks.iter().zip(&names) {
         if let Some(r) = s.unbinnable {
             let why = match opts.bin {
@@ -381,16 +511,7 @@ fn rainflow_buffered<E: CycleSink>(
     for (s, &w) in sinks.iter_mut().zip(&widths) {
         hists.push(match std::mem::replace(&mut s.hist, Hist::Later) {
             Hist::Binned { w, counts } => Some((w, counts)),
-            Hist::Deferred { full, half } => {
-                let mut counts = Vec::new();
-                for r in full {
-                    add_to(&mut counts, bin_of(r, w), 1.0);
-                }
-                for r in half {
-                    add_to(&mut counts, bin_of(r, w), 0.5);
-                }
-                Some((w, counts))
-            }
+            Hist::Deferred { full, half } => Some((w, bin_deferred(&full, &half, w))),
             Hist::Later => None,
         });
     }
@@ -523,6 +644,68 @@ mod tests {
             assert_eq!(c3, want3, "{s}³");
             let k5 = (k as u128).pow(5); // < 2^120
             assert_eq!(c5, k5 as f64 / 2f64.powi(100), "{s}⁵");
+        }
+    }
+
+    /// Ranges over the whole scale: every binade from 1e-70 to 1e70 (both sides of each bound
+    /// of the batched and the double-double powers), 0, subnormals, ±inf, NaN.
+    fn ranges_of_every_size() -> Vec<f64> {
+        let mut st = 17u64;
+        let mut v = vec![0.0, -0.0, f64::MIN_POSITIVE, 5e-324, f64::INFINITY, f64::NAN, f64::MAX, 1e-30, 1e-60, 1e60];
+        for _ in 0..200_000 {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mantissa = 1.0 + (st >> 12) as f64 / (1u64 << 52) as f64;
+            let exp = ((st >> 4) % 466) as i32 - 233; // 2^-233 ≈ 1e-70 .. 2^232 ≈ 1e70
+            v.push(mantissa * 2f64.powi(exp));
+        }
+        v
+    }
+
+    #[test]
+    fn batched_powers_equal_the_powers_one_by_one() {
+        // Whatever the CPU (fused products or Dekker's), the power sums of a batch are those of
+        // `cube_fifth` cycle by cycle, bit for bit.
+        let ranges = ranges_of_every_size();
+        let counts: Vec<f64> = (0..ranges.len()).map(|i| if i % 7 == 0 { 0.5 } else { 1.0 }).collect();
+        let mut batched = PowerSums::default();
+        for (r, c) in ranges.chunks(BATCH).zip(counts.chunks(BATCH)) {
+            batched.add(r, c);
+        }
+        let mut one_by_one = PowerSums::default();
+        for (&r, &c) in ranges.iter().zip(&counts) {
+            let (p3, p5) = cube_fifth(r);
+            neumaier(&mut one_by_one.s3, c * p3);
+            neumaier(&mut one_by_one.s5, c * p5);
+        }
+        let bits = |p: &PowerSums| [p.s3.0, p.s3.1, p.s5.0, p.s5.1].map(f64::to_bits);
+        assert_eq!(bits(&batched), bits(&one_by_one));
+        // And each power of a range the batch takes, fused or not, is Dekker's.
+        let mut cube = vec![0.0; ranges.len()];
+        let mut fifth = vec![0.0; ranges.len()];
+        batch_powers(&ranges, &mut cube, &mut fifth);
+        for (i, &r) in ranges.iter().enumerate().filter(|(_, r)| batch_fits(**r)) {
+            assert_eq!(
+                (cube[i].to_bits(), fifth[i].to_bits()),
+                (cube_fifth(r).0.to_bits(), cube_fifth(r).1.to_bits()),
+                "{r:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn bins_are_the_ceiling_of_range_over_width() {
+        let want = |r: f64, w: f64| (r / w).ceil().max(0.0) as usize;
+        for w in [1.0, 0.37, 2.5, 1e-9, 3e5] {
+            for r in
+                ranges_of_every_size().into_iter().chain([-1.0, -0.5, 4503599627370495.5, 4503599627370496.0, 1e16])
+            {
+                assert_eq!(bin_of(r, w), want(r, w), "{r:e} / {w}");
+                // Whole multiples of the width land at the top of their bin.
+                let k = (r / w).floor();
+                if k.is_finite() && k.abs() < 1e15 {
+                    assert_eq!(bin_of(k * w, w), want(k * w, w), "{k} · {w}");
+                }
+            }
         }
     }
 }
