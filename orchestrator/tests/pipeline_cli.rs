@@ -31,6 +31,7 @@ hours = 0.0055556
 passes = 2
 goal_passes = 2
 probe_s = 20.0
+band_edges = [2.0, 10.0]   # the resumed iteration rebuilds its band gains from the history
 
 [defaults]
 sn = "en1993:71"

@@ -36,8 +36,9 @@ fn fmt_err(path: &Path, msg: impl Into<String>) -> TwrError {
     TwrError::Format { path: path.display().to_string(), msg: msg.into() }
 }
 
+/// Writes the FRF file (complete or absent: through a temporary file renamed into place).
 pub fn write_frf(path: &Path, frf: &Frf) -> Result<(), TwrError> {
-    std::fs::write(path, frf_to_bytes(frf)).map_err(|e| io_err(path, e))
+    signals::file::atomic::write_atomic(path, &frf_to_bytes(frf)).map_err(|e| io_err(path, e))
 }
 
 /// The `.frf` file's bytes (also the FRF part of the rr_twr FMU state).
@@ -172,7 +173,7 @@ impl History {
 pub fn write_history(path: &Path, h: &History) -> Result<(), TwrError> {
     // serde_json writes non-finite numbers as null; the reader maps null back to ∞ (failed pass).
     let s = serde_json::to_string_pretty(h).map_err(|e| fmt_err(path, e.to_string()))?;
-    std::fs::write(path, s).map_err(|e| io_err(path, e))
+    signals::file::atomic::write_atomic(path, s.as_bytes()).map_err(|e| io_err(path, e))
 }
 
 pub fn read_history(path: &Path) -> Result<History, TwrError> {

@@ -219,9 +219,8 @@ impl State {
 
 /// Writes JSON through a temporary file and a rename, so a kill never leaves half a file.
 pub(crate) fn write_json(p: &Path, v: &Value) -> Result<()> {
-    let tmp = p.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(v)?).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, p).with_context(|| format!("writing {}", p.display()))
+    signals::file::atomic::write_atomic(p, serde_json::to_string_pretty(v)?.as_bytes())
+        .with_context(|| format!("writing {}", p.display()))
 }
 
 fn read_json(p: &Path) -> Option<Value> {

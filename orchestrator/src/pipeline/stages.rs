@@ -707,7 +707,8 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
             if let Some(b) = bands {
                 hd.set_band_gains(b)?;
             }
-            std::fs::write(&key_file, key).with_context(|| format!("writing {}", key_file.display()))?;
+            signals::file::atomic::write_atomic(&key_file, key.as_bytes())
+                .with_context(|| format!("writing {}", key_file.display()))?;
             (hd, it, BTreeMap::new())
         }
     };
