@@ -789,3 +789,37 @@ fn coupler_needs_a_system_and_a_target_channel_in_newtons() {
     fails_with(&railrig(&args.iter().map(String::as_str).collect::<Vec<_>>()), &["--coupler FC", "no such channel"]);
     assert!(!out.exists(), "a refused run wrote {}", out.display());
 }
+
+#[test]
+fn band_edges_split_the_update_without_changing_it_while_no_band_backs_off() {
+    // the bands' weights sum to 1 at every frequency: with every band gain at 1 the split update is the whole
+    // one, so on a linear plant the passes are the same to rounding; the history records the bands
+    let dir = scratch("band_edges");
+    let sys = Sys::linplant();
+    let (frf, _, _) = identify(&dir, &sys, 60, 1e-3);
+    let n = (120.0 / DT) as usize;
+    let target = dir.join("target.rsp");
+    write_target(&target, &sys.inst(), linplant().simulate(&band_noise(6, n, 0.5, 20.0, 1e-3, 2.0, 5)), DT);
+    let common = ["--tol", "0", "--reg", "tikhonov:1e-4", "--ramp", "2"];
+    let whole = worst_series(&iterate(&dir, &sys, &frf, &target, 3, &common));
+    let hist = dir.join("history");
+    let _ = std::fs::remove_dir_all(&hist);
+    let mut args = common.to_vec();
+    args.extend(["--band-edges", "2,10", "--history", s(&hist)]);
+    let split = worst_series(&iterate(&dir, &sys, &frf, &target, 3, &args));
+    eprintln!("worst RMS error per pass: one band {whole:?}, three {split:?}");
+    assert_eq!(whole.len(), split.len());
+    assert!(whole.windows(2).all(|w| w[1] < w[0]), "every pass improves: {whole:?}");
+    for (a, b) in whole.iter().zip(&split) {
+        assert!((a - b).abs() <= 1e-9 * a, "one band {a} vs three {b}");
+    }
+    let m = railrig::twr::history::read_manifest(&hist).unwrap();
+    assert_eq!(m.band_gains.map(|b| b.edges_hz), Some(vec![2.0, 10.0]));
+    // edges that do not ascend are refused before anything is played
+    let mut bad: Vec<String> = vec!["iterate".into()];
+    bad.extend(sys.args());
+    for a in ["--frf", s(&frf), "--target", s(&target), "--out", s(&dir.join("x.drv")), "--band-edges", "10,2"] {
+        bad.push(a.to_string());
+    }
+    fails_with(&railrig(&bad.iter().map(String::as_str).collect::<Vec<_>>()), &["band gains", "edges"]);
+}

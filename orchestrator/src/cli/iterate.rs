@@ -106,6 +106,10 @@ pub struct Args {
     /// force, e.g. FC [N]); it leaves the target and joins the written drive. On a system only.
     #[arg(long, value_name = "CHANNEL")]
     pub coupler: Option<String>,
+    /// Split the update into frequency bands at these inner edges [Hz] (`2,10`: 3 bands), each backed off on
+    /// its own per channel (crossovers 0.5 Hz wide; docs/twr.md); recorded in the --history manifest.
+    #[arg(long, value_name = "HZ,HZ,...")]
+    pub band_edges: Option<String>,
     /// Width of the band's cosine edges [Hz], default 0.5.
     #[arg(long)]
     pub taper: Option<f64>,
@@ -479,6 +483,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let (lo, hi) = (s.band.f_lo, s.band.f_hi);
     let limits = s.limits.clone();
+    let bands = match &a.band_edges {
+        Some(_) if a.system.is_none() || a.drive.is_some() => {
+            bail!("--band-edges needs a SYSTEM to iterate on")
+        }
+        Some(e) => {
+            let edges_hz = e
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().map_err(|_| anyhow::anyhow!("--band-edges: '{v}' is not a frequency")))
+                .collect::<Result<Vec<f64>>>()?;
+            // checked by the iteration before the first pass
+            Some(::twr::iterate::BandGains { edges_hz, beta: Vec::new(), crossover_hz: 0.5 })
+        }
+        None => None,
+    };
     if a.model_update && (a.system.is_none() || a.drive.is_some()) {
         bail!("--model-update needs a SYSTEM to iterate on (it learns from the passes the system plays)");
     }
@@ -560,8 +578,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let (Some(hd), Some(u)) = (hist.as_mut(), update) {
         hd.set_model_update(u)?;
     }
+    if let (Some(hd), Some(b)) = (hist.as_mut(), &bands) {
+        hd.set_band_gains(b.clone())?;
+    }
     let mut hist_err = None;
-    let result = iterate_system(&mut rig, &frf, &target, &inv, s, update, |p, it, drive, y| {
+    let result = iterate_system(&mut rig, &frf, &target, &inv, s, update, bands, |p, it, drive, y| {
         if let Some(hd) = hist.as_mut() {
             if let Err(e) = hd.pass(p, it, drive, y) {
                 hist_err.get_or_insert(e);

@@ -91,7 +91,7 @@ pub fn fixed_drive(th: &TimeHistory, i: usize, dt: f64, ramp_s: f64) -> Vec<f64>
 }
 
 /// Inverts the FRF and iterates the drive on the rig until the iteration stops, with the model update from
-/// the passes when `update` is given. `progress` sees every pass: its record, the iteration (whose drive is
+/// the passes when `update` is given and the update split into bands with their own gains when `bands` is. `progress` sees every pass: its record, the iteration (whose drive is
 /// already the next one), the drive played and the response.
 pub fn iterate_system(
     rig: &mut SystemRig,
@@ -100,6 +100,7 @@ pub fn iterate_system(
     inv: &InverseSettings,
     s: IterSettings,
     update: Option<::twr::ModelUpdate>,
+    bands: Option<::twr::iterate::BandGains>,
     mut progress: impl FnMut(&PassRecord, &Iteration, &[Vec<f64>], &[Vec<f64>]),
 ) -> Result<Outcome, TwrRunError> {
     let (target, note) = align_target(frf, target)?;
@@ -111,6 +112,9 @@ pub fn iterate_system(
     it.set_force_model(frf)?;
     if let Some(u) = update {
         it.set_model_update(frf, inv, u)?;
+    }
+    if let Some(b) = bands {
+        it.set_band_gains(b)?;
     }
     let names: Vec<String> = if frf.in_names.len() == frf.n_in {
         frf.in_names.clone()
