@@ -223,6 +223,17 @@ fn end_to_end_agrees_with_the_commands_and_resumes() {
     assert_eq!(mtime(&b.join("response.rsp")), iter_mtime);
     assert_eq!(again["fatigue"]["target_km"].as_f64(), Some(2.0e6));
     assert_eq!(again["iteration"], s["iteration"]);
+
+    // changed band edges redo the iteration (its history records them) and what follows it
+    let case3 = write_case(&d, "tiny3.toml", &TINY.replace("band_edges = [2.0, 10.0]", "band_edges = [3.0]"));
+    pipeline(&case3, &b, &[]);
+    let acts = actions(&b, 5);
+    assert_eq!(
+        acts.iter().map(|(s, a)| format!("{s}:{a}")).collect::<Vec<_>>(),
+        ["line:kept", "compress:kept", "identify:kept", "iterate:ran", "fatigue:ran", "report:ran"]
+    );
+    let m: Value = serde_json::from_str(&std::fs::read_to_string(b.join("iterate/manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["band_gains"]["edges_hz"], serde_json::json!([3.0]));
 }
 
 #[test]

@@ -145,7 +145,8 @@ pub(crate) fn key(ctx: &mut Ctx, name: &str) -> Result<String> {
                     p.ramp_s,
                     p.per_channel,
                     p.model_update,
-                    &p.coupler
+                    &p.coupler,
+                    &p.band_edges
                 )
             ));
             k.text(&format!("{:?}", (&p.targets, &p.validation)));
