@@ -101,7 +101,8 @@ fn killed_run_keeps_every_step(ext: &str) {
     let tmp = d.join("tmp");
     std::fs::create_dir_all(&tmp).unwrap();
     // leftovers of a killed process: pid 0 never names a user process
-    for stale in ["railrig-fmu-0-0-1a", "railrig-ssp-0-1-2b"] {
+    const STALE: [&str; 2] = ["railrig-fmu-0-0-1a", "railrig-ssp-0-1-2b"];
+    for stale in STALE {
         std::fs::create_dir_all(tmp.join(stale).join("binaries")).unwrap();
     }
     let ssp = two_mass_ssp(&d);
@@ -116,7 +117,8 @@ fn killed_run_keeps_every_step(ext: &str) {
     let during = names(&tmp);
     assert!(during.iter().any(|n| n.starts_with("railrig-ssp-")), "{during:?}");
     assert!(during.iter().any(|n| n.starts_with("railrig-fmu-")), "{during:?}");
-    assert!(!during.iter().any(|n| n.contains("-0-1a") || n.contains("-1-2b")), "stale folders stay: {during:?}");
+    // whole names: a live run's random suffix may contain any short pattern
+    assert!(!during.iter().any(|n| STALE.contains(&n.as_str())), "stale folders stay: {during:?}");
     child.terminate();
     let o = child.output(Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&o.stderr);
