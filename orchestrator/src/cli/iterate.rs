@@ -15,13 +15,11 @@ use ::twr::IterSettings;
 use anyhow::{bail, Context, Result};
 use railrig::twr::case::TwrCase;
 use railrig::twr::run::iterate_system;
+use railrig::twr::run::COUPLER_INPUT;
 use railrig::twr::SystemRig;
 use signals::{ChannelInfo, TimeHistory};
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// The rig's coupler actuator force command (the seventh drive channel).
-const COUPLER_INPUT: &str = railrig::rig::DRIVES[6].0;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -468,13 +466,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             bail!("--coupler needs a SYSTEM to play the coupler force on")
         }
         Some(name) => {
-            let i = target.channel_index(name).ok_or_else(|| {
-                anyhow::anyhow!("--coupler {name}: target {} has no such channel", target_path.display())
-            })?;
-            if !matches!(target.channels[i].unit.as_str(), "N" | "") {
-                bail!("--coupler {name}: the channel is in {}, the coupler actuator plays N", target.channels[i].unit);
-            }
-            let x = railrig::twr::run::fixed_drive(&target, i, frf.dt, s.ramp_s);
+            let x = railrig::twr::run::coupler_drive(&target, name, frf.dt, s.ramp_s)
+                .map_err(|e| anyhow::anyhow!("--coupler {name}: target {}: {e}", target_path.display()))?;
+            let i = target.channel_index(name).expect("coupler_drive found the channel");
             target.channels.remove(i);
             target.data.remove(i);
             Some((name.clone(), x))
@@ -492,8 +486,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .split(',')
                 .map(|v| v.trim().parse::<f64>().map_err(|_| anyhow::anyhow!("--band-edges: '{v}' is not a frequency")))
                 .collect::<Result<Vec<f64>>>()?;
-            // checked by the iteration before the first pass
-            Some(::twr::iterate::BandGains { edges_hz, beta: Vec::new(), crossover_hz: 0.5 })
+            Some(railrig::twr::run::band_split(edges_hz))
         }
         None => None,
     };

@@ -8,6 +8,7 @@ use crate::twr::case::TwrCase;
 use crate::twr::history::HistoryDir;
 use crate::twr::identify::{band_summary, coherence_warnings, identify_system, welch_for, COHERENCE_WARN};
 use crate::twr::level::{matched_noise, MatchSettings};
+use crate::twr::run::COUPLER_INPUT;
 use crate::twr::{RigOptions, SystemRig};
 use ::twr::inverse::InverseSettings;
 use ::twr::{ControlBand, DriveLimits, IterSettings};
@@ -17,11 +18,6 @@ use signals::compress::{self, ChannelGate};
 use signals::{BlockSource, ChannelInfo, FileError, TimeHistory};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// The rig's coupler actuator force command (the seventh drive channel).
-const COUPLER_INPUT: &str = rig::DRIVES[6].0;
-/// Width of the crossovers between the bands of `[pipeline] band_edges` [Hz].
-const BAND_CROSSOVER_HZ: f64 = 0.5;
 
 pub(crate) struct Ctx<'a, 'b> {
     pub case: &'a Case,
@@ -601,17 +597,10 @@ fn coupler_force(c: &Case, dir: &Path, dt: f64) -> Result<Option<(String, Vec<f6
         None if t.channel_index("FC").is_some() => "FC".to_string(),
         None => return Ok(None),
     };
-    let i = t.channel_index(&name).ok_or_else(|| {
-        anyhow!("case file {}: [pipeline] coupler = \"{name}\": the line record has no such channel", c.path.display())
+    let x = crate::twr::run::coupler_drive(&t, &name, dt, c.p.ramp_s).map_err(|e| {
+        anyhow!("case file {}: [pipeline] coupler = \"{name}\": the line record's {e}", c.path.display())
     })?;
-    if !matches!(t.channels[i].unit.as_str(), "N" | "") {
-        bail!(
-            "case file {}: [pipeline] coupler = \"{name}\" is in {}, the coupler actuator plays N",
-            c.path.display(),
-            t.channels[i].unit
-        );
-    }
-    Ok(Some((name, crate::twr::run::fixed_drive(&t, i, dt, c.p.ramp_s))))
+    Ok(Some((name, x)))
 }
 
 fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
@@ -683,11 +672,7 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
             if let Some(u) = update {
                 it.set_model_update(&frf, &inv, u)?;
             }
-            let bands = (!p.band_edges.is_empty()).then(|| ::twr::iterate::BandGains {
-                edges_hz: p.band_edges.clone(),
-                beta: Vec::new(),
-                crossover_hz: BAND_CROSSOVER_HZ,
-            });
+            let bands = (!p.band_edges.is_empty()).then(|| crate::twr::run::band_split(p.band_edges.clone()));
             if let Some(b) = &bands {
                 it.set_band_gains(b.clone()).with_context(|| format!("{what}: [pipeline] band_edges"))?;
             }

@@ -77,6 +77,28 @@ pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Opt
     }
 }
 
+/// The rig's coupler actuator force command (the seventh drive channel), which plays a recorded coupler force.
+pub const COUPLER_INPUT: &str = crate::rig::DRIVES[6].0;
+/// Width of the raised-cosine crossovers between the bands of a band-gain split [Hz].
+pub const BAND_CROSSOVER_HZ: f64 = 0.5;
+
+/// Band gains at `edges_hz` with every gain 1 and the rig's crossover width (each (channel, band) cell then
+/// backs off on its own); the edges are checked by the iteration before the first pass.
+pub fn band_split(edges_hz: Vec<f64>) -> ::twr::iterate::BandGains {
+    ::twr::iterate::BandGains { edges_hz, beta: Vec::new(), crossover_hz: BAND_CROSSOVER_HZ }
+}
+
+/// Channel `name` of `th` as the coupler actuator's drive ([`fixed_drive`] at `dt` with the drives' ramp):
+/// an error naming the channel when `th` lacks it or holds it in a unit other than N (or none).
+pub fn coupler_drive(th: &TimeHistory, name: &str, dt: f64, ramp_s: f64) -> Result<Vec<f64>, String> {
+    let i = th.channel_index(name).ok_or_else(|| format!("channel {name}: no such channel"))?;
+    let unit = th.channels[i].unit.as_str();
+    if !matches!(unit, "N" | "") {
+        return Err(format!("channel {name} is in {unit}, the coupler actuator ({COUPLER_INPUT}) plays N"));
+    }
+    Ok(fixed_drive(th, i, dt, ramp_s))
+}
+
 /// Channel `i` of `th` as a drive played beside the iterated ones ([`SystemRig::set_fixed_drive`]): at the
 /// iteration's interval `dt` (resampled as [`Iteration::new`] resamples its target, so it is as long as the
 /// drives) and faded in and out with the drives' ramp.
