@@ -823,3 +823,140 @@ fn band_edges_split_the_update_without_changing_it_while_no_band_backs_off() {
     }
     fails_with(&railrig(&bad.iter().map(String::as_str).collect::<Vec<_>>()), &["band gains", "edges"]);
 }
+
+/// `railrig` with its extraction folders in `tmp` (so the test sees what a run leaves), stdout and stderr
+/// captured.
+fn spawn_railrig(tmp: &Path, args: &[String]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_railrig"))
+        .args(args)
+        .env("TMPDIR", tmp)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run railrig")
+}
+
+/// Waits at most `secs` for the child to end; its output (the child is killed first if it has not ended).
+fn ended_within(mut c: std::process::Child, secs: u64) -> std::process::Output {
+    let t0 = std::time::Instant::now();
+    while c.try_wait().unwrap().is_none() && t0.elapsed().as_secs() < secs {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let ended = c.try_wait().unwrap().is_some();
+    if !ended {
+        let _ = c.kill();
+    }
+    let o = c.wait_with_output().unwrap();
+    assert!(ended, "still running after {secs} s: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// Every file and folder under `dir`, relative.
+fn tree(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            out.push(p.strip_prefix(dir).unwrap().display().to_string());
+            if p.is_dir() {
+                stack.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn sigterm(c: &std::process::Child) {
+    // SAFETY: kill(2) on the child's pid, which stays ours until the child is waited for
+    assert_eq!(unsafe { libc::kill(c.id() as i32, libc::SIGTERM) }, 0);
+}
+
+/// SIGTERM during `identify` (as soon as it has unpacked the FMU, so either before its run starts or while it
+/// plays) and during `iterate --history` (once a pass is recorded): each ends with 128 + 15 and leaves no
+/// temporary folder and no half-written file; the killed iteration's history keeps its finished passes, and
+/// the same command run again continues it to the drive and report of an uninterrupted run.
+#[test]
+fn sigterm_keeps_finished_passes_and_the_same_command_continues_the_history() {
+    let dir = scratch("sigterm");
+    let tmp = dir.join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let sys = Sys::linplant();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, format!("[noise]\ndt = {DT}\nduration_s = 600\nrms_m = 1e-3\nf_lo = 0.3\nf_hi = 45\n"))
+        .unwrap();
+    let noise = dir.join("noise.drv");
+    json(&railrig(&["noise", "--case", s(&case), "--out", s(&noise), "--json"]));
+    let frf = dir.join("id.frf");
+    let mut id: Vec<String> = vec!["identify".into()];
+    id.extend(sys.args());
+    id.extend(["--noise", s(&noise), "--nfft", "1024", "--out", s(&frf), "--json"].map(String::from));
+
+    let child = spawn_railrig(&tmp, &id);
+    let t0 = std::time::Instant::now();
+    while tree(&tmp).is_empty() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    sigterm(&child);
+    let o = ended_within(child, 60);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(128 + 15), "{stderr}");
+    assert!(stderr.contains("SIGTERM"), "{stderr}");
+    assert!(!frf.exists(), "a killed identification wrote its FRF");
+    assert_eq!(tree(&tmp), Vec::<String>::new(), "temporary folders left behind");
+    assert!(!tree(&dir).iter().any(|n| n.contains("railrig-tmp")), "{:?}", tree(&dir));
+    json(&railrig(&id.iter().map(String::as_str).collect::<Vec<_>>()));
+
+    // a 400 s target: each pass takes a while, so the kill lands after pass 1 and before the run ends
+    let yt = linplant().simulate(&band_noise(6, (400.0 / DT) as usize, 0.5, 20.0, 1e-3, 2.0, 5));
+    let target = dir.join("target.rsp");
+    write_target(&target, "rr_linplant", yt, DT);
+    let iterate = |history: &Path, out: &Path| -> Vec<String> {
+        let mut a: Vec<String> = vec!["iterate".into()];
+        a.extend(sys.args());
+        a.extend(
+            ["--frf", s(&frf), "--target", s(&target), "--iterations", "4", "--history", s(history), "--out", s(out)]
+                .map(String::from),
+        );
+        a.push("--json".into());
+        a
+    };
+    let (killed, whole) = (dir.join("killed"), dir.join("whole"));
+    let (killed_drive, whole_drive) = (dir.join("killed.drv"), dir.join("whole.drv"));
+    let passes_in = |h: &Path| -> usize {
+        std::fs::read(h.join("manifest.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .map_or(0, |m| m["passes"].as_array().map_or(0, Vec::len))
+    };
+    let child = spawn_railrig(&tmp, &iterate(&killed, &killed_drive));
+    let t0 = std::time::Instant::now();
+    while passes_in(&killed) == 0 && t0.elapsed().as_secs() < 300 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    sigterm(&child);
+    let o = ended_within(child, 60);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(128 + 15), "{stderr}");
+    let kept = passes_in(&killed);
+    assert!((1..4).contains(&kept), "{kept} passes recorded before SIGTERM: {stderr}");
+    assert!(!killed_drive.exists(), "a killed iteration wrote its result drive");
+    assert_eq!(tree(&tmp), Vec::<String>::new(), "temporary folders left behind");
+    assert!(!tree(&dir).iter().any(|n| n.contains("railrig-tmp")), "{:?}", tree(&dir));
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(killed.join("manifest.json")).unwrap()).unwrap();
+    assert!(m["stop"].is_null(), "{}", m["stop"]);
+
+    // another run's settings are refused on that history; the same command continues it
+    let mut other = iterate(&killed, &killed_drive);
+    other.extend(["--beta".into(), "0.5".into()]);
+    fails_with(&railrig(&other.iter().map(String::as_str).collect::<Vec<_>>()), &["another run", "settings"]);
+    let resumed = json(&railrig(&iterate(&killed, &killed_drive).iter().map(String::as_str).collect::<Vec<_>>()));
+    let uninterrupted = json(&railrig(&iterate(&whole, &whole_drive).iter().map(String::as_str).collect::<Vec<_>>()));
+    assert_eq!(std::fs::read(&killed_drive).unwrap(), std::fs::read(&whole_drive).unwrap(), "result drives differ");
+    for key in ["passes", "best_pass", "stop", "notes"] {
+        assert_eq!(resumed[key], uninterrupted[key], "{key}");
+    }
+    assert_eq!(passes_in(&killed), passes_in(&whole));
+    assert_eq!(tree(&tmp), Vec::<String>::new());
+}

@@ -51,7 +51,8 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Iteration-history directory (docs/twr.md "Iteration history"). With a system: written as each pass
-    /// ends (a new directory). Without: created (with --frf, --target) or continued offline.
+    /// ends (a new directory, or this same command's unfinished one, continued after its last pass).
+    /// Without: created (with --frf, --target) or continued offline.
     #[arg(long)]
     pub history: Option<PathBuf>,
     /// Offline --history: go on from this pass; the passes after it are set aside (rolled-back-K/), 0 = from
@@ -547,35 +548,56 @@ pub fn run(a: Args) -> Result<ExitCode> {
             names.join(" ")
         );
     }
+    let update = a.model_update.then(::twr::ModelUpdate::default);
+    // a history this same command started and did not end (killed, interrupted) is continued after its
+    // last pass; any other existing history is refused
+    let mut resumed = None;
     let mut hist = match &a.history {
         Some(d) => {
             let (t, _) = railrig::twr::run::align_target(&frf, &target)?;
             // the target at the FRF's rate, as the iteration sees it
             let tt =
                 ::twr::Iteration::new(&::twr::inverse::invert(&frf, &inv)?, &t, settings.clone())?.target().to_vec();
-            Some(railrig::twr::history::HistoryDir::create(
-                d,
-                &system.display().to_string(),
-                (rig.algorithm_name(), h),
-                &frf,
-                &frf_path.display().to_string(),
-                &tt,
-                &target_path.display().to_string(),
-                &inv,
-                &settings,
-            )?)
+            let system_name = system.display().to_string();
+            if d.join("manifest.json").is_file() {
+                let (hd, it) = railrig::twr::history::HistoryDir::resume(
+                    d,
+                    &system_name,
+                    (rig.algorithm_name(), h),
+                    &frf,
+                    &tt,
+                    &inv,
+                    &settings,
+                    update,
+                    bands.as_ref(),
+                )?;
+                resumed = Some(it);
+                Some(hd)
+            } else {
+                let mut hd = railrig::twr::history::HistoryDir::create(
+                    d,
+                    &system_name,
+                    (rig.algorithm_name(), h),
+                    &frf,
+                    &frf_path.display().to_string(),
+                    &tt,
+                    &target_path.display().to_string(),
+                    &inv,
+                    &settings,
+                )?;
+                if let Some(u) = update {
+                    hd.set_model_update(u)?;
+                }
+                if let Some(b) = &bands {
+                    hd.set_band_gains(b.clone())?;
+                }
+                Some(hd)
+            }
         }
         None => None,
     };
-    let update = a.model_update.then(::twr::ModelUpdate::default);
-    if let (Some(hd), Some(u)) = (hist.as_mut(), update) {
-        hd.set_model_update(u)?;
-    }
-    if let (Some(hd), Some(b)) = (hist.as_mut(), &bands) {
-        hd.set_band_gains(b.clone())?;
-    }
     let mut hist_err = None;
-    let result = iterate_system(&mut rig, &frf, &target, &inv, s, update, bands, |p, it, drive, y| {
+    let on_pass = |p: &::twr::PassRecord, it: &::twr::Iteration, drive: &[Vec<f64>], y: &[Vec<f64>]| {
         if let Some(hd) = hist.as_mut() {
             if let Err(e) = hd.pass(p, it, drive, y) {
                 hist_err.get_or_insert(e);
@@ -610,7 +632,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
             None if !quiet => println!("{line}"),
             None => {}
         }
-    });
+    };
+    let result = match resumed {
+        Some(it) => {
+            let done = it.history.len();
+            let d = a.history.as_ref().expect("a resumed run has a history").display();
+            match &bar {
+                Some(b) => {
+                    b.println(format!("continuing the iteration history {d} after pass {done}"));
+                    b.set_position(done as u64);
+                }
+                None if !quiet => println!("continuing the iteration history {d} after pass {done}"),
+                None => {}
+            }
+            let (_, note) = railrig::twr::run::align_target(&frf, &target)?;
+            railrig::twr::run::play_passes(&mut rig, &frf, it, limits.as_ref(), note.into_iter().collect(), on_pass)
+        }
+        None => iterate_system(&mut rig, &frf, &target, &inv, s, update, bands, on_pass),
+    };
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

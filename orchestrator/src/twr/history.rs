@@ -117,6 +117,53 @@ fn read_th(p: &Path) -> Result<TimeHistory, TwrRunError> {
     TimeHistory::read(p).map_err(|e| io(p, e))
 }
 
+/// The manifest of a run with no pass yet.
+fn fresh_manifest(
+    system: &str,
+    master: (&str, f64),
+    frf: &Frf,
+    frf_source: &str,
+    target_source: &str,
+    inverse: &InverseSettings,
+    settings: &IterSettings,
+) -> Manifest {
+    let drives = if frf.in_names.len() == frf.n_in {
+        frf.in_names.clone()
+    } else {
+        (1..=frf.n_in).map(|j| format!("u{j}")).collect()
+    };
+    let responses = if frf.out_names.len() == frf.n_out {
+        frf.out_names.clone()
+    } else {
+        (1..=frf.n_out).map(|i| format!("y{i}")).collect()
+    };
+    Manifest {
+        format: FORMAT.into(),
+        system: system.into(),
+        master: master.0.into(),
+        master_step_s: master.1,
+        dt: frf.dt,
+        drives,
+        responses,
+        frf: "frf.frf".into(),
+        frf_source: frf_source.into(),
+        target: "target.csv".into(),
+        target_source: target_source.into(),
+        inverse: inverse.clone(),
+        settings: settings.clone(),
+        passes: Vec::new(),
+        next_drive: None,
+        stop: None,
+        best_pass: None,
+        notes: Vec::new(),
+        response_units: Vec::new(),
+        parent: None,
+        rolled_back: Vec::new(),
+        model_update: None,
+        band_gains: None,
+    }
+}
+
 /// The pass (1-based) whose drive is the result: the last improved pass with the best score.
 pub fn best_pass(it: &Iteration) -> Option<usize> {
     let best = it.best_score()?;
@@ -145,46 +192,80 @@ impl HistoryDir {
             ));
         }
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-        let drives = if frf.in_names.len() == frf.n_in {
-            frf.in_names.clone()
-        } else {
-            (1..=frf.n_in).map(|j| format!("u{j}")).collect()
-        };
-        let responses = if frf.out_names.len() == frf.n_out {
-            frf.out_names.clone()
-        } else {
-            (1..=frf.n_out).map(|i| format!("y{i}")).collect()
-        };
-        ::twr::files::write_frf(&dir.join("frf.frf"), frf)?;
-        write_th(&dir.join("target.csv"), frf.dt, &responses, "", target)?;
-        let manifest = Manifest {
-            format: FORMAT.into(),
-            system: system.into(),
-            master: master.0.into(),
-            master_step_s: master.1,
-            dt: frf.dt,
-            drives,
-            responses,
-            frf: "frf.frf".into(),
-            frf_source: frf_source.into(),
-            target: "target.csv".into(),
-            target_source: target_source.into(),
-            inverse: inverse.clone(),
-            settings: settings.clone(),
-            passes: Vec::new(),
-            next_drive: None,
-            stop: None,
-            best_pass: None,
-            notes: Vec::new(),
-            response_units: Vec::new(),
-            parent: None,
-            rolled_back: Vec::new(),
-            model_update: None,
-            band_gains: None,
-        };
+        let manifest = fresh_manifest(system, master, frf, frf_source, target_source, inverse, settings);
+        ::twr::files::write_frf(&dir.join(&manifest.frf), frf)?;
+        write_th(&dir.join(&manifest.target), frf.dt, &manifest.responses, "", target)?;
         let h = HistoryDir { dir: dir.to_path_buf(), manifest };
         h.write_manifest()?;
         Ok(h)
+    }
+
+    /// Opens `dir`'s unfinished history to go on with it in place: the one this same run started and was
+    /// stopped (killed, interrupted) before it ended — same system, master, FRF, target, inverse, settings
+    /// (the pass limit and tolerance may differ), model update and band gains. The iteration is rebuilt
+    /// after its last stored pass ([`HistoryDir::rebuild`], bit for bit). Anything else is refused with what
+    /// differs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn resume(
+        dir: &Path,
+        system: &str,
+        master: (&str, f64),
+        frf: &Frf,
+        target: &[Vec<f64>],
+        inverse: &InverseSettings,
+        settings: &IterSettings,
+        model_update: Option<::twr::ModelUpdate>,
+        band_gains: Option<&::twr::iterate::BandGains>,
+    ) -> Result<(HistoryDir, Iteration), TwrRunError> {
+        let h = HistoryDir::open(dir)?;
+        let m = &h.manifest;
+        let elsewhere = "give a new directory, or continue it offline (`railrig iterate --history DIR --response R`)";
+        if let Some(stop) = m.stop {
+            return Err(io(
+                dir,
+                format!(
+                    "holds a finished history (stopped: {stop:?}): branch it (--branch NEWDIR) or give a new directory"
+                ),
+            ));
+        }
+        if m.parent.is_some() || !m.rolled_back.is_empty() || m.passes.iter().any(|p| p.response_source.is_some()) {
+            return Err(io(dir, format!("holds a branched, rolled-back or offline history: {elsewhere}")));
+        }
+        let mut want = fresh_manifest(system, master, frf, "", "", inverse, settings);
+        want.model_update = model_update;
+        want.band_gains = band_gains.cloned();
+        want.settings.passes = m.settings.passes;
+        want.settings.tol = m.settings.tol;
+        let (a, b) = (serde_json::to_value(&want), serde_json::to_value(m));
+        let (Ok(a), Ok(b)) = (a, b) else { return Err(io(dir, "manifest.json cannot be compared")) };
+        for key in [
+            "system",
+            "master",
+            "master_step_s",
+            "dt",
+            "drives",
+            "responses",
+            "inverse",
+            "settings",
+            "model_update",
+            "band_gains",
+        ] {
+            if a.get(key) != b.get(key) {
+                return Err(io(
+                    dir,
+                    format!("holds a history of another run (its {key} differs from this command's): {elsewhere}"),
+                ));
+            }
+        }
+        let stored = std::fs::read(dir.join(&m.frf)).map_err(|e| io(dir, e))?;
+        if stored != ::twr::files::frf_to_bytes(frf) {
+            return Err(io(dir, format!("holds a history made with another FRF: {elsewhere}")));
+        }
+        if h.target()?.data != target {
+            return Err(io(dir, format!("holds a history made with another target: {elsewhere}")));
+        }
+        let it = h.rebuild(settings.passes, settings.tol, m.passes.len())?;
+        Ok((h, it))
     }
 
     /// Records that the passes of this history update the FRF (before the first pass), so a rebuild

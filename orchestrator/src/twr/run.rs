@@ -113,8 +113,10 @@ pub fn fixed_drive(th: &TimeHistory, i: usize, dt: f64, ramp_s: f64) -> Vec<f64>
 }
 
 /// Inverts the FRF and iterates the drive on the rig until the iteration stops, with the model update from
-/// the passes when `update` is given and the update split into bands with their own gains when `bands` is. `progress` sees every pass: its record, the iteration (whose drive is
-/// already the next one), the drive played and the response.
+/// the passes when `update` is given and the update split into bands with their own gains when `bands` is.
+/// `progress` sees every pass: its record, the iteration (whose drive is already the next one), the drive
+/// played and the response.
+#[allow(clippy::too_many_arguments)]
 pub fn iterate_system(
     rig: &mut SystemRig,
     frf: &Frf,
@@ -123,10 +125,10 @@ pub fn iterate_system(
     s: IterSettings,
     update: Option<::twr::ModelUpdate>,
     bands: Option<::twr::iterate::BandGains>,
-    mut progress: impl FnMut(&PassRecord, &Iteration, &[Vec<f64>], &[Vec<f64>]),
+    progress: impl FnMut(&PassRecord, &Iteration, &[Vec<f64>], &[Vec<f64>]),
 ) -> Result<Outcome, TwrRunError> {
     let (target, note) = align_target(frf, target)?;
-    let mut notes: Vec<String> = note.into_iter().collect();
+    let notes: Vec<String> = note.into_iter().collect();
     let inverse = invert(frf, inv)?;
     let limits = s.limits.clone();
     let mut it = Iteration::new(&inverse, &target, s)?;
@@ -138,14 +140,31 @@ pub fn iterate_system(
     if let Some(b) = bands {
         it.set_band_gains(b)?;
     }
+    play_passes(rig, frf, it, limits.as_ref(), notes, progress)
+}
+
+/// Plays the iteration's drives on the rig until it stops: a new one ([`iterate_system`]) or one rebuilt
+/// from a history after its last pass ([`super::history::HistoryDir::resume`]). `notes` are carried into
+/// the outcome.
+pub fn play_passes(
+    rig: &mut SystemRig,
+    frf: &Frf,
+    mut it: Iteration,
+    limits: Option<&::twr::DriveLimits>,
+    mut notes: Vec<String>,
+    mut progress: impl FnMut(&PassRecord, &Iteration, &[Vec<f64>], &[Vec<f64>]),
+) -> Result<Outcome, TwrRunError> {
     let names: Vec<String> = if frf.in_names.len() == frf.n_in {
         frf.in_names.clone()
     } else {
         (1..=frf.n_in).map(|j| format!("u{j}")).collect()
     };
+    if let Some(stop) = it.finished() {
+        return Ok(outcome(it, stop, notes));
+    }
     let stop = loop {
         let drive = it.drive().to_vec();
-        let played = rig.play(&names, &drive, it.dt(), limits.as_ref())?;
+        let played = rig.play(&names, &drive, it.dt(), limits)?;
         if let Some(f) = &played.failure {
             notes.push(format!("pass {}: {f}; rejected", it.history.len() + 1));
         }
@@ -169,6 +188,10 @@ pub fn iterate_system(
             break s;
         }
     };
+    Ok(outcome(it, stop, notes))
+}
+
+fn outcome(it: Iteration, stop: Stop, mut notes: Vec<String>) -> Outcome {
     let best = it.best_score().unwrap_or(f64::INFINITY);
     let best_pass = it
         .history
@@ -178,5 +201,5 @@ pub fn iterate_system(
         .next_back()
         .unwrap_or(1);
     notes.extend(it.notes.iter().cloned());
-    Ok(Outcome { iteration: it, stop, best_pass, notes })
+    Outcome { iteration: it, stop, best_pass, notes }
 }
