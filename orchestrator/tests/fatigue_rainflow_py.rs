@@ -20,7 +20,8 @@ fn python() -> PathBuf {
 
 #[test]
 fn residue_closure_matches_the_rainflow_package_on_a_repeated_record() {
-    let d = std::env::temp_dir().join(format!("railrig_fatigue_py_{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("railrig_fatigue_py");
+    let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     let mut s = 987654321u64;
     let x: Vec<f64> = (0..4000)

@@ -94,7 +94,7 @@ fn a_paper_like_page() {
     assert_eq!(h.matches("<svg").count(), 2);
     assert_eq!(h.matches("<tr>").count(), 3);
     assert!(h.contains("stroke-dasharray"));
-    let p = std::env::temp_dir().join(format!("railrig_report_{}.html", std::process::id()));
+    let p = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("railrig_report.html");
     page.write(&p).unwrap();
     assert_eq!(std::fs::read_to_string(&p).unwrap(), h);
     assert!(page

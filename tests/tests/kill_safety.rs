@@ -19,7 +19,7 @@ fn rig(name: &str) -> (PathBuf, PathBuf, PathBuf) {
     let fmus = root.join("target/fmu-test/kill_safety");
     railrig::package::package_selected(&root, &fmus, Some(&["rr_actuator", "rr_bolster", "rr_carbody"]))
         .expect("packaging");
-    let dir = std::env::temp_dir().join(format!("railrig-kill-safety-{}-{name}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("railrig-kill-safety-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     let tmp = dir.join("tmp");
     std::fs::create_dir_all(&tmp).unwrap();

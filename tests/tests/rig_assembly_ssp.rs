@@ -65,7 +65,8 @@ print("RAILRIG_JSON " + json.dumps(rows), flush=True)
 
 #[test]
 fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
-    let dir = std::env::temp_dir().join(format!("railrig-rig-ssp-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("railrig-rig-ssp");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
     std::fs::write(&case, "[rig]\ngap_m = 1e-3\nstep_s = 6.25e-5\nalgorithm = \"jacobi\"\n").unwrap();
@@ -176,7 +177,8 @@ fn written_ssp_runs_in_railrig_simulate_libcosim_and_ecos_alike() {
 /// A-left vertical actuator (offset to the bolster's rest height by the SSP's LinearTransformation).
 #[test]
 fn simulate_plays_a_drive_file_into_the_rig() {
-    let dir = std::env::temp_dir().join(format!("railrig-rig-drive-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("railrig-rig-drive");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let fmu_dir = fmus();
     let ssp = dir.join("rig.ssp");

@@ -22,7 +22,7 @@ fn round_trip_is_exact_and_hash_checked() {
     let text = f.to_json().unwrap();
     let back = ModalFile::from_json(&text).unwrap();
     assert_eq!(&back, f);
-    let path = std::env::temp_dir().join(format!("rr_carbody_modal_{}.json", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("rr_carbody_modal.json");
     f.write(&path).unwrap();
     assert_eq!(&ModalFile::read(&path).unwrap(), f);
     std::fs::remove_file(&path).ok();

@@ -7,7 +7,8 @@ use std::process::Command;
 
 /// A scratch folder `railrig_<suite>_<name>_<pid>` under the system temp directory.
 pub fn dir(suite: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("railrig_{suite}_{name}_{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("railrig_{suite}_{name}"));
+    let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }

@@ -22,9 +22,16 @@ fn fmu_dir() -> PathBuf {
     target.unwrap_or_else(|| workspace_root().join("target")).join("master-test-fmus")
 }
 
-/// A fresh, empty scratch folder `<tmp>/cosim-test-<pid>-<name>` (names unique within a test process).
+/// A fresh, empty scratch folder `<target>/tmp/cosim-test/<test binary>/<name>` (names unique within a test
+/// binary): the next run of the same test empties it, so scratch folders do not pile up across runs.
 pub fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cosim-test-{}-{name}", std::process::id()));
+    // the test binary's name without cargo's hash suffix
+    let exe = std::env::current_exe().ok().and_then(|p| {
+        let stem = p.file_stem()?.to_string_lossy().into_owned();
+        Some(stem.rsplit_once('-').map_or(stem.clone(), |(name, _)| name.to_string()))
+    });
+    let base = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cosim-test");
+    let d = base.join(exe.unwrap_or_else(|| "tests".into())).join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
