@@ -658,7 +658,7 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
         }
         None => None,
     };
-    let (mut hist, mut it, mut responses) = match resumed {
+    let (mut hist, it, mut responses) = match resumed {
         Some(r) => r,
         None => {
             if hdir.exists() {
@@ -699,27 +699,29 @@ fn iterate(ctx: &mut Ctx, key: &str) -> Result<Value> {
         }
     };
     progress(Event::Position(it.history.len() as u64));
-    // the pass loop of twr::run::iterate_system, on an iteration that may have been rebuilt
-    while it.finished().is_none() {
-        let drive = it.drive().to_vec();
-        let pass = it.history.len() + 1;
-        progress(Event::Message(format!("playing pass {pass}")));
-        let played = rig.play(&frf.in_names, &drive, it.dt(), s.limits.as_ref())?;
-        let mut y = played.y;
-        if let Some(f) = &played.failure {
-            notes.push(format!("pass {pass}: {f}; rejected"));
-            y.iter_mut().for_each(|c| c.iter_mut().for_each(|v| *v = f64::NAN));
-        }
-        it.record(&y).with_context(|| format!("pass {pass}"))?;
-        let rec = it.history.last().cloned().ok_or_else(|| anyhow!("pass {pass} not recorded"))?;
-        hist.pass(&rec, &it, &drive, &y)?;
-        responses.insert(rec.pass, y);
-        progress(Event::Position(rec.pass as u64));
+    // the passes left, on an iteration that may have been rebuilt
+    let next = |it: &::twr::Iteration| Event::Message(format!("playing pass {}", it.history.len() + 1));
+    if it.finished().is_none() {
+        progress(next(&it));
     }
-    let stop = it.finished().ok_or_else(|| anyhow!("the iteration did not stop"))?;
+    let mut hist_err = None;
+    let out = crate::twr::run::play_passes(&mut rig, &frf, it, s.limits.as_ref(), notes, |rec, it, drive, y| {
+        if let Err(e) = hist.pass(rec, it, drive, y) {
+            hist_err.get_or_insert(e);
+        }
+        responses.insert(rec.pass, y.to_vec());
+        progress(Event::Position(rec.pass as u64));
+        if it.finished().is_none() {
+            progress(next(it));
+        }
+    });
+    if let Some(e) = hist_err {
+        return Err(e.into());
+    }
+    let out = out?;
+    let (it, stop, notes) = (out.iteration, out.stop, out.notes);
     let best_pass = crate::twr::history::best_pass(&it)
         .ok_or_else(|| anyhow!("no pass of the iteration produced a finite response: {}", notes.join("; ")))?;
-    notes.extend(it.notes.iter().cloned());
     hist.finish(stop, best_pass, &notes)?;
     let mut best_drive = it.best_drive().ok_or_else(|| anyhow!("no best drive"))?.to_vec();
     let mut drive_channels: Vec<ChannelInfo> = frf.in_names.iter().map(|n| ChannelInfo::new(n.clone(), "m")).collect();
