@@ -650,8 +650,7 @@ fn flat_name_error(name: &str) -> Option<String> {
 pub fn structured_name_error(name: &str) -> Option<String> {
     let b = name.as_bytes();
     let mut p = StructuredParser { b, i: 0 };
-    let ok = if let Some(rest) = name.strip_prefix("der(") {
-        let _ = rest;
+    let ok = if name.starts_with("der(") {
         p.i = 4;
         p.identifier() && (if p.eat(b',') { p.unsigned() } else { true }) && p.eat(b')')
     } else {

@@ -12,9 +12,9 @@ fn sorted(mut c: Vec<Cycle>) -> Vec<Cycle> {
 fn oracle(series: &[f64]) -> Vec<Cycle> {
     let mut rev: Vec<(u64, f64)> = Vec::new();
     if series.len() >= 2 {
-        let (mut x_last, mut x) = (series[0], series[1]);
-        let mut d_last = x - x_last;
-        rev.push((0, x_last));
+        let (first, mut x) = (series[0], series[1]);
+        let mut d_last = x - first;
+        rev.push((0, first));
         let mut index = None;
         for (k, &x_next) in series[2..].iter().enumerate() {
             let idx = k as u64 + 1;
@@ -26,10 +26,8 @@ fn oracle(series: &[f64]) -> Vec<Cycle> {
             if d_last * d_next < 0.0 {
                 rev.push((idx, x));
             }
-            x_last = x;
             x = x_next;
             d_last = d_next;
-            let _ = x_last;
         }
         if let Some(i) = index {
             rev.push((i + 1, *series.last().unwrap()));

@@ -65,14 +65,13 @@ fn check_rail(spectrum: Spectrum) {
         let (mut v, mut c) = (Vec::new(), Vec::new());
         Irregularity::new(spectrum, 0, seed, &s).produce(n, &mut v);
         Irregularity::new(spectrum, 2, seed, &s).produce(n, &mut c);
-        for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+        for sign in [1.0, -1.0] {
             let rail: Vec<f64> = v.iter().zip(&c).map(|(a, b)| a + sign * 0.5 * b).collect();
             let (f, p, _) = common::welch(&rail, s.dx_m, seg);
             if mean_psd.is_empty() {
                 mean_psd = vec![0.0; p.len()];
                 freqs = f;
             }
-            let _ = side;
             mean_psd.iter_mut().zip(&p).for_each(|(m, x)| *m += x / 10.0);
         }
     }
