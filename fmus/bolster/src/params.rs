@@ -4,28 +4,31 @@ use crate::laws;
 
 pub const G: f64 = 9.80665;
 
-/// What values a parameter admits; a violation is an fmi2Error naming the parameter.
+/// What values a parameter admits; a violation is an fmi2Error naming the parameter. Every rule has both
+/// bounds: the upper one a generous ceiling (docs/bolster.md, "Parameters": about 1e3× the default rounded up
+/// to a decade, lengths on the bolster within ±10 m), the lower one the model's own limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rule {
-    Positive,
-    NonNegative,
-    /// Any finite value.
-    Any,
-    /// In `(0, max]`.
-    UpTo(f64),
+    /// In `(0, max]`: declared `min` 0, exactly 0 refused at initialisation naming the parameter.
+    Positive(f64),
+    /// In `[0, max]`.
+    NonNegative(f64),
     /// In `[min, max]`.
     Range(f64, f64),
 }
 
 impl Rule {
-    /// The bounds the rule puts on the value (for the FMI `min`/`max` attributes).
-    pub fn bounds(self) -> (Option<f64>, Option<f64>) {
+    /// The bounds the rule puts on the value (the FMI `min`/`max` attributes).
+    pub fn bounds(self) -> (f64, f64) {
         match self {
-            Rule::Positive | Rule::NonNegative => (Some(0.0), None),
-            Rule::Any => (None, None),
-            Rule::UpTo(max) => (Some(0.0), Some(max)),
-            Rule::Range(lo, hi) => (Some(lo), Some(hi)),
+            Rule::Positive(max) | Rule::NonNegative(max) => (0.0, max),
+            Rule::Range(lo, hi) => (lo, hi),
         }
+    }
+    /// Does `x` satisfy the rule?
+    pub fn admits(self, x: f64) -> bool {
+        let (lo, hi) = self.bounds();
+        x.is_finite() && x >= lo && x <= hi && !(matches!(self, Rule::Positive(_)) && x == 0.0)
     }
 }
 
@@ -55,73 +58,73 @@ const CP_KT: f64 = 0.824 * 4.0 * 2.5e8;
 use Rule::*;
 /// Order = index = value reference − [`crate::vr::PARAM0`].
 pub const TABLE: [ParamDef; 37] = [
-    p("mass", "kg", MASS, Positive, "Bolster mass"),
-    p("inertia.roll", "kg.m2", 1400.0, Positive, "Roll inertia about the x axis through the plate center"),
-    p("inertia.yaw", "kg.m2", 200.0, Positive, "Yaw inertia about the z axis through the plate center"),
-    p("load", "N", LOAD, Positive, "Static vertical load of the car body on this bolster (body + cargo share, total)"),
-    p("cp.r", "m", 0.1875, Positive, "Radius of the four center-plate rim points (on the +x, +y, -x, -y axes)"),
-    p("cp.k", "N/m", 2.5e8, Positive, "Vertical stiffness of one center-plate rim point"),
-    p("cp.c", "N.s/m", 4.0e4, NonNegative, "Vertical damping of one rim point (faded in with contact, never pulls)"),
+    p("mass", "kg", MASS, Positive(1e7), "Bolster mass"),
+    p("inertia.roll", "kg.m2", 1400.0, Positive(1e7), "Roll inertia about the x axis through the plate center"),
+    p("inertia.yaw", "kg.m2", 200.0, Positive(1e6), "Yaw inertia about the z axis through the plate center"),
+    p("load", "N", LOAD, Positive(1e9), "Static vertical load of the car body on this bolster (body + cargo share, total)"),
+    p("cp.r", "m", 0.1875, Positive(10.0), "Radius of the four center-plate rim points (on the +x, +y, -x, -y axes)"),
+    p("cp.k", "N/m", 2.5e8, Positive(1e12), "Vertical stiffness of one center-plate rim point"),
+    p("cp.c", "N.s/m", 4.0e4, NonNegative(1e8), "Vertical damping of one rim point (faded in with contact, never pulls)"),
     p(
         "cp.clearance",
         "m",
         1.0e-3,
-        NonNegative,
+        NonNegative(0.1),
         "Radial clearance of the upper plate in the bowl (center disc gap; 2 mm as built)",
     ),
-    p("cp.kh", "N/m", 2.0e8, Positive, "Radial stiffness of the bowl rim once the clearance is closed"),
-    p("cp.ch", "N.s/m", 7.0e4, NonNegative, "Radial damping of the bowl rim contact (faded in, never pulls)"),
-    p("contact.eps", "m", 2.0e-5, Positive, "Smoothing length of the unilateral contact corners (C1 knee)"),
-    p("sb.y", "m", 0.76, Positive, "Lateral position of the side bearings (+-)"),
-    p("sb.k1", "N/m", 2.2e6, Positive, "Side bearing vertical stiffness up to the roller knee"),
-    p("sb.k2", "N/m", 4.0e8, Positive, "Side bearing vertical stiffness once the rollers touch"),
+    p("cp.kh", "N/m", 2.0e8, Positive(1e12), "Radial stiffness of the bowl rim once the clearance is closed"),
+    p("cp.ch", "N.s/m", 7.0e4, NonNegative(1e8), "Radial damping of the bowl rim contact (faded in, never pulls)"),
+    p("contact.eps", "m", 2.0e-5, Positive(0.01), "Smoothing length of the unilateral contact corners (C1 knee)"),
+    p("sb.y", "m", 0.76, Positive(10.0), "Lateral position of the side bearings (+-)"),
+    p("sb.k1", "N/m", 2.2e6, Positive(1e10), "Side bearing vertical stiffness up to the roller knee"),
+    p("sb.k2", "N/m", 4.0e8, Positive(1e12), "Side bearing vertical stiffness once the rollers touch"),
     p(
         "sb.travel",
         "m",
         4.0e-3,
-        Positive,
+        Positive(0.1),
         "Side bearing travel left to the roller stop in the installed state at rest (paper: 3-5 mm loaded)",
     ),
-    p("sb.knee_width", "m", 5.0e-5, Positive, "Smoothing width of the roller knee"),
-    p("sb.kx", "N/m", 3.5e6, Positive, "Side bearing longitudinal shear stiffness (in series with the face friction)"),
-    p("sb.c", "N.s/m", 1.0e4, NonNegative, "Side bearing vertical damping (faded in, never pulls)"),
+    p("sb.knee_width", "m", 5.0e-5, Positive(0.01), "Smoothing width of the roller knee"),
+    p("sb.kx", "N/m", 3.5e6, Positive(1e10), "Side bearing longitudinal shear stiffness (in series with the face friction)"),
+    p("sb.c", "N.s/m", 1.0e4, NonNegative(1e8), "Side bearing vertical damping (faded in, never pulls)"),
     p(
         "sb.preload",
         "N",
         SB_PRELOAD,
-        Positive,
+        Positive(1e8),
         "Vertical force of each side bearing in the installed state at rest (sets its installed compression)",
     ),
-    p("air.k", "N/m", 1.0e6, Positive, "Vertical stiffness of one air spring"),
-    p("air.kh", "N/m", 5.0e5, NonNegative, "Horizontal (shear) stiffness of one air spring"),
-    p("air.c", "N.s/m", 1.0e4, NonNegative, "Vertical damping of one air spring"),
+    p("air.k", "N/m", 1.0e6, Positive(1e10), "Vertical stiffness of one air spring"),
+    p("air.kh", "N/m", 5.0e5, NonNegative(1e10), "Horizontal (shear) stiffness of one air spring"),
+    p("air.c", "N.s/m", 1.0e4, NonNegative(1e8), "Vertical damping of one air spring"),
     p(
         "air.p",
         "Pa",
         (LOAD + MASS * G) / (2.0 * AIR_A),
-        NonNegative,
+        NonNegative(1e9),
         "Air spring gauge pressure at the nominal height (default: carries the default load there)",
     ),
-    p("air.A", "m2", AIR_A, Positive, "Effective area of one air spring"),
-    p("air.y", "m", 0.8, Positive, "Lateral position of the two air springs (+-)"),
+    p("air.A", "m2", AIR_A, Positive(10.0), "Effective area of one air spring"),
+    p("air.y", "m", 0.8, Positive(10.0), "Lateral position of the two air springs (+-)"),
     p(
         "air.z",
         "m",
         -0.3,
-        Any,
+        Range(-10.0, 10.0),
         "Height of the air spring tops below the plate contact plane (lever of their shear force)",
     ),
-    p("act.z.y", "m", 1.0, Positive, "Lateral position of the vertical actuators (zl at +y, zr at -y)"),
-    p("act.y.z", "m", -0.2, Any, "Height of the lateral actuator attachment"),
-    p("act.x.y", "m", 1.0, Positive, "Lateral position of the longitudinal actuators (xl at +y, xr at -y)"),
+    p("act.z.y", "m", 1.0, Positive(10.0), "Lateral position of the vertical actuators (zl at +y, zr at -y)"),
+    p("act.y.z", "m", -0.2, Range(-10.0, 10.0), "Height of the lateral actuator attachment"),
+    p("act.x.y", "m", 1.0, Positive(10.0), "Lateral position of the longitudinal actuators (xl at +y, xr at -y)"),
     p(
         "acc.z.y",
         "m",
         0.95,
-        Any,
+        Range(-10.0, 10.0),
         "Lateral position of the vertical accelerometers (acc.zl at +y, acc.zr at -y; B1/B2, B4/B5)",
     ),
-    p("solver.omega_h", "1", 0.05, UpTo(0.5), "Largest omega*h of the internal sub-steps (omega: stiffest mode bound)"),
+    p("solver.omega_h", "1", 0.05, Positive(0.5), "Largest omega*h of the internal sub-steps (omega: stiffest mode bound)"),
     p(
         "cp.mu",
         "1",
@@ -133,7 +136,7 @@ pub const TABLE: [ParamDef; 37] = [
         "cp.kt",
         "N/m",
         CP_KT,
-        Positive,
+        Positive(1e12),
         "Pre-sliding (tangential) stiffness of the plate face, in series with its friction",
     ),
     p(
@@ -143,12 +146,12 @@ pub const TABLE: [ParamDef; 37] = [
         Range(0.0, 1.0),
         "Coulomb friction coefficient of the side bearing caps on the body wear plates",
     ),
-    p("sb.ky", "N/m", 3.5e6, Positive, "Side bearing lateral shear stiffness (in series with the face friction)"),
+    p("sb.ky", "N/m", 3.5e6, Positive(1e10), "Side bearing lateral shear stiffness (in series with the face friction)"),
     p(
         "friction.v_reg",
         "m/s",
         1.0e-5,
-        Positive,
+        Positive(0.01),
         "Regularisation velocity of the Coulomb laws: slip speed at which the friction force is mu*N/sqrt(2)",
     ),
     p(
@@ -261,20 +264,10 @@ impl Params {
     /// Checks every value against its rule and the cross-parameter conditions; the error names the culprit.
     pub fn from_values(v: &[f64; N]) -> Result<Params, String> {
         for (x, d) in v.iter().zip(TABLE.iter()) {
-            let ok = x.is_finite()
-                && match d.rule {
-                    Positive => *x > 0.0,
-                    NonNegative => *x >= 0.0,
-                    Any => true,
-                    UpTo(max) => *x > 0.0 && *x <= max,
-                    Range(lo, hi) => *x >= lo && *x <= hi,
-                };
-            if !ok {
+            if !d.rule.admits(*x) {
                 let want = match d.rule {
-                    Positive => "> 0".to_string(),
-                    NonNegative => ">= 0".to_string(),
-                    Any => "finite".to_string(),
-                    UpTo(max) => format!("in (0, {max}]"),
+                    Positive(max) => format!("in (0, {max:e}]"),
+                    NonNegative(max) => format!("in [0, {max:e}]"),
                     Range(lo, hi) => format!("in [{lo}, {hi}]"),
                 };
                 return Err(format!("parameter '{}' = {x} {}: must be {want}", d.name, d.unit));

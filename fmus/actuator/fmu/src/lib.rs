@@ -164,7 +164,9 @@ impl Model for RrActuator {
                 .describe("0 open loop (cmd = spool command), 1 displacement control, 2 force control"),
         ];
         for p in PARAMS {
-            v.push(Var::real(p.name, p.vr).parameter((p.get)(&d)).unit(p.unit).describe(p.description));
+            v.push(
+                Var::real(p.name, p.vr).parameter((p.get)(&d)).unit(p.unit).min(0.0).max(p.max).describe(p.description),
+            );
         }
         v.push(
             Var::real("v_max", vr::V_MAX)

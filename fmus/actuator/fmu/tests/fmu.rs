@@ -243,6 +243,9 @@ fn refused_at_init(name: &str, value: f64) -> String {
 fn bad_parameters_are_refused_naming_the_culprit() {
     for (name, value) in
         [("A", -0.03), ("beta", 0.0), ("stroke", 0.0), ("stroke", -0.075), ("V_dead", 0.0), ("h_int", 0.0)]
+            .into_iter()
+            // above the declared ceilings
+            .chain([("A", 200.0), ("beta", 2e12), ("h_int", 2.0), ("kvf", 11.0)])
     {
         let log = refused_at_init(name, value);
         eprintln!("{name} = {value}: {log}");

@@ -354,15 +354,8 @@ impl Model for Bolster {
         let rest = Params::default().rest();
         let mut v = vec![Var::time(vr::TIME)];
         for (i, d) in TABLE.iter().enumerate() {
-            let mut var = Var::real(d.name, vr::param(i)).parameter(d.default).unit(d.unit).describe(d.desc);
             let (lo, hi) = d.rule.bounds();
-            if let Some(lo) = lo {
-                var = var.min(lo);
-            }
-            if let Some(hi) = hi {
-                var = var.max(hi);
-            }
-            v.push(var);
+            v.push(Var::real(d.name, vr::param(i)).parameter(d.default).unit(d.unit).min(lo).max(hi).describe(d.desc));
         }
         v.push(
             Var::string("end", vr::END)

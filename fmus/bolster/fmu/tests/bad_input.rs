@@ -51,6 +51,10 @@ fn bad_parameters_are_refused_by_name() {
     refused_at_init("friction.v_reg", 0.0, "friction.v_reg");
     refused_at_init("sb.travel", 0.0, "sb.travel");
     refused_at_init("sb.preload", 2.1e5, "sb.preload"); // two of them above the load
+                                                        // above the declared ceilings
+    refused_at_init("mass", 2e7, "mass");
+    refused_at_init("cp.clearance", 0.2, "cp.clearance");
+    refused_at_init("air.z", -11.0, "air.z");
 }
 
 #[test]
@@ -134,13 +138,13 @@ fn friction_and_side_bearing_parameters_are_declared_with_unit_and_range() {
     let vars = fmi_export::describe::variables::<Bolster>(&fmi_export::Resources::none()).unwrap();
     let find = |n: &str| vars.iter().find(|v| v.name == n).unwrap_or_else(|| panic!("no variable {n}"));
     for (name, vr, unit, default, min, max) in [
-        ("sb.travel", 15, "m", Some(4.0e-3), Some(0.0), None),
-        ("sb.preload", 19, "N", Some(4500.0 * 4.448_221_615), Some(0.0), None),
+        ("sb.travel", 15, "m", Some(4.0e-3), Some(0.0), Some(0.1)),
+        ("sb.preload", 19, "N", Some(4500.0 * 4.448_221_615), Some(0.0), Some(1e8)),
         ("cp.mu", 32, "1", Some(0.15), Some(0.0), Some(1.0)),
-        ("cp.kt", 33, "N/m", Some(0.824 * 1e9), Some(0.0), None),
+        ("cp.kt", 33, "N/m", Some(0.824 * 1e9), Some(0.0), Some(1e12)),
         ("sb.mu", 34, "1", Some(0.15), Some(0.0), Some(1.0)),
-        ("sb.ky", 35, "N/m", Some(3.5e6), Some(0.0), None),
-        ("friction.v_reg", 36, "m/s", Some(1e-5), Some(0.0), None),
+        ("sb.ky", 35, "N/m", Some(3.5e6), Some(0.0), Some(1e10)),
+        ("friction.v_reg", 36, "m/s", Some(1e-5), Some(0.0), Some(0.01)),
     ] {
         let v = find(name);
         assert_eq!(v.vr, vr, "{name}");
