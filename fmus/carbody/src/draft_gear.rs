@@ -55,20 +55,31 @@ pub struct DraftGearState {
     pub force: f64,
 }
 
+/// Admissible range `[min, max]` of each parameter under its FMI name, declared by the FMU as `min`/`max`
+/// and checked by [`DraftGearLaw::validate`] (docs/carbody.md, "Parameter ranges"). `travel`, `k_lock` and
+/// `k_solid` must moreover be > 0 (exactly 0 is refused at initialisation naming them). Ceilings: travel 1 m
+/// (a draft gear travels about 0.1 m), forces and stiffnesses about 1e3× the default rounded up to a decade.
+pub const RANGES: [(&str, f64, f64); 7] = [
+    ("draft_gear.travel", 0.0, 1.0),
+    ("draft_gear.F_solid", 0.0, 1e10),
+    ("draft_gear.k0", 0.0, 1e10),
+    ("draft_gear.preload", 0.0, 1e10),
+    ("draft_gear.unloading", 0.0, 1.0),
+    ("draft_gear.k_lock", 0.0, 1e12),
+    ("draft_gear.k_solid", 0.0, 1e12),
+];
+
 impl DraftGearLaw {
+    /// The parameters in the order of [`RANGES`].
+    pub fn values(&self) -> [f64; 7] {
+        [self.travel, self.force_solid, self.k0, self.preload, self.unloading, self.k_lock, self.k_solid]
+    }
+
     /// Checks the parameters (names as the FMU's).
     pub fn validate(&self) -> Result<(), String> {
-        let ok = |x: f64| x.is_finite() && x >= 0.0;
-        for (name, x) in [
-            ("draft_gear.travel", self.travel),
-            ("draft_gear.F_solid", self.force_solid),
-            ("draft_gear.k0", self.k0),
-            ("draft_gear.preload", self.preload),
-            ("draft_gear.k_lock", self.k_lock),
-            ("draft_gear.k_solid", self.k_solid),
-        ] {
-            if !ok(x) {
-                return Err(format!("parameter '{name}' = {x} must be finite and >= 0"));
+        for (&(name, lo, hi), x) in RANGES.iter().zip(self.values()) {
+            if !(x.is_finite() && x >= lo && x <= hi) {
+                return Err(format!("parameter '{name}' = {x} must be finite and in [{lo:e}, {hi:e}]"));
             }
         }
         if !(self.travel > 0.0 && self.k_lock > 0.0 && self.k_solid > 0.0) {

@@ -59,6 +59,27 @@ impl Default for Settings {
     }
 }
 
+/// Admissible range `[min, max]` of each setting under its FMI parameter name: the FMU declares these as
+/// `min`/`max` and [`System::new`] checks them (docs/carbody.md, "Parameter ranges"). Lower ends are the
+/// model's limits; upper ends generous ceilings (about 1e3× the default rounded up to a decade; `g` ten
+/// times the Earth's, `rest.z` a metre either way). `damping.above` must moreover be < 1 (checked at
+/// initialisation): at ζ = 1 the exact discretisation of a mode degenerates.
+pub const RANGES: [(&str, f64, f64); 7] = [
+    ("g", 0.0, 100.0),
+    ("load_bar.k", 0.0, 1e12),
+    ("load_bar.c", 0.0, 1e9),
+    ("rest.z", -1.0, 1.0),
+    ("damping.band", 0.0, 1e5),
+    ("damping.above", 0.0, 1.0),
+    ("modes.quasi_static_above", 1e-3, 1e6),
+];
+
+/// The declared range of the setting `name` (one of [`RANGES`]).
+pub fn range(name: &str) -> (f64, f64) {
+    let r = RANGES.iter().find(|r| r.0 == name).unwrap_or_else(|| panic!("no range for '{name}'"));
+    (r.1, r.2)
+}
+
 /// Default of [`Settings::quasi_static_hz`]: at the rig's 0.125 ms step a 1 kHz mode has ω·h = 0.79, about the
 /// largest a co-simulation link still follows.
 pub const DEFAULT_QUASI_STATIC_HZ: f64 = 1000.0;
@@ -120,20 +141,21 @@ fn point<'a>(file: &'a ModalFile, name: &str) -> &'a crate::modal_file::Point {
 impl System {
     pub fn new(file: &ModalFile, s: &Settings) -> Result<System, String> {
         check_points(file)?;
-        for (what, x) in
-            [("g", s.g), ("load_bar.k", s.load_bar_k), ("load_bar.c", s.load_bar_c), ("damping.band", s.band_hz)]
-        {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(format!("parameter '{what}' = {x} must be finite and >= 0"));
+        for (what, x) in [
+            ("g", s.g),
+            ("load_bar.k", s.load_bar_k),
+            ("load_bar.c", s.load_bar_c),
+            ("rest.z", s.rest_z),
+            ("damping.band", s.band_hz),
+            ("damping.above", s.zeta_above),
+            ("modes.quasi_static_above", s.quasi_static_hz),
+        ] {
+            let (lo, hi) = range(what);
+            if !(x.is_finite() && x >= lo && x <= hi) {
+                return Err(format!("parameter '{what}' = {x} must be finite and in [{lo:e}, {hi:e}]"));
             }
         }
-        if !(s.quasi_static_hz > 0.0) {
-            return Err(format!("parameter 'modes.quasi_static_above' = {} must be > 0 Hz", s.quasi_static_hz));
-        }
-        if !s.rest_z.is_finite() {
-            return Err(format!("parameter 'rest.z' = {} is not finite", s.rest_z));
-        }
-        if !(0.0..1.0).contains(&s.zeta_above) {
+        if s.zeta_above >= 1.0 {
             return Err(format!("parameter 'damping.above' = {} outside [0, 1)", s.zeta_above));
         }
         let n = file.n_modes();

@@ -4,8 +4,8 @@
 //! them to the model. Ports: docs/ports.md; model: docs/carbody.md.
 mod cache;
 
-use carbody::draft_gear::{ActuatorLink, CouplerHead, DraftGearLaw};
-use carbody::dynamics::{parse_overrides, Body, Settings, DEFAULT_REST_Z};
+use carbody::draft_gear::{ActuatorLink, CouplerHead, DraftGearLaw, RANGES as DG_RANGES};
+use carbody::dynamics::{parse_overrides, range, Body, Settings, DEFAULT_REST_Z};
 use carbody::ports::{acc_ports, force_ports, motion_ports, signature, ENDS};
 use carbody::ModalFile;
 use fmi_export::{DefaultExperiment, Io, Log, Model, ModelError, ModelInfo, Resources, StepOutcome, Var};
@@ -264,13 +264,13 @@ impl Model for CarBody {
         cache::system(&path, &file, &d)?;
         let mut v = vec![
             Var::time(vr::TIME),
-            Var::real("g", vr::G).parameter(d.g).unit("m/s2").min(0.0).describe("Gravitational acceleration (weight included: forces are total forces)"),
-            Var::real("load_bar.k", vr::LOAD_BAR_K).parameter(d.load_bar_k).unit("N/m").min(0.0).describe("Longitudinal load bar holding the B end: stiffness to ground along x at the load_bar point (0: free)"),
-            Var::real("load_bar.c", vr::LOAD_BAR_C).parameter(d.load_bar_c).unit("N.s/m").min(0.0).describe("Load bar damping"),
-            Var::real("rest.z", vr::REST_Z).parameter(DEFAULT_REST_Z).unit("m").describe("Height the contact points rest at (bind to the bolsters' rest.body.z; default: rr_bolster's for its defaults)"),
-            Var::real("damping.band", vr::DAMPING_BAND).parameter(d.band_hz).unit("Hz").min(0.0).describe("Top of the test band: modes above it get damping.above, modes below keep the modal file's ratio"),
-            Var::real("damping.above", vr::DAMPING_ABOVE).parameter(d.zeta_above).min(0.0).max(1.0).describe("Modal damping ratio above the test band (paper: 1 %)"),
-            Var::real("modes.quasi_static_above", vr::QUASI_STATIC_ABOVE).parameter(d.quasi_static_hz).unit("Hz").min(1e-3).describe("Supported-body modes above this frequency follow the held force statically (the contact points' local flexibility; a co-simulation step cannot carry their dynamics)"),
+            Var::real("g", vr::G).parameter(d.g).unit("m/s2").min(range("g").0).max(range("g").1).describe("Gravitational acceleration (weight included: forces are total forces)"),
+            Var::real("load_bar.k", vr::LOAD_BAR_K).parameter(d.load_bar_k).unit("N/m").min(range("load_bar.k").0).max(range("load_bar.k").1).describe("Longitudinal load bar holding the B end: stiffness to ground along x at the load_bar point (0: free)"),
+            Var::real("load_bar.c", vr::LOAD_BAR_C).parameter(d.load_bar_c).unit("N.s/m").min(range("load_bar.c").0).max(range("load_bar.c").1).describe("Load bar damping"),
+            Var::real("rest.z", vr::REST_Z).parameter(DEFAULT_REST_Z).unit("m").min(range("rest.z").0).max(range("rest.z").1).describe("Height the contact points rest at (bind to the bolsters' rest.body.z; default: rr_bolster's for its defaults)"),
+            Var::real("damping.band", vr::DAMPING_BAND).parameter(d.band_hz).unit("Hz").min(range("damping.band").0).max(range("damping.band").1).describe("Top of the test band: modes above it get damping.above, modes below keep the modal file's ratio"),
+            Var::real("damping.above", vr::DAMPING_ABOVE).parameter(d.zeta_above).min(range("damping.above").0).max(range("damping.above").1).describe("Modal damping ratio above the test band (paper: 1 %)"),
+            Var::real("modes.quasi_static_above", vr::QUASI_STATIC_ABOVE).parameter(d.quasi_static_hz).unit("Hz").min(range("modes.quasi_static_above").0).max(range("modes.quasi_static_above").1).describe("Supported-body modes above this frequency follow the held force statically (the contact points' local flexibility; a co-simulation step cannot carry their dynamics)"),
         ];
         let dg = DraftGearLaw::default();
         for (r, name, x, unit, desc) in [
@@ -300,7 +300,9 @@ impl Model for CarBody {
             ),
             (vr::DG_K_SOLID, "draft_gear.k_solid", dg.k_solid, "N/m", "Stiffness beyond solid"),
         ] {
-            let mut var = Var::real(name, r).parameter(x).min(0.0).describe(desc);
+            let (_, lo, hi) =
+                DG_RANGES.iter().find(|d| d.0 == name).copied().expect("a range per draft gear parameter");
+            let mut var = Var::real(name, r).parameter(x).min(lo).max(hi).describe(desc);
             if !unit.is_empty() {
                 var = var.unit(unit);
             }
