@@ -39,6 +39,24 @@ pub mod vr {
 
 pub const G: f64 = 9.80665;
 
+/// Declared range `[min, max]` of each real parameter (the FMI `min`/`max`), checked again at initialisation.
+/// `m`, `k` and `x_max` must moreover be > 0 (exactly 0 is refused there with a message naming them: the
+/// response divides by m and by ω² = k/m). The ceilings are generous for a test FMU: a 1000 t mass, 1e12 N/m,
+/// 1e9 N·s/m; positions and velocities within ±1e6 (m, m/s), where the analytic response stays finite.
+pub const RANGES: [(&str, f64, f64); 6] =
+    [("m", 0.0, 1e6), ("k", 0.0, 1e12), ("c", 0.0, 1e9), ("x0", -1e6, 1e6), ("v0", -1e6, 1e6), ("x_max", 0.0, 1e6)];
+
+fn range(name: &str) -> (f64, f64) {
+    let r = RANGES.iter().find(|r| r.0 == name).expect("a declared range");
+    (r.1, r.2)
+}
+
+/// `var` with the declared range of `name` from [`RANGES`].
+fn ranged(var: Var, name: &str) -> Var {
+    let (lo, hi) = range(name);
+    var.min(lo).max(hi)
+}
+
 /// Above this fraction of `x_max` each step (and the initialisation) warns.
 pub const WARN_FRACTION: f64 = 0.9;
 
@@ -152,16 +170,12 @@ impl Model for Msd {
         Ok(vec![
             Var::time(vr::TIME),
             Var::real("F", vr::F).input(0.0).unit("N").describe("Force on the mass along x"),
-            Var::real("m", vr::M).parameter(m).unit("kg").min(0.0).describe("Mass"),
-            Var::real("k", vr::K).parameter(k).unit("N/m").min(0.0).describe("Spring stiffness"),
-            Var::real("c", vr::C).parameter(c).tunable().unit("N.s/m").min(0.0).describe("Damping (tunable between steps)"),
-            Var::real("x0", vr::X0).parameter(x0).unit("m").describe("Initial position"),
-            Var::real("v0", vr::V0).parameter(v0).unit("m/s").describe("Initial velocity"),
-            Var::real("x_max", vr::X_MAX)
-                .parameter(1e3)
-                .unit("m")
-                .min(0.0)
-                .describe("The FMU warns (fmi2Warning) when |x| exceeds 90 % of this and ends the simulation (fmi2Discard) above it"),
+            ranged(Var::real("m", vr::M).parameter(m).unit("kg"), "m").describe("Mass"),
+            ranged(Var::real("k", vr::K).parameter(k).unit("N/m"), "k").describe("Spring stiffness"),
+            ranged(Var::real("c", vr::C).parameter(c).tunable().unit("N.s/m"), "c").describe("Damping (tunable between steps)"),
+            ranged(Var::real("x0", vr::X0).parameter(x0).unit("m"), "x0").describe("Initial position"),
+            ranged(Var::real("v0", vr::V0).parameter(v0).unit("m/s"), "v0").describe("Initial velocity"),
+            ranged(Var::real("x_max", vr::X_MAX).parameter(1e3).unit("m"), "x_max").describe("The FMU warns (fmi2Warning) when |x| exceeds 90 % of this and ends the simulation (fmi2Discard) above it"),
             // x, v are states: a new F shows in them only after a step. a = (F − c·v − k·x)/m − g·[gravity] takes
             // F with the factor 1/m, m fixed after initialization.
             Var::real("x", vr::X).output().unit("m").describe("Position").no_feedthrough().initial_depends_on(&[vr::X0]),
@@ -189,6 +203,14 @@ impl Model for Msd {
     }
 
     fn initialize(&mut self, io: &mut Io, log: &mut dyn Log) -> Result<(), ModelError> {
+        for (name, r) in
+            [("m", vr::M), ("k", vr::K), ("c", vr::C), ("x0", vr::X0), ("v0", vr::V0), ("x_max", vr::X_MAX)]
+        {
+            let ((lo, hi), x) = (range(name), io.real(r));
+            if !(lo..=hi).contains(&x) {
+                return Err(ModelError(format!("parameter '{name}' = {x} outside [{lo:e}, {hi:e}]")));
+            }
+        }
         let p = Self::params(io);
         if !(p.m > 0.0 && p.k > 0.0 && p.c >= 0.0) {
             return Err(ModelError(format!("need m > 0, k > 0, c >= 0 (m={}, k={}, c={})", p.m, p.k, p.c)));
