@@ -42,9 +42,13 @@ impl Model for Gain {
             Var::real("u", vr::U).input(0.0).describe("Input"),
             Var::real("k", vr::K).parameter(1.0).min(-1e150).max(1e150).describe("Gain"),
             Var::real("b", vr::B).parameter(0.0).min(-1e150).max(1e150).describe("Offset"),
+            // Any finite time is admissible (a host may start at a negative time); the default, the largest finite
+            // double, never fails.
             Var::real("fail_at", vr::FAIL_AT)
                 .parameter(f64::MAX)
                 .unit("s")
+                .min(-f64::MAX)
+                .max(f64::MAX)
                 .describe("A step ending after this time fails"),
             // y = k·u + b: u enters with the fixed factor k (a ring of gains stays an algebraic loop).
             Var::real("y", vr::Y)

@@ -23,6 +23,8 @@ use twr::C64;
 
 pub const N_IN: usize = 6;
 pub const N_OUT: usize = 12;
+/// Largest `seed`: the Integer's own limit (the stream takes any non-negative i32, widened to u64).
+pub const SEED_MAX: i32 = i32::MAX;
 /// Upper bound of `n_modes` (keeps the generator's stream and the state small).
 pub const MAX_MODES: i32 = 64;
 
@@ -150,7 +152,7 @@ pub struct LinPlant {
 
 fn params_of(io: &Io) -> Result<Params, ModelError> {
     let (seed, n) = (io.integer(vr::SEED), io.integer(vr::N_MODES));
-    if seed < 0 || !(1..=MAX_MODES).contains(&n) {
+    if !(0..=SEED_MAX).contains(&seed) || !(1..=MAX_MODES).contains(&n) {
         return Err(ModelError(format!(
             "rr_linplant: seed = {seed} must be ≥ 0 and n_modes = {n} within 1…{MAX_MODES}"
         )));
@@ -225,6 +227,7 @@ impl Model for LinPlant {
             Var::integer("seed", vr::SEED)
                 .parameter(d.seed as i32)
                 .min(0.0)
+                .max(SEED_MAX as f64)
                 .describe("Seed of the splitmix64 stream of b and c (docs/ports.md)"),
         );
         v.push(
