@@ -28,6 +28,9 @@ pub mod vr {
 }
 
 /// Names of the packaged drive, in the order they are looked for.
+/// Largest `repeats`: one below the Integer's limit, so the `pass` output (repeats + 1 after the last pass)
+/// stays representable.
+pub const REPEATS_MAX: i32 = i32::MAX - 1;
 pub const RESOURCE_NAMES: [&str; 4] = ["drive.drv", "drive.rsp", "drive.tim", "drive.csv"];
 const RESERVED: [&str; 9] =
     ["time", "file", "interpolation", "repeats", "start", "pass", "finished", "record.length", "record.dt"];
@@ -185,7 +188,7 @@ impl Model for Player {
             Var::time(vr::TIME),
             Var::string("file", vr::FILE).parameter("").describe("Path of another time-history file (RPC III or .csv) with the packaged channels in the same units (empty: the packaged drive)"),
             Var::integer("interpolation", vr::INTERPOLATION).parameter(1).min(0.0).max(1.0).describe("Between samples: 0 hold the last sample, 1 linear"),
-            Var::integer("repeats", vr::REPEATS).parameter(1).min(0.0).describe("Passes of the record to play (0: without end); after the last pass its last sample is held"),
+            Var::integer("repeats", vr::REPEATS).parameter(1).min(0.0).max(REPEATS_MAX as f64).describe("Passes of the record to play (0: without end); after the last pass its last sample is held"),
             Var::real("start", vr::START).parameter(0.0).unit("s").min(-1e9).max(1e9).describe("Time at which the record's first sample plays (held before)"),
             Var::integer("pass", vr::PASS).output().no_feedthrough().describe("Pass being played (1-based); repeats + 1 once the last pass has ended"),
             Var::boolean("finished", vr::FINISHED).output().no_feedthrough().describe("True once the last sample of the last pass is reached"),
@@ -231,9 +234,9 @@ impl Model for Player {
         if !io.real(vr::START).is_finite() {
             return Err(ModelError(format!("rr_player: parameter 'start' = {} is not finite", io.real(vr::START))));
         }
-        if io.integer(vr::REPEATS) < 0 {
+        if !(0..=REPEATS_MAX).contains(&io.integer(vr::REPEATS)) {
             return Err(ModelError(format!(
-                "rr_player: parameter 'repeats' = {} (0: without end, else the number of passes)",
+                "rr_player: parameter 'repeats' = {} (0: without end, else the number of passes, at most {REPEATS_MAX})",
                 io.integer(vr::REPEATS)
             )));
         }

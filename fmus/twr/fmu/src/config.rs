@@ -7,6 +7,8 @@ use twr::iterate::{DriveLimits, IterSettings};
 
 pub const N_DRIVES: usize = 6;
 pub const MAX_RESPONSES: usize = 16;
+/// Largest `noise.seed`: the Integer's own limit (any non-negative i32 seeds a stream).
+pub const NOISE_SEED_MAX: i32 = i32::MAX;
 
 /// Value references (docs/ports.md). Reals unless noted.
 pub mod vr {
@@ -286,6 +288,7 @@ pub fn variables() -> Vec<Var> {
         Var::integer("noise.seed", vr::NOISE_SEED)
             .parameter(1)
             .min(0.0)
+            .max(NOISE_SEED_MAX as f64)
             .describe("Seed of the noise (one stream per drive)"),
     );
     v.push(
@@ -363,7 +366,7 @@ impl Config {
             }
         };
         let (seed, nfft, passes) = (io.integer(vr::NOISE_SEED), io.integer(vr::FRF_NFFT), io.integer(vr::ITER_PASSES));
-        if seed < 0 || nfft < 0 || passes < 1 {
+        if !(0..=NOISE_SEED_MAX).contains(&seed) || nfft < 0 || passes < 1 {
             return Err(ModelError(format!(
                 "rr_twr: need noise.seed >= 0 ({seed}), frf.nfft >= 0 ({nfft}), iter.passes >= 1 ({passes})"
             )));
