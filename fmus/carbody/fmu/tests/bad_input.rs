@@ -73,8 +73,6 @@ fn corrupt_and_inconsistent_modal_files_are_refused_with_the_reason() {
 fn non_finite_input_is_an_error_naming_the_variable() {
     let mut fmu = Fmu::new(&[], &[], &[]);
     fmu.step();
-    let log = Arc::new(Mutex::new(Vec::<String>::new()));
-    let _ = log;
     // The layer may refuse NaN already at fmi2SetReal; if it lets it through, the step refuses it by name.
     let vr = fmu.vr["b.sbr.Fx"];
     let st = fmu.i.set_real(&[vr], &[f64::NAN]);
