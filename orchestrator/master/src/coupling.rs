@@ -19,10 +19,10 @@ pub enum InputSource {
 
 /// A non-Real connection (Integer, Boolean or String): copied at communication points, never extrapolated.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DiscreteLink {
-    pub from_member: usize,
-    pub from_vr: u32,
-    pub to_vr: u32,
+pub(crate) struct DiscreteLink {
+    pub(crate) from_member: usize,
+    pub(crate) from_vr: u32,
+    pub(crate) to_vr: u32,
 }
 
 /// One slave with its exchange buffers.
@@ -34,37 +34,37 @@ pub struct Member {
     pub multiple: i64,
     /// Exposed Real variables (connected outputs first, then observed ones). The first `live` are read after
     /// every step; the rest only when someone watches them ([`Coupling::watch`]).
-    pub out_vr: Vec<u32>,
-    pub live: usize,
+    pub(crate) out_vr: Vec<u32>,
+    pub(crate) live: usize,
     pub out_names: Vec<String>,
     pub out: Vec<f64>,
-    pub out_time: Time,
-    pub prev: Vec<f64>,
-    pub prev_time: Time,
+    pub(crate) out_time: Time,
+    pub(crate) prev: Vec<f64>,
+    pub(crate) prev_time: Time,
     /// Values at the end of the step just taken, not yet published.
     pub fresh: Vec<f64>,
-    pub fresh_time: Time,
+    pub(crate) fresh_time: Time,
     /// Real inputs set before each step.
-    pub in_vr: Vec<u32>,
-    pub in_names: Vec<String>,
+    pub(crate) in_vr: Vec<u32>,
+    pub(crate) in_names: Vec<String>,
     pub in_src: Vec<InputSource>,
     /// Direct dependencies (exposed output index, input index) between connected outputs and inputs fed by
     /// members, from the FMU's ModelStructure: what a sequential algorithm orders by.
-    pub feedthrough: Vec<(usize, usize)>,
+    pub(crate) feedthrough: Vec<(usize, usize)>,
     in_val: Vec<f64>,
     in_der: Vec<f64>,
     /// Some input comes from the drive file (its slope is sent even when holding).
     has_drive: bool,
-    pub int_links: Vec<DiscreteLink>,
-    pub bool_links: Vec<DiscreteLink>,
-    pub string_links: Vec<DiscreteLink>,
+    pub(crate) int_links: Vec<DiscreteLink>,
+    pub(crate) bool_links: Vec<DiscreteLink>,
+    pub(crate) string_links: Vec<DiscreteLink>,
     /// Saved state for rollback.
     pub saved: Option<StateId>,
-    pub steps: u64,
+    pub(crate) steps: u64,
 }
 
 impl Member {
-    pub fn new(name: String, slave: Box<dyn Slave>, caps: Capabilities, multiple: i64) -> Member {
+    pub(crate) fn new(name: String, slave: Box<dyn Slave>, caps: Capabilities, multiple: i64) -> Member {
         Member {
             name,
             slave,
@@ -160,7 +160,7 @@ pub struct DriveSignal {
 
 impl DriveSignal {
     /// Value and slope of channel `c` at `t` seconds.
-    pub fn at(&self, c: usize, t: f64) -> (f64, f64) {
+    pub(crate) fn at(&self, c: usize, t: f64) -> (f64, f64) {
         let d = &self.data[c];
         if d.is_empty() {
             return (0.0, 0.0);
@@ -262,8 +262,8 @@ struct DiscreteRoutes {
 
 pub struct Coupling {
     pub members: Vec<Member>,
-    pub drive: Option<DriveSignal>,
-    pub start: Time,
+    pub(crate) drive: Option<DriveSignal>,
+    pub(crate) start: Time,
     /// Base communication step.
     pub step: Duration,
     discrete: DiscreteRoutes,
@@ -272,7 +272,7 @@ pub struct Coupling {
 impl Coupling {
     /// Fixes the routing of the members' connections (their inputs, exposed outputs and discrete links must be
     /// complete).
-    pub fn new(members: Vec<Member>, drive: Option<DriveSignal>, start: Time, step: Duration) -> Coupling {
+    pub(crate) fn new(members: Vec<Member>, drive: Option<DriveSignal>, start: Time, step: Duration) -> Coupling {
         let ints = Routes::build(&members, |m| &m.int_links);
         let bools = Routes::build(&members, |m| &m.bool_links);
         let strings = Routes::build(&members, |m| &m.string_links);
@@ -283,7 +283,7 @@ impl Coupling {
     /// Which exposed variables must be read after every step: the connected ones always; of the others only
     /// those in `watched` (`None`: all of them, the default). Unwatched values are refreshed only by
     /// [`Coupling::read_all`] (initialization).
-    pub fn watch(&mut self, watched: Option<&[(usize, usize)]>, connected: &[usize]) {
+    pub(crate) fn watch(&mut self, watched: Option<&[(usize, usize)]>, connected: &[usize]) {
         for (j, m) in self.members.iter_mut().enumerate() {
             m.live = match watched {
                 None => m.out_vr.len(),
@@ -378,7 +378,7 @@ impl Coupling {
     }
 
     /// Reads all exposed outputs as the published values at `t` (after initialization), with no history.
-    pub fn read_all(&mut self, t: Time) -> Result<(), SlaveError> {
+    pub(crate) fn read_all(&mut self, t: Time) -> Result<(), SlaveError> {
         for m in &mut self.members {
             m.slave.get_real(&m.out_vr, &mut m.out)?;
             m.prev.copy_from_slice(&m.out);
@@ -391,7 +391,7 @@ impl Coupling {
     }
 
     /// Saves every member's FMU state (reusing the previous save's memory).
-    pub fn save_all(&mut self) -> Result<Snapshot, SlaveError> {
+    pub(crate) fn save_all(&mut self) -> Result<Snapshot, SlaveError> {
         let mut s = Snapshot::default();
         self.save_into(&mut s)?;
         Ok(s)
@@ -399,7 +399,7 @@ impl Coupling {
 
     /// [`Coupling::save_all`] into an existing snapshot, reusing its buffers (rollback every step allocates
     /// nothing once the sizes are known).
-    pub fn save_into(&mut self, snap: &mut Snapshot) -> Result<(), SlaveError> {
+    pub(crate) fn save_into(&mut self, snap: &mut Snapshot) -> Result<(), SlaveError> {
         snap.published.resize_with(self.members.len(), Default::default);
         for (m, p) in self.members.iter_mut().zip(&mut snap.published) {
             m.saved = Some(m.slave.save_state(m.saved)?);
@@ -412,7 +412,7 @@ impl Coupling {
     }
 
     /// Restores what [`Coupling::save_all`] saved: FMU states and published values.
-    pub fn restore_all(&mut self, snap: &Snapshot) -> Result<(), SlaveError> {
+    pub(crate) fn restore_all(&mut self, snap: &Snapshot) -> Result<(), SlaveError> {
         for (m, p) in self.members.iter_mut().zip(&snap.published) {
             let Some(id) = m.saved else {
                 return Err(SlaveError {
@@ -436,7 +436,7 @@ impl Coupling {
     }
 
     /// Total FMU steps taken so far (rejected ones included).
-    pub fn fmu_steps(&self) -> u64 {
+    pub(crate) fn fmu_steps(&self) -> u64 {
         self.members.iter().map(|m| m.steps).sum()
     }
 }

@@ -53,7 +53,7 @@ impl AlgorithmName {
     /// The input approximation unless told otherwise: held for Jacobi, the fresh values interpolated for
     /// Gauss-Seidel (the stable pairing on stiff couplings, docs/master.md); the variable step always
     /// extrapolates.
-    pub fn default_inputs(self) -> InputApprox {
+    pub(crate) fn default_inputs(self) -> InputApprox {
         match self {
             AlgorithmName::GaussSeidel | AlgorithmName::Variable => InputApprox::Linear,
             AlgorithmName::Jacobi => InputApprox::Hold,
@@ -115,9 +115,9 @@ impl AlgorithmChoice {
 
 #[derive(Debug, Clone)]
 pub struct Options {
-    pub start: Time,
-    pub stop: Time,
-    pub step: Duration,
+    pub(crate) start: Time,
+    pub(crate) stop: Time,
+    pub(crate) step: Duration,
     pub algorithm: AlgorithmChoice,
     /// Drive file played into system inputs or open FMU inputs.
     pub drive: Option<DriveSignal>,
@@ -129,8 +129,8 @@ pub struct Options {
     pub observe: Vec<String>,
     /// Initial-value exchange: at most this many rounds, converged when no value changes by more than
     /// `init_tolerance·(1 + |v|)`.
-    pub init_max_iterations: usize,
-    pub init_tolerance: f64,
+    pub(crate) init_max_iterations: usize,
+    pub(crate) init_tolerance: f64,
     /// fmpy `simulate_ssp` compatibility: no initial-value exchange, every connection starts at 0.0.
     pub zero_initial_connections: bool,
     /// Refuse FMUs that break any FMI rule, minor ones included (`--strict`); default: minor ones are
@@ -170,11 +170,11 @@ pub struct RunSummary {
 /// An FMU ended the simulation (fmi2Terminated) before the stop time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EarlyEnd {
-    pub component: String,
+    pub(crate) component: String,
     /// Where the run stopped [s]: the last communication point every FMU reached.
-    pub at: f64,
+    pub(crate) at: f64,
     /// What the FMU logged with it, one `\n    [status] category: message` per line.
-    pub log: String,
+    pub(crate) log: String,
 }
 
 impl std::fmt::Display for EarlyEnd {
@@ -710,12 +710,6 @@ impl Execution {
         self.macro_steps += 1;
         self.discrete.read(&mut self.coupling.members, false)?;
         Ok(t)
-    }
-
-    /// Who ended the simulation before the stop time, and when; `None` while the run goes on or when it ran to
-    /// the stop time.
-    pub fn ended_by(&self) -> Option<&EarlyEnd> {
-        self.ended.as_ref()
     }
 
     /// Steps to the stop time, telling the observers after initialization and after every macro step; then

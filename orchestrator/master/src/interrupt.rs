@@ -20,7 +20,7 @@ pub fn request_stop() -> bool {
 }
 
 /// Whether a stop was asked for.
-pub fn stop_requested() -> bool {
+pub(crate) fn stop_requested() -> bool {
     REQUESTED.load(Ordering::Relaxed)
 }
 

@@ -17,7 +17,7 @@ use crate::time::{Duration, Time};
 /// What an FMU said through its logger: status, category, message.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogLine {
-    pub status: Status,
+    pub(crate) status: Status,
     pub category: String,
     pub message: String,
 }
@@ -30,7 +30,7 @@ impl std::fmt::Display for LogLine {
 
 /// fmi2Status.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
+pub(crate) enum Status {
     Ok,
     Warning,
     Discard,
@@ -69,9 +69,9 @@ pub enum StepResult {
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{instance}: {call} returned {status:?}{}", log_suffix(.log))]
 pub struct SlaveError {
-    pub instance: String,
-    pub call: &'static str,
-    pub status: Status,
+    pub(crate) instance: String,
+    pub(crate) call: &'static str,
+    pub(crate) status: Status,
     pub log: Vec<LogLine>,
 }
 
@@ -88,7 +88,7 @@ fn log_suffix(log: &[LogLine]) -> String {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StateId(pub usize);
 
-pub type SlaveResult<T> = Result<T, SlaveError>;
+pub(crate) type SlaveResult<T> = Result<T, SlaveError>;
 
 /// One co-simulation slave. See the module documentation for the call order.
 pub trait Slave {

@@ -9,7 +9,7 @@ pub struct Time(pub i64);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct Duration(pub i64);
 
-pub const TICKS_PER_SECOND: i64 = 1_000_000_000;
+pub(crate) const TICKS_PER_SECOND: i64 = 1_000_000_000;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TimeError {

@@ -19,8 +19,8 @@ pub enum ProbeKind {
 pub struct Probe {
     /// `component.variable`.
     pub name: String,
-    pub member: usize,
-    pub index: usize,
+    pub(crate) member: usize,
+    pub(crate) index: usize,
     pub kind: ProbeKind,
 }
 

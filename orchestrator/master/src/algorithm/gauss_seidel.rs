@@ -22,7 +22,7 @@ use crate::error::{MasterError, Result};
 use crate::time::Time;
 
 pub struct GaussSeidel {
-    pub approx: InputApprox,
+    pub(crate) approx: InputApprox,
     order: Vec<usize>,
 }
 

@@ -7,12 +7,12 @@ use crate::coupling::{Coupling, InputApprox};
 use crate::error::Result;
 use crate::time::Time;
 
-pub struct Jacobi {
-    pub approx: InputApprox,
+pub(crate) struct Jacobi {
+    pub(crate) approx: InputApprox,
 }
 
 impl Jacobi {
-    pub fn new(approx: InputApprox) -> Jacobi {
+    pub(crate) fn new(approx: InputApprox) -> Jacobi {
         Jacobi { approx }
     }
 }

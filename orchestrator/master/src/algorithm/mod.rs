@@ -9,7 +9,7 @@ mod jacobi;
 mod variable;
 
 pub use gauss_seidel::GaussSeidel;
-pub use jacobi::Jacobi;
+pub(crate) use jacobi::Jacobi;
 pub use variable::{VariableStep, VariableStepOptions};
 
 use crate::coupling::{Coupling, InputApprox};
@@ -38,9 +38,9 @@ pub trait Algorithm {
 /// whether that is the end of the step it was asked to take.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Ended {
-    pub member: usize,
-    pub reached: Time,
-    pub whole_step: bool,
+    pub(crate) member: usize,
+    pub(crate) reached: Time,
+    pub(crate) whole_step: bool,
 }
 
 /// Turns a discarded step into an error naming the component (fixed-step algorithms cannot retry). A step

@@ -18,19 +18,15 @@ pub struct VariableStepOptions {
 }
 
 pub struct VariableStep {
-    pub opts: VariableStepOptions,
+    pub(crate) opts: VariableStepOptions,
     h: Duration,
     rejected: u64,
-    accepted: u64,
     snap: Snapshot,
 }
 
 impl VariableStep {
-    pub fn new(opts: VariableStepOptions, initial: Duration) -> VariableStep {
-        VariableStep { opts, h: initial, rejected: 0, accepted: 0, snap: Snapshot::default() }
-    }
-    pub fn accepted_steps(&self) -> u64 {
-        self.accepted
+    pub(crate) fn new(opts: VariableStepOptions, initial: Duration) -> VariableStep {
+        VariableStep { opts, h: initial, rejected: 0, snap: Snapshot::default() }
     }
 }
 
@@ -127,7 +123,6 @@ impl Algorithm for VariableStep {
                 for j in 0..c.members.len() {
                     c.publish(j);
                 }
-                self.accepted += 1;
                 // a step shortened by the limit says nothing about the next one: grow from the planned step
                 let base = if dt < self.h { self.h } else { dt };
                 self.h = scaled(base, factor).clamp(self.opts.min_step, self.opts.max_step);

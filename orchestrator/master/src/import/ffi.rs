@@ -1,22 +1,22 @@
 //! The FMI 2.0 co-simulation C functions the master calls, resolved once per loaded binary.
 use std::ffi::{c_char, c_int, c_void};
 
-pub type Component = *mut c_void;
-pub type FmuState = *mut c_void;
-pub type Status = c_int;
+pub(crate) type Component = *mut c_void;
+pub(crate) type FmuState = *mut c_void;
+pub(crate) type Status = c_int;
 
 #[repr(C)]
-pub struct CallbackFunctions {
-    pub logger: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
-    pub allocate_memory: unsafe extern "C" fn(usize, usize) -> *mut c_void,
-    pub free_memory: unsafe extern "C" fn(*mut c_void),
-    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
-    pub component_environment: *mut c_void,
+pub(crate) struct CallbackFunctions {
+    pub(crate) logger: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
+    pub(crate) allocate_memory: unsafe extern "C" fn(usize, usize) -> *mut c_void,
+    pub(crate) free_memory: unsafe extern "C" fn(*mut c_void),
+    pub(crate) step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    pub(crate) component_environment: *mut c_void,
 }
 
 unsafe extern "C" {
     /// src/import/logger.c
-    pub fn railrig_fmi2_logger(
+    pub(crate) fn railrig_fmi2_logger(
         env: *mut c_void,
         instance: *const c_char,
         status: c_int,
@@ -24,8 +24,8 @@ unsafe extern "C" {
         message: *const c_char,
         ...
     );
-    pub fn calloc(n: usize, size: usize) -> *mut c_void;
-    pub fn free(p: *mut c_void);
+    pub(crate) fn calloc(n: usize, size: usize) -> *mut c_void;
+    pub(crate) fn free(p: *mut c_void);
 }
 
 macro_rules! api {
@@ -34,10 +34,10 @@ macro_rules! api {
         /// Every FMI 2.0 function is resolved, so a binary lacking one is refused at load, though the master
         /// calls only some of them.
         #[allow(clippy::type_complexity, dead_code)]
-        pub struct Api { $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )* }
+        pub(crate) struct Api { $( pub(crate) $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )* }
         impl Api {
             /// Resolves every function; the error names the first missing symbol.
-            pub fn load(lib: &libloading::Library) -> Result<Api, &'static str> {
+            pub(crate) fn load(lib: &libloading::Library) -> Result<Api, &'static str> {
                 // SAFETY: the types follow fmi2Functions.h; the pointers stay valid while `lib` lives, which the
                 // caller guarantees by keeping the Library next to the Api.
                 unsafe {

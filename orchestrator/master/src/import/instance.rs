@@ -114,10 +114,6 @@ impl Fmi2Slave {
         Ok(slave)
     }
 
-    pub fn fmu(&self) -> &Arc<Fmu> {
-        &self.fmu
-    }
-
     /// After fmi2Discard from the step `t`..`t + dt`: whether the FMU ended the simulation (fmi2Terminated) and
     /// where (fmi2LastSuccessfulTime, within the step). A status call that fails leaves a plain discard.
     fn discarded(&mut self, t: Time, dt: Duration) -> StepResult {

@@ -12,7 +12,7 @@ use modeldesc::{ModelDescription, ScalarVariable};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use instance::Fmi2Slave;
+pub(crate) use instance::Fmi2Slave;
 pub use unzip::{ExtractDir, Limits, UnzipError};
 
 /// The platform folder this build loads binaries from.
@@ -52,7 +52,7 @@ fn platforms_text(found: &[String]) -> String {
 
 /// An extracted, checked, loaded FMU. Instances share it through `Arc`.
 pub struct Fmu {
-    pub source: PathBuf,
+    pub(crate) source: PathBuf,
     pub md: ModelDescription,
     /// Minor rules the description breaks, accepted (see [`rules`]); each line names the rule.
     pub warnings: Vec<String>,
@@ -144,7 +144,7 @@ impl Fmu {
     }
 
     /// The extraction folder (holds `resources/`).
-    pub fn dir(&self) -> &Path {
+    pub(crate) fn dir(&self) -> &Path {
         self.dir.path()
     }
 
@@ -153,11 +153,11 @@ impl Fmu {
     }
 
     /// A variable by name.
-    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+    pub(crate) fn variable(&self, name: &str) -> Option<&ScalarVariable> {
         self.md.variable_by_name(name).map(|(_, v)| v)
     }
 
-    pub fn capabilities(&self) -> Capabilities {
+    pub(crate) fn capabilities(&self) -> Capabilities {
         let cs = self.md.co_simulation.clone().unwrap_or_default();
         Capabilities {
             get_set_state: cs.can_get_and_set_fmu_state.unwrap_or(false),
@@ -184,7 +184,7 @@ impl Fmu {
 /// `tunable`, `discrete`: the kinds say how the output depends on the input, e.g. linearly with a fixed
 /// factor, not whether — for the stepping order each is feedthrough). An output missing from the list, or an
 /// unknown name, counts as dependent (the safe side).
-pub fn output_depends_on(md: &ModelDescription, output: &str, input: &str) -> bool {
+pub(crate) fn output_depends_on(md: &ModelDescription, output: &str, input: &str) -> bool {
     let (Some((oi, _)), Some((ii, _))) = (md.variable_by_name(output), md.variable_by_name(input)) else {
         return true;
     };
@@ -198,13 +198,8 @@ pub fn output_depends_on(md: &ModelDescription, output: &str, input: &str) -> bo
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Capabilities {
     pub get_set_state: bool,
-    pub variable_step: bool,
-    pub interpolate_inputs: bool,
-}
-
-/// Base type name for messages.
-pub fn type_name(v: &ScalarVariable) -> &'static str {
-    v.value.base_type().as_str()
+    pub(crate) variable_step: bool,
+    pub(crate) interpolate_inputs: bool,
 }
 
 #[cfg(test)]

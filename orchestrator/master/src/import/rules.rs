@@ -21,7 +21,7 @@ pub enum Severity {
 }
 
 /// The severity of a broken rule (see the module documentation for why).
-pub fn severity(rule: Rule) -> Severity {
+pub(crate) fn severity(rule: Rule) -> Severity {
     match rule {
         Rule::FmiVersion | Rule::MissingInterface | Rule::ModelIdentifier | Rule::NoVariables | Rule::DuplicateName => {
             Severity::Error
@@ -92,12 +92,12 @@ const ALL: [Rule; 25] = [
 
 /// A description's violations split by severity (`strict`: every violation is an error).
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Verdict {
-    pub errors: Vec<Violation>,
-    pub warnings: Vec<Violation>,
+pub(crate) struct Verdict {
+    pub(crate) errors: Vec<Violation>,
+    pub(crate) warnings: Vec<Violation>,
 }
 
-pub fn judge(violations: Vec<Violation>, strict: bool) -> Verdict {
+pub(crate) fn judge(violations: Vec<Violation>, strict: bool) -> Verdict {
     let (errors, warnings) = violations.into_iter().partition(|v| strict || severity(v.rule) == Severity::Error);
     Verdict { errors, warnings }
 }

@@ -64,7 +64,7 @@ impl Selection {
     }
 
     /// Resolves the names against the execution's probes.
-    pub fn resolve(&self, ex: &dyn ExecutionView) -> Result<Vec<Probe>> {
+    pub(crate) fn resolve(&self, ex: &dyn ExecutionView) -> Result<Vec<Probe>> {
         if self.variables.is_empty() {
             return Ok(ex.probes().to_vec());
         }

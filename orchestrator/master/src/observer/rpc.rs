@@ -42,7 +42,8 @@ impl Rpc3Observer {
     }
 
     /// Samples per channel recorded so far.
-    pub fn samples(&self) -> u64 {
+    #[cfg(test)]
+    pub(crate) fn samples(&self) -> u64 {
         match (&self.writer, &self.first) {
             (Some(w), _) => w.samples(),
             (None, Some(_)) => 1,

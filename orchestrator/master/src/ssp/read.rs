@@ -116,7 +116,7 @@ fn child<'a, 'i>(n: Node<'a, 'i>, name: &'a str) -> Option<Node<'a, 'i>> {
 }
 
 /// Parses SSD text; FMU sources are resolved against `root`. Nested systems are flattened (see [`Flat`]).
-pub fn parse_ssd(text: &str, file: &str, root: &Path) -> Result<SystemStructure, SspError> {
+pub(crate) fn parse_ssd(text: &str, file: &str, root: &Path) -> Result<SystemStructure, SspError> {
     let doc = xml(text, file)?;
     let cx = Ctx { file, text, root };
     let top = cx.root_element(&doc, "ssd:SystemStructureDescription")?;
@@ -623,7 +623,7 @@ fn mapping_entries(cx: &Ctx, pm: Node) -> Result<Vec<MappingEntry>, SspError> {
 }
 
 /// Reads an `.ssv` parameter set.
-pub fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, StartValue)>, SspError> {
+pub(crate) fn parse_ssv(text: &str, file: &str) -> Result<Vec<(String, StartValue)>, SspError> {
     let doc = xml(text, file)?;
     let cx = Ctx { file, text, root: Path::new("") };
     let top = cx.root_element(&doc, "ssv:ParameterSet")?;

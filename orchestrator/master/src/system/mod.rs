@@ -13,7 +13,7 @@ pub enum StartValue {
 }
 
 impl StartValue {
-    pub fn type_name(&self) -> &'static str {
+    pub(crate) fn type_name(&self) -> &'static str {
         match self {
             StartValue::Real(_) => "Real",
             StartValue::Integer(_) => "Integer",
