@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The top-level tables, in the order docs/case.md lists them.
-pub const TABLES: [&str; 10] =
+pub(crate) const TABLES: [&str; 10] =
     ["compress", "defaults", "channels", "preprocess", "noise", "limits", "rig", "fatigue", "line", "pipeline"];
 
 /// Splice and playback settings of `railrig compress`.
@@ -36,7 +36,7 @@ pub struct CompressCase {
 
 /// One channel's curve and gate (`[channels.NAME]`), or the defaults (`[defaults]`); resolved
 /// against a record by `signals::case`.
-pub use signals::case::ChannelCase;
+pub(crate) use signals::case::ChannelCase;
 
 /// A whole case file; every table optional.
 #[derive(Debug, Default, Clone)]
@@ -45,7 +45,7 @@ pub struct CaseFile {
     pub defaults: Option<ChannelCase>,
     pub channels: BTreeMap<String, ChannelCase>,
     pub preprocess: Option<signals::preprocess::Steps>,
-    pub noise: Option<NoiseCase>,
+    pub(crate) noise: Option<NoiseCase>,
     pub limits: Option<LimitsCase>,
     pub rig: Option<crate::rig::RigCase>,
     pub fatigue: Option<crate::fatigue::case::FatigueCase>,
@@ -82,7 +82,7 @@ fn table<T: serde::de::DeserializeOwned>(v: &toml::Table, k: &str) -> Result<Opt
 }
 
 impl CaseFile {
-    pub fn parse(text: &str) -> Result<CaseFile, String> {
+    pub(crate) fn parse(text: &str) -> Result<CaseFile, String> {
         let v: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
         let unknown: Vec<String> = v
             .keys()

@@ -48,9 +48,9 @@ impl Default for Options {
 /// Damage of both records on one curve.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DamageRatio {
-    pub sn: String,
-    pub damage_a: f64,
-    pub damage_b: f64,
+    pub(crate) sn: String,
+    pub(crate) damage_a: f64,
+    pub(crate) damage_b: f64,
     /// damage_b / damage_a.
     pub ratio: f64,
 }
@@ -61,8 +61,8 @@ pub struct ChannelResult {
     pub name: String,
     pub unit: String,
     /// RMS with the mean removed [unit].
-    pub rms_a: f64,
-    pub rms_b: f64,
+    pub(crate) rms_a: f64,
+    pub(crate) rms_b: f64,
     /// Full-band RMS error, mean removed.
     pub rms_error: f64,
     /// RMS error in the control band.
@@ -73,9 +73,9 @@ pub struct ChannelResult {
     pub rms_ratio: f64,
     pub damage: Vec<DamageRatio>,
     #[serde(skip)]
-    pub psd_a: Option<Psd>,
+    pub(crate) psd_a: Option<Psd>,
     #[serde(skip)]
-    pub psd_b: Option<Psd>,
+    pub(crate) psd_b: Option<Psd>,
 }
 
 /// A whole comparison.
@@ -89,8 +89,8 @@ pub struct Comparison {
     pub band: (f64, f64),
     pub residue: Residue,
     /// PSD frame [samples] and resolution [Hz].
-    pub nfft: usize,
-    pub df: f64,
+    pub(crate) nfft: usize,
+    pub(crate) df: f64,
     pub channels: Vec<ChannelResult>,
     /// Worst channel's full-band and band RMS error.
     pub worst_rms_error: f64,

@@ -23,7 +23,7 @@ pub enum Measure {
 
 /// The code a curve spec belongs to and its allowable Miner sum for variable amplitude:
 /// EN 1993-1-9 D = 1, IIW D = 0.5 (Hobbacher), user curves D = 1.
-pub fn code_of(spec: &str) -> (&'static str, f64) {
+pub(crate) fn code_of(spec: &str) -> (&'static str, f64) {
     match spec.split(':').next().unwrap_or("").trim() {
         "en1993" | "en1993-nocutoff" => ("EN 1993-1-9", 1.0),
         "iiw" => ("IIW", 0.5),
@@ -96,9 +96,9 @@ pub struct BlockChannel {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct BlockResult {
     pub name: String,
-    pub line: String,
-    pub response: String,
-    pub target: Option<String>,
+    pub(crate) line: String,
+    pub(crate) response: String,
+    pub(crate) target: Option<String>,
     /// Normalised share of the service km.
     pub share: f64,
     pub km_per_pass: f64,
@@ -118,20 +118,20 @@ pub struct BlockResult {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PointResult {
     pub name: String,
-    pub unit: String,
+    pub(crate) unit: String,
     /// "miner" or "pseudo".
-    pub kind: &'static str,
+    pub(crate) kind: &'static str,
     /// Curve spec, or "pseudo:m".
     pub sn: String,
-    pub code: Option<&'static str>,
+    pub(crate) code: Option<&'static str>,
     pub allowable: Option<f64>,
-    pub service_damage_per_km: f64,
+    pub(crate) service_damage_per_km: f64,
     pub test_damage: f64,
     pub equivalent_km: f64,
     pub mileage_ratio: f64,
     pub life_km: Option<f64>,
     pub utilisation: Option<f64>,
-    pub passes_factor_for_target: f64,
+    pub(crate) passes_factor_for_target: f64,
 }
 
 /// The whole evaluation.
@@ -139,7 +139,7 @@ pub struct PointResult {
 pub struct Evaluation {
     pub target_km: f64,
     pub speed: f64,
-    pub overhead_h: f64,
+    pub(crate) overhead_h: f64,
     pub residue: Residue,
     pub passes: f64,
     pub nominal_km: f64,
@@ -155,7 +155,7 @@ pub struct Evaluation {
 }
 
 /// Opens a time-history file as a stream (the CLI adds a progress bar).
-pub type Opener<'a> = dyn FnMut(&Path, &str) -> Result<Box<dyn signals::BlockSource>, String> + 'a;
+pub(crate) type Opener<'a> = dyn FnMut(&Path, &str) -> Result<Box<dyn signals::BlockSource>, String> + 'a;
 
 fn header(open: &mut Opener, p: &Path) -> Result<Vec<ChannelInfo>, String> {
     Ok(open(p, "channels")?.channels().to_vec())

@@ -15,74 +15,75 @@
 
 /// One line record with the rig's response to its drive.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Block {
-    pub name: String,
+pub(crate) struct Block {
+    pub(crate) name: String,
     /// Share of the service kilometres this block stands for (weights are normalised).
-    pub share: f64,
+    pub(crate) share: f64,
     /// Distance of the line record [km].
-    pub km_per_pass: f64,
+    pub(crate) km_per_pass: f64,
     /// Damage of the uncompressed line record per measuring point.
-    pub d_line: Vec<f64>,
+    pub(crate) d_line: Vec<f64>,
     /// Damage of one rig pass per measuring point (residue closed by repetition).
-    pub d_rig: Vec<f64>,
+    pub(crate) d_rig: Vec<f64>,
     /// Duration of one pass of the drive as recorded [s].
-    pub drive_s: f64,
+    pub(crate) drive_s: f64,
     /// Passes of this block in the test.
-    pub passes: f64,
+    pub(crate) passes: f64,
 }
 
 /// Passes of a block that stands for `share` of `target_km`: whole passes, rounded up.
-pub fn passes_for(target_km: f64, share: f64, km_per_pass: f64) -> f64 {
+pub(crate) fn passes_for(target_km: f64, share: f64, km_per_pass: f64) -> f64 {
     (target_km * share / km_per_pass).ceil()
 }
 
 /// Playback time of one pass [s]: drive duration over the playback-speed factor.
-pub fn pass_time_s(drive_s: f64, speed: f64) -> f64 {
+pub(crate) fn pass_time_s(drive_s: f64, speed: f64) -> f64 {
     drive_s / speed
 }
 
 /// What a test that reached (`passes`, `test_time_h`, `total_km`) implies per pass:
 /// (km per pass, minutes per pass). The paper's 734 passes, 499.1 h, 3.142 million km give
 /// 4281 km and 40.8 min.
-pub fn per_pass(passes: f64, test_time_h: f64, total_km: f64) -> (f64, f64) {
+#[cfg(test)]
+pub(crate) fn per_pass(passes: f64, test_time_h: f64, total_km: f64) -> (f64, f64) {
     (total_km / passes, test_time_h * 60.0 / passes)
 }
 
 /// The figures of a duty cycle per measuring point.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PointResult {
+pub(crate) struct PointResult {
     /// Service damage per km.
-    pub service_damage_per_km: f64,
+    pub(crate) service_damage_per_km: f64,
     /// Miner sum accumulated in the test.
-    pub test_damage: f64,
+    pub(crate) test_damage: f64,
     /// Equivalent service mileage of the test [km].
-    pub equivalent_km: f64,
+    pub(crate) equivalent_km: f64,
     /// equivalent_km / nominal km (1 = the rig reproduced the line's damage).
-    pub mileage_ratio: f64,
+    pub(crate) mileage_ratio: f64,
     /// Service life to the allowable Miner sum [km] (∞ without damage).
-    pub life_km: f64,
+    pub(crate) life_km: f64,
     /// test_damage / allowable.
-    pub utilisation: f64,
+    pub(crate) utilisation: f64,
     /// Scale of every block's passes that would reach the target mileage on this point.
-    pub passes_factor_for_target: f64,
+    pub(crate) passes_factor_for_target: f64,
 }
 
 /// Figures of the whole test.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct DutyResult {
+pub(crate) struct DutyResult {
     /// Σ passes · km per pass [km].
-    pub nominal_km: f64,
+    pub(crate) nominal_km: f64,
     /// Σ passes.
-    pub passes: f64,
+    pub(crate) passes: f64,
     /// Σ passes · pass time + overhead [h].
-    pub test_time_h: f64,
-    pub points: Vec<PointResult>,
+    pub(crate) test_time_h: f64,
+    pub(crate) points: Vec<PointResult>,
     /// Index of the point with the least equivalent mileage (None without points).
-    pub min_point: Option<usize>,
+    pub(crate) min_point: Option<usize>,
 }
 
 /// Evaluates a duty cycle; `allowable[j]` is point j's allowable Miner sum.
-pub fn evaluate(
+pub(crate) fn evaluate(
     blocks: &[Block],
     allowable: &[f64],
     target_km: f64,

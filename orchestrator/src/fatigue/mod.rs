@@ -2,10 +2,10 @@
 //! response, equivalent mileage against the line record, test time, allowable damage and life, a
 //! duty cycle of several records, and the rig's limit alarms; plus the target-vs-response
 //! comparison of `railrig compare`.
-pub mod case;
+pub(crate) mod case;
 pub mod compare;
 pub mod evaluate;
 pub mod html;
-pub mod mileage;
+pub(crate) mod mileage;
 pub mod record;
-pub mod spectrum;
+pub(crate) mod spectrum;

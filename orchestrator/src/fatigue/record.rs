@@ -27,10 +27,10 @@ pub struct AlarmRule {
 }
 
 /// Meaning of the actuator FMU's alarm bits (docs/actuator.md); other bits are named by number.
-pub const ALARM_BITS: [(i64, &str); 3] = [(1, "force limit"), (2, "travel limit"), (4, "end stop")];
+pub(crate) const ALARM_BITS: [(i64, &str); 3] = [(1, "force limit"), (2, "travel limit"), (4, "end stop")];
 
 /// Names of the bits set in `bits`.
-pub fn alarm_names(bits: i64) -> Vec<String> {
+pub(crate) fn alarm_names(bits: i64) -> Vec<String> {
     (0..63)
         .map(|k| 1i64 << k)
         .filter(|b| bits & b != 0)
@@ -40,15 +40,15 @@ pub fn alarm_names(bits: i64) -> Vec<String> {
 
 /// A rise of alarm bits.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct AlarmEvent {
-    pub t_s: f64,
+pub(crate) struct AlarmEvent {
+    pub(crate) t_s: f64,
     /// Bits that rose at this sample.
-    pub bits: i64,
-    pub what: Vec<String>,
+    pub(crate) bits: i64,
+    pub(crate) what: Vec<String>,
 }
 
 /// Events listed per alarm channel (the counts cover all of them).
-pub const MAX_EVENTS: usize = 100;
+pub(crate) const MAX_EVENTS: usize = 100;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AlarmChannel {
@@ -56,12 +56,12 @@ pub struct AlarmChannel {
     /// Rising edges of any bit.
     pub rises: u64,
     /// Union of every bit seen.
-    pub bits_seen: i64,
+    pub(crate) bits_seen: i64,
     pub what: Vec<String>,
     /// Samples with any bit set, as time [s].
     pub active_s: f64,
     /// The first `MAX_EVENTS` rises.
-    pub events: Vec<AlarmEvent>,
+    pub(crate) events: Vec<AlarmEvent>,
 }
 
 /// A limit channel's exceedance of its limit.
@@ -73,36 +73,36 @@ pub struct LimitCheck {
     /// Stretches above the limit.
     pub exceedances: u64,
     pub over_s: f64,
-    pub first_t_s: Option<f64>,
+    pub(crate) first_t_s: Option<f64>,
 }
 
 /// What one pass over a file found.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RecordScan {
-    pub channels: Vec<ChannelInfo>,
-    pub dt: f64,
-    pub samples: u64,
+pub(crate) struct RecordScan {
+    pub(crate) channels: Vec<ChannelInfo>,
+    pub(crate) dt: f64,
+    pub(crate) samples: u64,
     /// `damage[j][k]`: point j on curve k.
-    pub damage: Vec<Vec<f64>>,
+    pub(crate) damage: Vec<Vec<f64>>,
     /// Σ count of the cycles of point j.
-    pub cycles: Vec<f64>,
+    pub(crate) cycles: Vec<f64>,
     /// Distance covered [km] (None when `Distance::None`).
-    pub distance_km: Option<f64>,
-    pub alarms: Vec<AlarmChannel>,
-    pub limits: Vec<LimitCheck>,
+    pub(crate) distance_km: Option<f64>,
+    pub(crate) alarms: Vec<AlarmChannel>,
+    pub(crate) limits: Vec<LimitCheck>,
 }
 
 impl RecordScan {
-    pub fn duration_s(&self) -> f64 {
+    pub(crate) fn duration_s(&self) -> f64 {
         self.samples as f64 * self.dt
     }
 }
 
 /// A measuring point: channel name and the curves its damage is evaluated on.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Point {
-    pub channel: String,
-    pub curves: Vec<SnCurve>,
+pub(crate) struct Point {
+    pub(crate) channel: String,
+    pub(crate) curves: Vec<SnCurve>,
 }
 
 struct Sinks<'a>(&'a mut [Damage]);
@@ -124,7 +124,7 @@ fn find(chans: &[ChannelInfo], name: &str, file: &str) -> Result<usize, String> 
 }
 
 /// Is this channel an alarm channel under `rule`?
-pub fn is_alarm(rule: &AlarmRule, name: &str) -> bool {
+pub(crate) fn is_alarm(rule: &AlarmRule, name: &str) -> bool {
     match &rule.channels {
         Some(list) => list.iter().any(|n| n == name),
         None => name == "alarm" || name.ends_with(".alarm"),
@@ -163,7 +163,7 @@ struct LimitState {
 /// Reads `src` to its end. `file` names it in errors. Damage is counted with `residue` (Repeat:
 /// the residue closed by repetition, `signals::rainflow::close_by_repetition`: the damage one pass
 /// adds to the drive played again and again).
-pub fn scan(
+pub(crate) fn scan(
     src: &mut dyn signals::BlockSource,
     file: &str,
     points: &[Point],

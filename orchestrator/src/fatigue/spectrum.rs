@@ -5,20 +5,21 @@ use rustfft::{num_complex::Complex64, FftPlanner};
 
 /// A one-sided PSD: `psd[k]` [unit²/Hz] at `k · df` [Hz].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Psd {
-    pub df: f64,
-    pub psd: Vec<f64>,
+pub(crate) struct Psd {
+    pub(crate) df: f64,
+    pub(crate) psd: Vec<f64>,
     /// Frames averaged.
-    pub frames: usize,
+    pub(crate) frames: usize,
 }
 
 impl Psd {
-    pub fn freqs(&self) -> Vec<f64> {
+    pub(crate) fn freqs(&self) -> Vec<f64> {
         (0..self.psd.len()).map(|k| k as f64 * self.df).collect()
     }
+    #[cfg(test)]
     /// ∫ PSD df over [f_lo, f_hi] [unit²] (rectangle rule on the lines inside): the variance in
     /// the band.
-    pub fn band_power(&self, f_lo: f64, f_hi: f64) -> f64 {
+    pub(crate) fn band_power(&self, f_lo: f64, f_hi: f64) -> f64 {
         self.psd
             .iter()
             .enumerate()
@@ -30,7 +31,7 @@ impl Psd {
 
 /// The frame length for a record of `len` samples: the power of two closest to `len / 8` (about
 /// 15 averages at 50 % overlap), at most `max_nfft`, at least 16 (or the record, if shorter).
-pub fn frame_for(len: usize, max_nfft: usize) -> usize {
+pub(crate) fn frame_for(len: usize, max_nfft: usize) -> usize {
     let want = (len / 8).max(16).min(max_nfft.max(16));
     let p = want.next_power_of_two();
     let p = if p > want && p / 2 >= 16 && (p - want) > (want - p / 2) { p / 2 } else { p };
@@ -40,7 +41,7 @@ pub fn frame_for(len: usize, max_nfft: usize) -> usize {
 /// Welch PSD of `x` sampled every `dt` seconds with frames of `nfft` samples. Frames holding a
 /// non-finite sample are skipped. Errors when `nfft` < 2 or longer than the record, or when every
 /// frame is skipped.
-pub fn welch(x: &[f64], dt: f64, nfft: usize) -> Result<Psd, String> {
+pub(crate) fn welch(x: &[f64], dt: f64, nfft: usize) -> Result<Psd, String> {
     if nfft < 2 || nfft > x.len() {
         return Err(format!("PSD frame of {nfft} samples for a record of {}", x.len()));
     }

@@ -6,7 +6,7 @@ fn esc(s: &str) -> String {
 }
 
 /// `(type, unit, start)` of a variable as text; the unit is its own or its declared type's.
-pub fn type_unit_start(md: &ModelDescription, v: &ScalarVariable) -> (&'static str, String, String) {
+pub(crate) fn type_unit_start(md: &ModelDescription, v: &ScalarVariable) -> (&'static str, String, String) {
     match &v.value {
         VariableValue::Real(r) => {
             ("Real", md.unit_of(v).unwrap_or_default().to_string(), r.start.map(|x| x.to_string()).unwrap_or_default())
@@ -22,7 +22,7 @@ pub fn type_unit_start(md: &ModelDescription, v: &ScalarVariable) -> (&'static s
     }
 }
 
-pub fn index(md: &ModelDescription) -> String {
+pub(crate) fn index(md: &ModelDescription) -> String {
     let mut h = String::new();
     let title = esc(&md.model_name);
     h.push_str(&format!(

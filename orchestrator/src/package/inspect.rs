@@ -10,30 +10,30 @@ use std::path::Path;
 #[derive(Debug, Serialize)]
 pub struct VariableRow {
     pub name: String,
-    pub value_reference: u32,
+    pub(crate) value_reference: u32,
     #[serde(rename = "type")]
-    pub type_: String,
+    pub(crate) type_: String,
     pub causality: String,
-    pub variability: String,
-    pub initial: Option<String>,
+    pub(crate) variability: String,
+    pub(crate) initial: Option<String>,
     pub unit: Option<String>,
     pub start: Option<String>,
-    pub description: Option<String>,
+    pub(crate) description: Option<String>,
 }
 
 #[derive(Debug, Serialize)]
 pub struct Report {
     pub file: String,
-    pub fmi_version: String,
+    pub(crate) fmi_version: String,
     pub model_name: String,
-    pub guid: String,
-    pub description: Option<String>,
-    pub generation_tool: Option<String>,
-    pub model_exchange: bool,
+    pub(crate) guid: String,
+    pub(crate) description: Option<String>,
+    pub(crate) generation_tool: Option<String>,
+    pub(crate) model_exchange: bool,
     pub co_simulation: Option<Capabilities>,
-    pub default_experiment: Option<[Option<f64>; 4]>,
-    pub log_categories: Vec<String>,
-    pub units: Vec<String>,
+    pub(crate) default_experiment: Option<[Option<f64>; 4]>,
+    pub(crate) log_categories: Vec<String>,
+    pub(crate) units: Vec<String>,
     pub variables: Vec<VariableRow>,
     /// Archive entries (for an .fmu), sorted.
     pub entries: Option<Vec<String>>,
@@ -44,17 +44,17 @@ pub struct Report {
 
 #[derive(Debug, Serialize)]
 pub struct Capabilities {
-    pub model_identifier: String,
-    pub can_handle_variable_communication_step_size: bool,
+    pub(crate) model_identifier: String,
+    pub(crate) can_handle_variable_communication_step_size: bool,
     pub can_interpolate_inputs: bool,
     pub max_output_derivative_order: u32,
     pub can_get_and_set_fmu_state: bool,
     pub can_serialize_fmu_state: bool,
-    pub provides_directional_derivative: bool,
-    pub can_be_instantiated_only_once_per_process: bool,
-    pub can_not_use_memory_management_functions: bool,
-    pub can_run_asynchronuously: bool,
-    pub needs_execution_tool: bool,
+    pub(crate) provides_directional_derivative: bool,
+    pub(crate) can_be_instantiated_only_once_per_process: bool,
+    pub(crate) can_not_use_memory_management_functions: bool,
+    pub(crate) can_run_asynchronuously: bool,
+    pub(crate) needs_execution_tool: bool,
 }
 
 /// Reads `path` (.fmu archive, or a modelDescription.xml) and checks it.

@@ -8,7 +8,7 @@
 //! resources at fmi2Instantiate and refuses a mismatch). The alternative, linking every FMU crate into `railrig`,
 //! would tie the CLI to each model crate and rebuild it whenever a model changes.
 pub mod archive;
-pub mod html;
+pub(crate) mod html;
 pub mod inspect;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -18,17 +18,17 @@ use std::process::Command;
 
 /// An FMU crate of the workspace.
 #[derive(Debug, Clone)]
-pub struct FmuCrate {
+pub(crate) struct FmuCrate {
     /// Cargo package name (e.g. `rr_msd`).
-    pub package: String,
+    pub(crate) package: String,
     /// Library target name (the `.so` is `lib<lib_name>.so`); must equal the modelIdentifier.
-    pub lib_name: String,
-    pub manifest_dir: PathBuf,
+    pub(crate) lib_name: String,
+    pub(crate) manifest_dir: PathBuf,
 }
 
 impl FmuCrate {
     /// The crate's `resources/` folder, copied into the FMU and handed to the model at packaging time.
-    pub fn resources_dir(&self) -> Option<PathBuf> {
+    pub(crate) fn resources_dir(&self) -> Option<PathBuf> {
         let d = self.manifest_dir.join("resources");
         d.is_dir().then_some(d)
     }
@@ -65,7 +65,7 @@ pub fn find_workspace_root(start: &Path) -> Option<PathBuf> {
 
 /// Cargo metadata of the workspace: the target directory and the FMU crates (members under `fmus/` with a
 /// `cdylib` target that depend on `fmi-export`; a cdylib crate without the export layer is not an FMU yet).
-pub fn discover(root: &Path) -> Result<(PathBuf, Vec<FmuCrate>)> {
+pub(crate) fn discover(root: &Path) -> Result<(PathBuf, Vec<FmuCrate>)> {
     let out = Command::new(cargo())
         .args(["metadata", "--no-deps", "--format-version", "1", "--offline"])
         .current_dir(root)
@@ -104,7 +104,7 @@ pub fn discover(root: &Path) -> Result<(PathBuf, Vec<FmuCrate>)> {
 }
 
 /// `cargo build --release -p ...` for the given crates.
-pub fn build_release(root: &Path, crates: &[FmuCrate]) -> Result<()> {
+pub(crate) fn build_release(root: &Path, crates: &[FmuCrate]) -> Result<()> {
     if crates.is_empty() {
         return Ok(());
     }
@@ -197,12 +197,12 @@ pub fn package_selected(root: &Path, out_dir: &Path, only: Option<&[&str]>) -> R
 }
 
 /// Writes `<out_dir>/<modelIdentifier>.fmu` for one crate from its built library.
-pub fn package_one(c: &FmuCrate, lib: &Path, out_dir: &Path) -> Result<Packaged> {
+pub(crate) fn package_one(c: &FmuCrate, lib: &Path, out_dir: &Path) -> Result<Packaged> {
     package_one_with(c, lib, out_dir, c.resources_dir().as_deref())
 }
 
 /// The car body FMU crate, whose variables come from its modal file.
-pub const CARBODY_PACKAGE: &str = "rr_carbody";
+pub(crate) const CARBODY_PACKAGE: &str = "rr_carbody";
 
 /// `railrig package --modal FILE`: builds `rr_carbody` and writes `<out_dir>/rr_carbody.fmu` with `modal` as
 /// its `resources/modal.json`, so the FMU's measuring points, gauges and modes are the user's. The file is read
@@ -242,7 +242,7 @@ pub fn package_carbody_with_modal(root: &Path, out_dir: &Path, modal: &Path) -> 
 }
 
 /// As [`package_one`] with the resources taken from `res` (copied into the FMU and given to the model).
-pub fn package_one_with(c: &FmuCrate, lib: &Path, out_dir: &Path, res: Option<&Path>) -> Result<Packaged> {
+pub(crate) fn package_one_with(c: &FmuCrate, lib: &Path, out_dir: &Path, res: Option<&Path>) -> Result<Packaged> {
     write_fmu(&c.package, &c.lib_name, lib, out_dir, res)
 }
 

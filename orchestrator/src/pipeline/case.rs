@@ -7,93 +7,93 @@ use std::collections::BTreeMap;
 /// `[pipeline]`; every key optional.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct PipelineCase {
+pub(crate) struct PipelineCase {
     /// `"generate"` (the line generator, `[line]` table) or the path of the user's record (RPC III or CSV),
     /// relative to the case file.
     #[serde(default = "d_line")]
-    pub line: String,
+    pub(crate) line: String,
     /// Length of a generated record [h].
     #[serde(default = "d_hours")]
-    pub hours: f64,
+    pub(crate) hours: f64,
     /// Line channels the drives are iterated against (one rig response each).
     #[serde(default = "d_targets")]
-    pub targets: Vec<String>,
+    pub(crate) targets: Vec<String>,
     /// Line channels recorded on the rig and compared with the target, not iterated (weight 0).
     #[serde(default = "d_validation")]
-    pub validation: Vec<String>,
+    pub(crate) validation: Vec<String>,
     /// Rig response of a line channel, where the default rule (docs/pipeline.md) does not fit.
     #[serde(default)]
-    pub responses: BTreeMap<String, String>,
+    pub(crate) responses: BTreeMap<String, String>,
     /// Identification: `"level-matched"` (a short probe at the `[noise]` level, the first drive from its FRF,
     /// then the `[noise]` duration of noise whose RMS and spectrum per actuator follow that drive) or
     /// `"noise"` (the `[noise]` table's noise alone).
     #[serde(default = "d_identification")]
-    pub identification: String,
+    pub(crate) identification: String,
     /// Length of the level-matched identification's probe noise [s].
     #[serde(default = "d_probe_s")]
-    pub probe_s: f64,
+    pub(crate) probe_s: f64,
     /// Share of the level-matched noise's variance in a white in-band part (0 … 1).
     #[serde(default = "d_level_floor")]
-    pub level_floor: f64,
+    pub(crate) level_floor: f64,
     /// Smoothing of the first drive's spectrum for the level-matched noise [Hz].
     #[serde(default = "d_level_smooth_hz")]
-    pub level_smooth_hz: f64,
+    pub(crate) level_smooth_hz: f64,
     /// RMS of the level-matched noise per actuator relative to the first drive's (α = 1).
     #[serde(default = "d_level_scale")]
-    pub level_scale: f64,
+    pub(crate) level_scale: f64,
     /// The level-matched drives keep the first drive's cross-spectra between actuators (its bounce, pitch,
     /// roll and lateral patterns) plus an independent part of `level_independent` times each one's own
     /// spectrum (true), or are independent (false).
     #[serde(default = "d_true")]
-    pub level_correlated: bool,
+    pub(crate) level_correlated: bool,
     #[serde(default = "d_level_independent")]
-    pub level_independent: f64,
+    pub(crate) level_independent: f64,
     /// Passes played at most.
     #[serde(default = "d_passes")]
-    pub passes: usize,
+    pub(crate) passes: usize,
     /// First-drive gain α and update gain β.
     #[serde(default = "d_alpha")]
-    pub alpha: f64,
+    pub(crate) alpha: f64,
     #[serde(default = "d_beta")]
-    pub beta: f64,
+    pub(crate) beta: f64,
     /// The iteration stops early when every target channel's error is below this (fraction).
     #[serde(default = "d_tol")]
-    pub tol: f64,
+    pub(crate) tol: f64,
     /// Control band of the inverse and of the errors [Hz].
     #[serde(default = "d_band")]
-    pub band: [f64; 2],
+    pub(crate) band: [f64; 2],
     /// Cosine edges of the band [Hz].
     #[serde(default = "d_taper")]
-    pub taper_hz: f64,
+    pub(crate) taper_hz: f64,
     /// Regularisation of the inverse: `tikhonov:EPS`, `truncation:KAPPA` or `none`.
     #[serde(default = "d_reg")]
-    pub reg: String,
+    pub(crate) reg: String,
     /// Ramp in and out of every drive [s].
     #[serde(default = "d_ramp")]
-    pub ramp_s: f64,
+    pub(crate) ramp_s: f64,
     /// Per-channel gains (true) or the paper's worst-channel law (false).
     #[serde(default = "d_true")]
-    pub per_channel: bool,
+    pub(crate) per_channel: bool,
     /// Line channel the coupler actuator plays as it was recorded during every pass (not iterated); unset:
     /// `FC` when the record has it, `""`: none.
     #[serde(default)]
-    pub coupler: Option<String>,
+    pub(crate) coupler: Option<String>,
     /// Inner edges [Hz] splitting the update into bands, each with its own back-off per channel
     /// (`twr::iterate::BandGains`, crossovers 0.5 Hz wide); empty: one band.
     #[serde(default)]
-    pub band_edges: Vec<f64>,
+    pub(crate) band_edges: Vec<f64>,
     /// Every pass updates the FRF it inverts from the passes' own drives and responses (`twr::ModelUpdate`
     /// defaults), or the identified FRF is inverted throughout (false).
     #[serde(default = "d_true")]
-    pub model_update: bool,
+    pub(crate) model_update: bool,
     /// Convergence target: every target channel below `target_goal` and every validation channel below
     /// `validation_goal` (RMS error in the control band, fractions) within `goal_passes` passes.
     #[serde(default = "d_target_goal")]
-    pub target_goal: f64,
+    pub(crate) target_goal: f64,
     #[serde(default = "d_validation_goal")]
-    pub validation_goal: f64,
+    pub(crate) validation_goal: f64,
     #[serde(default = "d_goal_passes")]
-    pub goal_passes: usize,
+    pub(crate) goal_passes: usize,
 }
 
 fn d_line() -> String {
@@ -175,7 +175,7 @@ impl Default for PipelineCase {
 
 impl PipelineCase {
     /// Checks the values; errors name the key.
-    pub fn check(&self) -> Result<(), String> {
+    pub(crate) fn check(&self) -> Result<(), String> {
         let pos = |v: f64, k: &str| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -243,7 +243,7 @@ impl PipelineCase {
     /// The rig response variable recorded for line channel `name`: the `responses` table, else the default
     /// rule — body accelerations `car.acc.NAME`, gauges `car.stress.NAME`, bolster accelerations B1–B6 the
     /// bolsters' `acc.zl`, `acc.zr`, `acc.y` (A end, then B end).
-    pub fn response_of(&self, name: &str) -> Result<String, String> {
+    pub(crate) fn response_of(&self, name: &str) -> Result<String, String> {
         if let Some(r) = self.responses.get(name) {
             return Ok(r.clone());
         }
@@ -263,7 +263,7 @@ impl PipelineCase {
     }
 
     /// The inverse's regularisation.
-    pub fn regularisation(&self) -> Result<::twr::inverse::Regularisation, String> {
+    pub(crate) fn regularisation(&self) -> Result<::twr::inverse::Regularisation, String> {
         use ::twr::inverse::Regularisation;
         let s = &self.reg;
         let (k, v) = s.split_once(':').unwrap_or((s, ""));

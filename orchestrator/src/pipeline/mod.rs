@@ -12,7 +12,7 @@
 //! | [`case`] | the `[pipeline]` table |
 //! | `stages` | the stages |
 //! | `html` | the report page |
-pub mod case;
+pub(crate) mod case;
 mod html;
 mod stages;
 
@@ -28,8 +28,8 @@ use std::sync::Arc;
 pub const STAGES: [&str; 6] = ["line", "compress", "identify", "iterate", "fatigue", "report"];
 
 /// Format tags of `state.json` and `summary.json`.
-pub const STATE_FORMAT: &str = "railrig-pipeline-state 1";
-pub const SUMMARY_FORMAT: &str = "railrig-pipeline-summary 1";
+pub(crate) const STATE_FORMAT: &str = "railrig-pipeline-state 1";
+pub(crate) const SUMMARY_FORMAT: &str = "railrig-pipeline-summary 1";
 
 /// What the pipeline tells its caller while it runs (the CLI draws one progress bar per stage).
 #[derive(Debug, Clone)]
@@ -55,7 +55,7 @@ pub enum Event {
 pub type Progress = Arc<dyn Fn(Event) + Send + Sync>;
 
 /// Where the rig's FMUs come from (packaged on demand by the caller).
-pub type FmuSource<'a> = dyn FnMut(LoadCase) -> Result<Fmus> + 'a;
+pub(crate) type FmuSource<'a> = dyn FnMut(LoadCase) -> Result<Fmus> + 'a;
 
 /// How to run.
 pub struct Options {
@@ -65,16 +65,16 @@ pub struct Options {
 
 /// The case file as the stages read it.
 pub(crate) struct Case {
-    pub path: PathBuf,
+    pub(crate) path: PathBuf,
     /// Folder of the case file (relative paths in it are taken from here).
-    pub base: PathBuf,
-    pub raw: toml::Table,
-    pub file: CaseFile,
-    pub p: PipelineCase,
+    pub(crate) base: PathBuf,
+    pub(crate) raw: toml::Table,
+    pub(crate) file: CaseFile,
+    pub(crate) p: PipelineCase,
 }
 
 impl Case {
-    pub fn read(path: &Path) -> Result<Case> {
+    pub(crate) fn read(path: &Path) -> Result<Case> {
         let text = std::fs::read_to_string(path).with_context(|| format!("case file {}", path.display()))?;
         let file = CaseFile::parse(&text).map_err(|e| anyhow!("case file {}: {e}", path.display()))?;
         let raw: toml::Table =
@@ -98,7 +98,7 @@ impl Case {
     }
 
     /// A table as canonical text for the stage keys ("" when absent).
-    pub fn section(&self, name: &str) -> String {
+    pub(crate) fn section(&self, name: &str) -> String {
         self.raw.get(name).map(|v| toml::to_string(v).unwrap_or_else(|_| format!("{v:?}"))).unwrap_or_default()
     }
 }
@@ -127,12 +127,12 @@ fn pipeline_table(v: &toml::Value) -> Result<PipelineCase, String> {
 pub(crate) struct Key(u64);
 
 impl Key {
-    pub fn new(stage: &str) -> Key {
+    pub(crate) fn new(stage: &str) -> Key {
         let mut k = Key(0xcbf2_9ce4_8422_2325);
         k.text(stage);
         k
     }
-    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
+    pub(crate) fn bytes(&mut self, b: &[u8]) -> &mut Self {
         for &x in b {
             self.0 ^= x as u64;
             self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
@@ -142,11 +142,11 @@ impl Key {
         self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
         self
     }
-    pub fn text(&mut self, s: &str) -> &mut Self {
+    pub(crate) fn text(&mut self, s: &str) -> &mut Self {
         self.bytes(s.as_bytes())
     }
     /// A file's contents (streamed).
-    pub fn file(&mut self, p: &Path) -> Result<&mut Self> {
+    pub(crate) fn file(&mut self, p: &Path) -> Result<&mut Self> {
         use std::io::Read;
         let mut f = std::fs::File::open(p).with_context(|| format!("reading {}", p.display()))?;
         let mut buf = vec![0u8; 1 << 16];
@@ -162,7 +162,7 @@ impl Key {
         }
         Ok(self.text(""))
     }
-    pub fn hex(&self) -> String {
+    pub(crate) fn hex(&self) -> String {
         format!("{:016x}", self.0)
     }
 }

@@ -20,14 +20,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub(crate) struct Ctx<'a, 'b> {
-    pub case: &'a Case,
-    pub dir: &'a Path,
-    pub fmus: &'a mut FmuSource<'b>,
-    pub progress: Progress,
+    pub(crate) case: &'a Case,
+    pub(crate) dir: &'a Path,
+    pub(crate) fmus: &'a mut FmuSource<'b>,
+    pub(crate) progress: Progress,
     /// Keys of the stages passed so far in this run.
-    pub keys: BTreeMap<&'static str, String>,
+    pub(crate) keys: BTreeMap<&'static str, String>,
     /// The rig's FMUs and their key, packaged at most once per run.
-    pub loaded: Option<(LoadCase, rig::Fmus, String)>,
+    pub(crate) loaded: Option<(LoadCase, rig::Fmus, String)>,
 }
 
 /// Line record file in DIR: `line.rsp` when generated, `line.<ext>` for a user's record.

@@ -21,16 +21,16 @@ use svg::{escape, Figure};
 /// are right-aligned.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Table {
-    pub caption: Option<String>,
-    pub headers: Vec<String>,
-    pub rows: Vec<Vec<String>>,
+    pub(crate) caption: Option<String>,
+    pub(crate) headers: Vec<String>,
+    pub(crate) rows: Vec<Vec<String>>,
 }
 
 impl Table {
     pub fn new(headers: &[impl AsRef<str>]) -> Self {
         Table { caption: None, headers: headers.iter().map(|h| h.as_ref().to_string()).collect(), rows: Vec::new() }
     }
-    pub fn caption(mut self, c: impl Into<String>) -> Self {
+    pub(crate) fn caption(mut self, c: impl Into<String>) -> Self {
         self.caption = Some(c.into());
         self
     }
@@ -39,7 +39,7 @@ impl Table {
         self
     }
     /// Adds a row in place (for loops).
-    pub fn push(&mut self, cells: Vec<String>) {
+    pub(crate) fn push(&mut self, cells: Vec<String>) {
         self.rows.push(cells);
     }
 
@@ -77,7 +77,7 @@ enum Block {
 /// An HTML report under construction (builder: every method takes and returns the report).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
-    pub title: String,
+    pub(crate) title: String,
     blocks: Vec<Block>,
 }
 
@@ -148,7 +148,7 @@ impl Report {
 }
 
 /// A number with `sig` significant digits, in exponent form outside 1e-3 … 1e6 (table cells).
-pub fn num(v: f64, sig: usize) -> String {
+pub(crate) fn num(v: f64, sig: usize) -> String {
     if v.is_nan() {
         return "–".into();
     }

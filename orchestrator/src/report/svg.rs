@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const PALETTE: [&str; 10] =
     ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
 /// Decades a fitted log axis spans at most (values below are clipped at the bottom).
-pub const MAX_DECADES: f64 = 10.0;
+pub(crate) const MAX_DECADES: f64 = 10.0;
 /// Approximate width of one character of the 12 px sans-serif labels [px] (for layout only).
 const CHAR_W: f64 = 6.8;
 
@@ -26,9 +26,9 @@ pub enum Scale {
 /// One axis: label (with its unit), scale and an optional fixed range (else fitted to the data).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
-    pub label: String,
-    pub scale: Scale,
-    pub range: Option<(f64, f64)>,
+    pub(crate) label: String,
+    pub(crate) scale: Scale,
+    pub(crate) range: Option<(f64, f64)>,
 }
 
 impl Axis {
@@ -39,7 +39,8 @@ impl Axis {
         Axis { label: label.into(), scale: Scale::Log, range: None }
     }
     /// Fixes the range instead of fitting it to the data.
-    pub fn range(mut self, lo: f64, hi: f64) -> Self {
+    #[cfg(test)]
+    pub(crate) fn range(mut self, lo: f64, hi: f64) -> Self {
         self.range = Some((lo, hi));
         self
     }
@@ -47,11 +48,11 @@ impl Axis {
 
 /// One named data series of a line plot.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Series {
-    pub name: String,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub dashed: bool,
+pub(crate) struct Series {
+    pub(crate) name: String,
+    pub(crate) x: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) dashed: bool,
 }
 
 /// Anything the report can draw.
@@ -63,12 +64,12 @@ pub trait Figure {
 /// A line plot with one or more series.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinePlot {
-    pub title: String,
-    pub x: Axis,
-    pub y: Axis,
-    pub series: Vec<Series>,
-    pub width: f64,
-    pub height: f64,
+    pub(crate) title: String,
+    pub(crate) x: Axis,
+    pub(crate) y: Axis,
+    pub(crate) series: Vec<Series>,
+    pub(crate) width: f64,
+    pub(crate) height: f64,
 }
 
 impl LinePlot {
@@ -94,24 +95,19 @@ impl LinePlot {
         let t: Vec<f64> = (0..y.len()).map(|i| i as f64 * dt).collect();
         self.series(name, &t, y)
     }
-    pub fn size(mut self, width: f64, height: f64) -> Self {
-        self.width = width;
-        self.height = height;
-        self
-    }
 }
 
 /// A bar plot: one bar per category and group, groups side by side (e.g. damage per gauge for
 /// line record, target and rig response).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BarPlot {
-    pub title: String,
-    pub categories: Vec<String>,
-    pub y: Axis,
+    pub(crate) title: String,
+    pub(crate) categories: Vec<String>,
+    pub(crate) y: Axis,
     /// (group name, one value per category).
-    pub groups: Vec<(String, Vec<f64>)>,
-    pub width: f64,
-    pub height: f64,
+    pub(crate) groups: Vec<(String, Vec<f64>)>,
+    pub(crate) width: f64,
+    pub(crate) height: f64,
 }
 
 impl BarPlot {
@@ -130,15 +126,10 @@ impl BarPlot {
         self.groups.push((name.into(), values.to_vec()));
         self
     }
-    pub fn size(mut self, width: f64, height: f64) -> Self {
-        self.width = width;
-        self.height = height;
-        self
-    }
 }
 
 /// Escapes text for XML content and attribute values.
-pub fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for ch in s.chars() {
         match ch {
@@ -184,7 +175,7 @@ impl Map {
 
 /// The range an axis shows: its fixed range, else the data's (finite, and positive on a log
 /// axis), widened by `pad` of the span on a linear axis and to whole decades on a log axis.
-pub fn fit_range(axis: &Axis, values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+pub(crate) fn fit_range(axis: &Axis, values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     if let Some((lo, hi)) = axis.range {
         if hi > lo && (axis.scale == Scale::Linear || lo > 0.0) {
             return (lo, hi);
@@ -223,7 +214,7 @@ pub fn fit_range(axis: &Axis, values: impl Iterator<Item = f64>, pad: f64) -> (f
 }
 
 /// Tick positions and labels of a linear axis: steps of 1, 2 or 5 · 10^k, about `target` ticks.
-pub fn linear_ticks(lo: f64, hi: f64, target: usize) -> Vec<(f64, String)> {
+pub(crate) fn linear_ticks(lo: f64, hi: f64, target: usize) -> Vec<(f64, String)> {
     let span = hi - lo;
     if !(span > 0.0 && span.is_finite()) {
         return vec![(lo, format_tick(lo, 1.0))];
@@ -244,7 +235,7 @@ pub fn linear_ticks(lo: f64, hi: f64, target: usize) -> Vec<(f64, String)> {
 }
 
 /// Label of a linear tick at `v` for tick spacing `step`.
-pub fn format_tick(v: f64, step: f64) -> String {
+pub(crate) fn format_tick(v: f64, step: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
@@ -258,7 +249,7 @@ pub fn format_tick(v: f64, step: f64) -> String {
 }
 
 /// Major (labelled, one per decade) and minor (2…9 · 10^k) ticks of a log axis over [lo, hi].
-pub fn log_ticks(lo: f64, hi: f64) -> (Vec<(f64, String)>, Vec<f64>) {
+pub(crate) fn log_ticks(lo: f64, hi: f64) -> (Vec<(f64, String)>, Vec<f64>) {
     let (a, b) = (lo.log10().ceil() as i32, hi.log10().floor() as i32);
     // Many decades: label every n-th one.
     let every = (((b - a) as f64 / 8.0).ceil() as i32).max(1);
@@ -280,7 +271,7 @@ pub fn log_ticks(lo: f64, hi: f64) -> (Vec<(f64, String)>, Vec<f64>) {
 /// Min/max envelope: at most about 4 points per bucket of `buckets` equal x intervals (first,
 /// min, max, last in sample order), so peaks survive the reduction. Non-finite y values are kept
 /// as they are (they break the line).
-pub fn envelope(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn envelope(x: &[f64], y: &[f64], buckets: usize) -> (Vec<f64>, Vec<f64>) {
     let n = x.len().min(y.len());
     if n <= 4 * buckets.max(1) {
         return (x[..n].to_vec(), y[..n].to_vec());

@@ -8,19 +8,19 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields)]
 pub struct RigCase {
     /// Radial center-plate clearance [m]: 1e-3 (after the fix, default) or 2e-3 (as built).
-    pub gap_m: Option<f64>,
+    pub(crate) gap_m: Option<f64>,
     /// "loaded" (default) or "empty".
-    pub load: Option<String>,
+    pub(crate) load: Option<String>,
     /// Communication step [s] (default 1.25e-4, the measured stable step; docs/rig.md).
-    pub step_s: Option<f64>,
+    pub(crate) step_s: Option<f64>,
     /// "gauss-seidel" (default) or "jacobi".
-    pub algorithm: Option<String>,
+    pub(crate) algorithm: Option<String>,
     /// "hold" or "linear" input approximation (default: hold for jacobi, linear for gauss-seidel).
-    pub inputs: Option<String>,
+    pub(crate) inputs: Option<String>,
     /// Factor on the car body's elastic stiffness (default 1; 0.95 for stiffness −5 %).
-    pub body_stiffness_factor: Option<f64>,
+    pub(crate) body_stiffness_factor: Option<f64>,
     /// Factor on the car body's modal damping ratios (default 1).
-    pub body_damping_factor: Option<f64>,
+    pub(crate) body_damping_factor: Option<f64>,
 }
 
 impl RigCase {

@@ -13,10 +13,10 @@ pub mod reference;
 mod rest;
 mod twr;
 
-pub use case::RigCase;
+pub(crate) use case::RigCase;
 pub use modes::{rig_modes, FreeMode, RigMode, RigModes};
 pub use player::{Drive, PLAYER};
-pub use rest::{RestState, REST_TOLERANCE};
+pub(crate) use rest::RestState;
 pub use twr::{TwrTarget, TWR};
 
 use actuator::Class;
@@ -28,9 +28,9 @@ use std::path::{Path, PathBuf};
 /// Component names. One bolster per end; its actuators are `<end>_<slot>`.
 pub const CARBODY: &str = "car";
 pub const BOLSTERS: [&str; 2] = ["bol_a", "bol_b"];
-pub const COUPLER: &str = "cpl";
+pub(crate) const COUPLER: &str = "cpl";
 /// The five actuator slots of a bolster (docs/ports.md rr_bolster), with their class.
-pub const SLOTS: [(&str, Class); 5] = [
+pub(crate) const SLOTS: [(&str, Class); 5] = [
     ("zl", Class::Vertical),
     ("zr", Class::Vertical),
     ("y", Class::Lateral),
@@ -43,7 +43,7 @@ pub const DRIVES: [(&str, &str); 7] =
     [("u1", "a_zl"), ("u2", "a_zr"), ("u3", "a_y"), ("u4", "b_zl"), ("u5", "b_zr"), ("u6", "b_y"), ("u7", COUPLER)];
 
 /// Body motion ports the bolster reads, per end (`body.<port>` ← carbody `<e>.<port>`).
-pub const BODY_MOTION: [&str; 20] = [
+pub(crate) const BODY_MOTION: [&str; 20] = [
     "cp1.z", "cp1.vz", "cp2.z", "cp2.vz", "cp3.z", "cp3.vz", "cp4.z", "cp4.vz", "cp.x", "cp.y", "cp.vx", "cp.vy",
     "sbl.z", "sbl.vz", "sbl.x", "sbl.vx", "sbr.z", "sbr.vz", "sbr.x", "sbr.vx",
 ];
@@ -53,7 +53,7 @@ pub const BODY_FORCES: [&str; 10] =
 /// The bolster output that feeds the car body's force input `f`: the body's `cp.Fy` takes the bolster's total
 /// lateral force (`body.Fy` = plate + both side bearings: they share the plate's x and contact plane, so the
 /// sum acts on the same line), every other input the bolster output of the same name.
-pub fn bolster_source(f: &str) -> &str {
+pub(crate) fn bolster_source(f: &str) -> &str {
     if f == "cp.Fy" {
         "body.Fy"
     } else {
@@ -61,10 +61,10 @@ pub fn bolster_source(f: &str) -> &str {
     }
 }
 /// The vertical contact forces of one end (their sum carries that end's weight share).
-pub const VERTICAL_FORCES: [&str; 6] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "sbl.Fz", "sbr.Fz"];
+pub(crate) const VERTICAL_FORCES: [&str; 6] = ["cp1.Fz", "cp2.Fz", "cp3.Fz", "cp4.Fz", "sbl.Fz", "sbr.Fz"];
 
 /// The DefaultExperiment's stop time of the rig without a drive [s].
-pub const DEFAULT_STOP: f64 = 1.0;
+pub(crate) const DEFAULT_STOP: f64 = 1.0;
 
 /// Car body load case: which modal file the car body FMU carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +80,7 @@ impl LoadCase {
             LoadCase::Empty => "empty",
         }
     }
-    pub fn parse(s: &str) -> Result<LoadCase, String> {
+    pub(crate) fn parse(s: &str) -> Result<LoadCase, String> {
         match s {
             "loaded" => Ok(LoadCase::Loaded),
             "empty" => Ok(LoadCase::Empty),
@@ -92,8 +92,8 @@ impl LoadCase {
 /// The packaged FMUs the rig is built from.
 #[derive(Debug, Clone)]
 pub struct Fmus {
-    pub actuator: PathBuf,
-    pub bolster: PathBuf,
+    pub(crate) actuator: PathBuf,
+    pub(crate) bolster: PathBuf,
     /// The car body FMU carrying the modal file of the load case.
     pub carbody: PathBuf,
 }
@@ -154,15 +154,15 @@ impl Default for RigSettings {
 /// The free parameters of the rest state: the car body's contact height and each bolster's height. Everything
 /// else follows from them and the FMUs' defaults (see [`rest`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Heights {
+pub(crate) struct Heights {
     /// Car body `rest.z`: where its vertical contact points rest [m].
-    pub body_z: f64,
+    pub(crate) body_z: f64,
     /// Bolster heights (A, B) [m]: the air-spring pressure is chosen so each bolster rests there.
-    pub bolster_z: [f64; 2],
+    pub(crate) bolster_z: [f64; 2],
     /// Static load on each bolster [N] (the car body's `weight.a`, `weight.b`).
-    pub load: [f64; 2],
+    pub(crate) load: [f64; 2],
     /// Each bolster's side-bearing shim `sb.shim` [m] (set by the rest solve: installed state on the assembled car).
-    pub sb_shim: [f64; 2],
+    pub(crate) sb_shim: [f64; 2],
 }
 
 /// A built rig: the system and the rest state it starts in.
@@ -190,7 +190,7 @@ fn end_prefix(e: usize) -> &'static str {
 
 /// The air-spring gauge pressure that makes a bolster with the default mass, air-spring stiffness and area rest
 /// at height `z` under `load` (rr_bolster: z = (2·p·A − load − m·g)/(2·k)).
-pub fn air_pressure(load: f64, z: f64) -> f64 {
+pub(crate) fn air_pressure(load: f64, z: f64) -> f64 {
     let p = bolster::params::Params::default();
     (2.0 * p.air_k * z + load + p.m * bolster::params::G) / (2.0 * p.air_a)
 }
@@ -198,7 +198,7 @@ pub fn air_pressure(load: f64, z: f64) -> f64 {
 /// The assembled system for given rest heights: components, parameter bindings, every connection, the drive
 /// inputs. `start` (optional) gives start values for connected inputs (`component.input` → value), so a master
 /// without an iterated initial exchange starts at the same point.
-pub fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64)]) -> SystemStructure {
+pub(crate) fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(String, f64)]) -> SystemStructure {
     let mut sys = SystemStructure {
         name: "railrig_rig".into(),
         step_size: Some(s.step),

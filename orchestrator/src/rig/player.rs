@@ -12,8 +12,8 @@ pub const PLAYER: &str = "drive";
 /// time of its last sample [s] (the run's default stop time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drive {
-    pub channels: Vec<String>,
-    pub end: f64,
+    pub(crate) channels: Vec<String>,
+    pub(crate) end: f64,
 }
 
 /// The unit a drive channel must have when the file states one.

@@ -55,7 +55,7 @@ impl Default for ReferenceSettings {
 
 /// What a value of this unit typically is on the rig (the scale of the sweeps' absolute tolerance): 1 kN of
 /// force, 1 mm of travel, 1 cm/s, 1 m/s², a rim's 1e8 N/m, an actuator's 1e5 N·s/m; 1 otherwise.
-pub fn unit_magnitude(unit: &str) -> f64 {
+pub(crate) fn unit_magnitude(unit: &str) -> f64 {
     match unit {
         "N" => 1e3,
         "m" | "rad" => 1e-3,
@@ -78,7 +78,7 @@ pub struct SweepStats {
 }
 
 /// Gauss-Seidel iterated to convergence within each step, with rollback: the reference's interface solve.
-pub struct IteratedGaussSeidel {
+pub(crate) struct IteratedGaussSeidel {
     settings: ReferenceSettings,
     order: Vec<usize>,
     /// Connected outputs (member, index into its exposed outputs), the values the sweeps must settle.
@@ -95,7 +95,7 @@ pub struct IteratedGaussSeidel {
 impl IteratedGaussSeidel {
     /// The algorithm and a handle on its sweep counts (the execution owns the algorithm); `units` gives the
     /// unit of each connected output, `component.variable` → unit ([`units_of`]).
-    pub fn new(
+    pub(crate) fn new(
         settings: ReferenceSettings,
         units: std::collections::HashMap<String, String>,
     ) -> (IteratedGaussSeidel, Rc<RefCell<SweepStats>>) {
@@ -252,7 +252,7 @@ impl Algorithm for IteratedGaussSeidel {
 
 /// The unit of every Real output of every component, `component.variable` → unit (from the FMUs' model
 /// descriptions: the variable's own unit, else its declared type's).
-pub fn units_of(sys: &SystemStructure) -> Result<std::collections::HashMap<String, String>, RigError> {
+pub(crate) fn units_of(sys: &SystemStructure) -> Result<std::collections::HashMap<String, String>, RigError> {
     let mut out = std::collections::HashMap::new();
     let mut opened: std::collections::HashMap<&std::path::Path, std::sync::Arc<cosim::import::Fmu>> =
         std::collections::HashMap::new();
@@ -303,8 +303,8 @@ impl Master {
 /// Sampled variables of one run: `rows[k]` at t = k·dt (t = 0 included).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record {
-    pub names: Vec<String>,
-    pub dt: f64,
+    pub(crate) names: Vec<String>,
+    pub(crate) dt: f64,
     pub rows: Vec<Vec<f64>>,
 }
 
@@ -449,9 +449,9 @@ impl Cell {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ErrorReport {
     pub record_s: f64,
-    pub ramp_s: f64,
+    pub(crate) ramp_s: f64,
     pub seed: u64,
-    pub sample_s: f64,
+    pub(crate) sample_s: f64,
     pub reference: ReferenceSettings,
     pub sweeps: SweepStats,
     pub points: Vec<String>,

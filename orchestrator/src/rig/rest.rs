@@ -25,7 +25,7 @@ use cosim::time::{Duration, Time};
 /// Relative residual of each end's vertical force balance at which the rest state is accepted. The master's
 /// exchange converges to 1e-12·(1 + |v|) per input (≈ 1e-7 N on 1e5 N rim forces, 3e-13 of a 4e5 N weight
 /// share); 1e-11 leaves a margin of 30 above that floor.
-pub const REST_TOLERANCE: f64 = 1e-11;
+pub(crate) const REST_TOLERANCE: f64 = 1e-11;
 const MAX_ITERATIONS: usize = 20;
 /// Rounds of the side-bearing shim fixed point, and the compression error it stops at [m].
 const MAX_SHIM_ROUNDS: usize = 8;
@@ -35,7 +35,7 @@ const SHIM_TOLERANCE: f64 = 1e-10;
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RestState {
     #[serde(skip)]
-    pub heights: Heights,
+    pub(crate) heights: Heights,
     /// Total mass of the car body (with cargo) [kg] and its weight [N].
     pub mass: f64,
     pub weight: f64,
@@ -43,17 +43,17 @@ pub struct RestState {
     pub load: [f64; 2],
     /// Bolster heights (A, B) [m] and the car body's contact height `rest.z` [m].
     pub bolster_z: [f64; 2],
-    pub body_z: f64,
+    pub(crate) body_z: f64,
     /// Σ vertical contact forces on the body per end at t = 0 [N], and the relative residual vs `load`.
-    pub contact_fz: [f64; 2],
+    pub(crate) contact_fz: [f64; 2],
     pub residual: [f64; 2],
     /// The car body's own report: unbalanced rigid force / weight, and the spread of its loaded contact points.
     pub body_imbalance: f64,
-    pub body_spread: f64,
+    pub(crate) body_spread: f64,
     /// Newton iterations of the static solve (all shim rounds together).
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Side-bearing shim of each bolster (A, B) [m] that puts its bearings at their installed state at rest.
-    pub sb_shim: [f64; 2],
+    pub(crate) sb_shim: [f64; 2],
     /// Start value of every connected input at the rest state (`component.input`, value).
     #[serde(skip)]
     pub start_values: Vec<(String, f64)>,
@@ -282,7 +282,7 @@ fn newton(
     }
 }
 
-pub fn solve(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Result<RestState, RigError> {
+pub(crate) fn solve(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Result<RestState, RigError> {
     let (mass, load) = weights(fmus, s)?;
     let file = modal_file(&fmus.carbody)?;
     let bp = bolster::params::Params::default();

@@ -12,7 +12,7 @@ pub const TWR: &str = "twr";
 /// in the target's order without the coupler channel) and how long the run lasts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwrTarget {
-    pub responses: Vec<String>,
+    pub(crate) responses: Vec<String>,
     /// One pass of the target [s] (samples × interval).
     pub length: f64,
 }

@@ -1,6 +1,6 @@
 //! The TWR commands' view of a case file: the `[noise]` and `[limits]` tables ([`tables`]) read through the one
 //! case-file schema (`crate::case`), which refuses unknown tables.
-pub mod tables;
+pub(crate) mod tables;
 
 use self::tables::{LimitsCase, NoiseCase};
 use super::TwrRunError;
@@ -11,8 +11,8 @@ use std::path::Path;
 /// The TWR tables of a case file.
 #[derive(Debug, Clone, Default)]
 pub struct TwrCase {
-    pub noise: NoiseCase,
-    pub limits: LimitsCase,
+    pub(crate) noise: NoiseCase,
+    pub(crate) limits: LimitsCase,
     /// Whether the file had a `[limits]` table (else the defaults apply).
     pub has_limits: bool,
 }
@@ -24,7 +24,7 @@ impl TwrCase {
         Self::parse(&text).map_err(|e| TwrRunError::Input(format!("case file {}: {e}", path.display())))
     }
 
-    pub fn parse(text: &str) -> Result<TwrCase, String> {
+    pub(crate) fn parse(text: &str) -> Result<TwrCase, String> {
         // Through the one case-file schema (crate::case), which refuses unknown tables.
         let c = crate::case::CaseFile::parse(text)?;
         let has_limits = c.limits.is_some();
@@ -32,7 +32,7 @@ impl TwrCase {
     }
 
     /// Number of drives: from a list in `[noise]` (rms_m or names), else `drives`, else 6.
-    pub fn n_drives(&self) -> Result<usize, String> {
+    pub(crate) fn n_drives(&self) -> Result<usize, String> {
         let n = &self.noise;
         let cands: Vec<(usize, &str)> =
             [(n.rms_m.len(), "rms_m"), (n.names.as_ref().map(Vec::len), "names"), (n.drives, "drives")]

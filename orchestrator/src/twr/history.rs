@@ -17,7 +17,7 @@ use signals::{ChannelInfo, TimeHistory};
 use std::path::{Path, PathBuf};
 
 /// Format tag of `manifest.json`; a reader refuses any other.
-pub const FORMAT: &str = "railrig-twr-run 1";
+pub(crate) const FORMAT: &str = "railrig-twr-run 1";
 
 /// One pass in the manifest.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -56,7 +56,7 @@ pub struct RolledBack {
 /// `manifest.json`.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Manifest {
-    pub format: String,
+    pub(crate) format: String,
     pub system: String,
     /// Master algorithm and step the passes were played with.
     pub master: String,
@@ -67,7 +67,7 @@ pub struct Manifest {
     /// The FRF file inside the directory (a copy of the one used).
     pub frf: String,
     pub frf_source: String,
-    pub target: String,
+    pub(crate) target: String,
     pub target_source: String,
     pub inverse: InverseSettings,
     pub settings: IterSettings,
@@ -79,7 +79,7 @@ pub struct Manifest {
     pub notes: Vec<String>,
     /// Unit per response channel ("" = not known yet: taken from the first response file that has one).
     #[serde(default)]
-    pub response_units: Vec<String>,
+    pub(crate) response_units: Vec<String>,
     /// A branch's origin: its pass 1 is the parent's pass (drive and response), scored with this run's settings.
     #[serde(default)]
     pub parent: Option<Parent>,
@@ -87,7 +87,7 @@ pub struct Manifest {
     pub rolled_back: Vec<RolledBack>,
     /// The passes update the FRF they invert (`twr::ModelUpdate`); absent = the identified FRF throughout.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model_update: Option<::twr::ModelUpdate>,
+    pub(crate) model_update: Option<::twr::ModelUpdate>,
     /// The update is split into frequency bands with their own gains (`twr::iterate::BandGains`); absent = one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub band_gains: Option<::twr::iterate::BandGains>,
@@ -340,9 +340,9 @@ impl HistoryDir {
 /// and units.
 pub struct Fitted {
     /// The response in the history's response order.
-    pub data: Vec<Vec<f64>>,
+    pub(crate) data: Vec<Vec<f64>>,
     /// Units the file gave to channels whose unit the history did not know yet.
-    pub units: Vec<String>,
+    pub(crate) units: Vec<String>,
     /// Channels of the file the history does not use, and name matches that were not exact.
     pub notes: Vec<String>,
 }
@@ -363,12 +363,12 @@ impl HistoryDir {
     }
 
     /// The target as iterated (FRF order and rate).
-    pub fn target(&self) -> Result<TimeHistory, TwrRunError> {
+    pub(crate) fn target(&self) -> Result<TimeHistory, TwrRunError> {
         read_th(&self.dir.join(&self.manifest.target))
     }
 
     /// Pass `pass`'s drive and response as stored.
-    pub fn pass_files(&self, pass: usize) -> Result<(TimeHistory, TimeHistory), TwrRunError> {
+    pub(crate) fn pass_files(&self, pass: usize) -> Result<(TimeHistory, TimeHistory), TwrRunError> {
         let e =
             self.manifest.passes.iter().find(|p| p.pass == pass).ok_or_else(|| {
                 io(&self.dir, format!("has no pass {pass} (passes 1..={})", self.manifest.passes.len()))

@@ -125,7 +125,7 @@ pub fn sub_bands(lo: f64, hi: f64) -> Vec<(f64, f64)> {
 
 /// Warnings for every response channel whose mean coherence in a sub-band of `[lo, hi]` is below
 /// [`COHERENCE_WARN`], and the sub-band summaries.
-pub fn coherence_warnings(frf: &Frf, lo: f64, hi: f64) -> (Vec<BandSummary>, Vec<String>) {
+pub(crate) fn coherence_warnings(frf: &Frf, lo: f64, hi: f64) -> (Vec<BandSummary>, Vec<String>) {
     let subs: Vec<BandSummary> = sub_bands(lo, hi).into_iter().map(|(l, h)| band_summary(frf, l, h)).collect();
     let mut notes = Vec::new();
     for b in &subs {

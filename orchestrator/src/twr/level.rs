@@ -15,27 +15,27 @@ use rustfft::FftPlanner;
 
 /// How the noise follows the drive.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
-pub struct MatchSettings {
+pub(crate) struct MatchSettings {
     /// Share of the variance in a white in-band part (0 … 1).
-    pub floor: f64,
+    pub(crate) floor: f64,
     /// Width of the moving average over the drive's periodogram [Hz].
-    pub smooth_hz: f64,
+    pub(crate) smooth_hz: f64,
     /// RMS of each noise drive relative to the drive's RMS.
-    pub scale: f64,
+    pub(crate) scale: f64,
     /// `Some(δ)`: the drives keep the cross-spectra of `u` (its bounce, pitch, roll and lateral patterns) with
     /// an independent part of δ times each drive's own spectrum added, so the MIMO estimate stays
     /// conditioned; `None`: independent drives.
-    pub correlated: Option<f64>,
+    pub(crate) correlated: Option<f64>,
 }
 
 /// The noise and what it was scaled to.
 #[derive(Debug, Clone)]
-pub struct Matched {
-    pub drives: Vec<Vec<f64>>,
+pub(crate) struct Matched {
+    pub(crate) drives: Vec<Vec<f64>>,
     /// RMS asked for per drive [m] (`scale · rms(u_j)`, demeaned).
-    pub rms_requested: Vec<f64>,
+    pub(crate) rms_requested: Vec<f64>,
     /// Factor applied per drive to respect the limits (1 = the requested level).
-    pub limit_scale: Vec<f64>,
+    pub(crate) limit_scale: Vec<f64>,
 }
 
 fn rms(x: &[f64]) -> f64 {
@@ -68,7 +68,7 @@ fn smoothed_periodogram(x: &[f64], dt: f64, smooth_hz: f64, planner: &mut FftPla
 
 /// Noise of `base.duration_s` at `base.dt` (band from `band`, ramps and seed from `base`) whose RMS and
 /// spectral shape per drive follow `u` (`[drive][sample]` at `base.dt`).
-pub fn matched_noise(
+pub(crate) fn matched_noise(
     u: &[Vec<f64>],
     base: &NoiseSettings,
     band: &ControlBand,

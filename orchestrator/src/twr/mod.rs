@@ -16,7 +16,7 @@
 pub mod case;
 pub mod history;
 pub mod identify;
-pub mod level;
+pub(crate) mod level;
 pub mod rig;
 pub mod run;
 
@@ -40,7 +40,7 @@ pub enum TwrRunError {
 
 impl TwrRunError {
     /// Adds what was going on (empty = unchanged).
-    pub fn context(self, c: String) -> TwrRunError {
+    pub(crate) fn context(self, c: String) -> TwrRunError {
         if c.is_empty() {
             self
         } else {

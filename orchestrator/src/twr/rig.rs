@@ -58,7 +58,7 @@ pub struct SystemRig {
     /// Names of the recorded response channels, resolved on the first pass.
     names: Vec<String>,
     /// Drives played so far (passes, noise runs).
-    pub runs: usize,
+    pub(crate) runs: usize,
     /// Inputs played beside every drive and not steered by it ([`SystemRig::set_fixed_drive`]).
     fixed: Vec<(String, Vec<f64>)>,
     /// Keeps an extracted `.ssp` alive while the rig runs.
@@ -135,7 +135,7 @@ impl SystemRig {
     }
 
     /// Response channel names (known after the first run if none were given).
-    pub fn response_names(&self) -> &[String] {
+    pub(crate) fn response_names(&self) -> &[String] {
         &self.names
     }
 
@@ -237,7 +237,7 @@ impl SystemRig {
 }
 
 /// Peak displacement and velocity of every drive against its limits; the first violation, named.
-pub fn check_limits(drive: &[Vec<f64>], dt: f64, l: &DriveLimits) -> Result<(), String> {
+pub(crate) fn check_limits(drive: &[Vec<f64>], dt: f64, l: &DriveLimits) -> Result<(), String> {
     if l.disp.len() != drive.len() || l.vel.len() != drive.len() {
         return Err(format!(
             "limits given for {}/{} drives, the drive has {} channels",

@@ -80,7 +80,7 @@ pub fn align_target(frf: &Frf, target: &TimeHistory) -> Result<(TimeHistory, Opt
 /// The rig's coupler actuator force command (the seventh drive channel), which plays a recorded coupler force.
 pub const COUPLER_INPUT: &str = crate::rig::DRIVES[6].0;
 /// Width of the raised-cosine crossovers between the bands of a band-gain split [Hz].
-pub const BAND_CROSSOVER_HZ: f64 = 0.5;
+pub(crate) const BAND_CROSSOVER_HZ: f64 = 0.5;
 
 /// Band gains at `edges_hz` with every gain 1 and the rig's crossover width (each (channel, band) cell then
 /// backs off on its own); the edges are checked by the iteration before the first pass.
@@ -102,7 +102,7 @@ pub fn coupler_drive(th: &TimeHistory, name: &str, dt: f64, ramp_s: f64) -> Resu
 /// Channel `i` of `th` as a drive played beside the iterated ones ([`SystemRig::set_fixed_drive`]): at the
 /// iteration's interval `dt` (resampled as [`Iteration::new`] resamples its target, so it is as long as the
 /// drives) and faded in and out with the drives' ramp.
-pub fn fixed_drive(th: &TimeHistory, i: usize, dt: f64, ramp_s: f64) -> Vec<f64> {
+pub(crate) fn fixed_drive(th: &TimeHistory, i: usize, dt: f64, ramp_s: f64) -> Vec<f64> {
     let x = if (th.dt - dt).abs() > 1e-9 * dt {
         signals::preprocess::resample(&th.data[i], (th.len() as f64 * th.dt / dt).round() as usize)
     } else {

@@ -4,7 +4,7 @@ use serde::Deserialize;
 /// One number for every drive, or one per drive.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
-pub enum PerDrive {
+pub(crate) enum PerDrive {
     All(f64),
     Each(Vec<f64>),
 }
@@ -31,31 +31,31 @@ impl PerDrive {
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct NoiseCase {
+pub(crate) struct NoiseCase {
     /// Sample interval [s].
     #[serde(default = "d_dt")]
-    pub dt: f64,
+    pub(crate) dt: f64,
     #[serde(default = "d_duration")]
-    pub duration_s: f64,
+    pub(crate) duration_s: f64,
     /// RMS displacement per drive [m].
     #[serde(default = "d_rms")]
-    pub rms_m: PerDrive,
+    pub(crate) rms_m: PerDrive,
     /// Number of drives when neither `rms_m` nor `names` is a list (default 6: docs/design.md, "Drive channels").
-    pub drives: Option<usize>,
+    pub(crate) drives: Option<usize>,
     /// Drive channel names (default u1..uN).
-    pub names: Option<Vec<String>>,
+    pub(crate) names: Option<Vec<String>>,
     #[serde(default = "d_flo")]
-    pub f_lo: f64,
+    pub(crate) f_lo: f64,
     #[serde(default = "d_fhi")]
-    pub f_hi: f64,
+    pub(crate) f_hi: f64,
     #[serde(default = "d_edge")]
-    pub edge_hz: f64,
+    pub(crate) edge_hz: f64,
     #[serde(default = "d_pink")]
-    pub pink_fraction: f64,
+    pub(crate) pink_fraction: f64,
     #[serde(default = "d_ramp")]
-    pub ramp_s: f64,
+    pub(crate) ramp_s: f64,
     #[serde(default = "d_seed")]
-    pub seed: u64,
+    pub(crate) seed: u64,
 }
 
 fn d_dt() -> f64 {
@@ -101,10 +101,10 @@ impl Default for NoiseCase {
 pub struct LimitsCase {
     /// Peak displacement per drive [m] (paper Table 1: ±75 mm for the vertical and lateral actuators).
     #[serde(default = "d_disp")]
-    pub disp_m: PerDrive,
+    pub(crate) disp_m: PerDrive,
     /// Peak velocity per drive [m/s] (the valves are sized for ≈ 0.4–0.5 m/s, docs/actuator.md `Q_rated`).
     #[serde(default = "d_vel")]
-    pub vel_m_s: PerDrive,
+    pub(crate) vel_m_s: PerDrive,
     /// Force limits on response channels: `{ channel = "comp.var", max_n = 630e3 }`, checked after a pass.
     #[serde(default)]
     pub force: Vec<ForceLimit>,
