@@ -11,35 +11,35 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Reference (target) time history: RPC III (.rsp/.drv/.tim/.rpc) or CSV
-    pub a: PathBuf,
+    pub(crate) a: PathBuf,
     /// Response compared against it
-    pub b: PathBuf,
+    pub(crate) b: PathBuf,
     /// Channels to compare (default: every channel of A that B has, by name)
     #[arg(long, num_args = 1..)]
-    pub channels: Vec<String>,
+    pub(crate) channels: Vec<String>,
     /// Control band [Hz]
     #[arg(long, num_args = 2, value_names = ["LO", "HI"], default_values_t = [0.5, 30.0])]
-    pub band: Vec<f64>,
+    pub(crate) band: Vec<f64>,
     /// S-N curve of the damage ratio (repeatable; default basquin:1,1,3 and basquin:1,1,5)
     #[arg(long)]
-    pub sn: Vec<String>,
+    pub(crate) sn: Vec<String>,
     /// Residue treatment of the rainflow count: half, repeat, discard
     #[arg(long, default_value = "half")]
-    pub residue: Residue,
+    pub(crate) residue: Residue,
     /// PSD frame length [samples] (default: from the record length, at most 8192)
     #[arg(long)]
-    pub nfft: Option<usize>,
+    pub(crate) nfft: Option<usize>,
     /// Print the result as JSON (docs/json.md)
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// Write an HTML page with the overlays
     #[arg(long, value_name = "OUT.html")]
-    pub html: Option<PathBuf>,
+    pub(crate) html: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let mut opts = Options { band: (a.band[0], a.band[1]), residue: a.residue, nfft: a.nfft, ..Options::default() };
     if !a.sn.is_empty() {
         opts.curves =

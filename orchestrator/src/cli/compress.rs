@@ -14,56 +14,56 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Time-history file: RPC III (.rsp/.drv/.tim/.rpc) or CSV (.csv)
-    pub file: PathBuf,
+    pub(crate) file: PathBuf,
     /// Range threshold for every stress channel (unit MPa) [MPa]; default: the cut-off of its S-N curve
     #[arg(long)]
-    pub threshold: Option<f64>,
+    pub(crate) threshold: Option<f64>,
     /// S-N curve of the stress channels (e.g. en1993:71, iiw:90, curve:71,2e6,3/5,5e6,1e8)
     #[arg(long)]
-    pub sn: Option<String>,
+    pub(crate) sn: Option<String>,
     /// Gate of the non-stress channels: range:X, fraction:F or pseudo:F
     #[arg(long, default_value = "fraction:0.2")]
-    pub other_gate: String,
+    pub(crate) other_gate: String,
     /// Case file (TOML) with per-channel curves and gates (docs/case.md)
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Write the compressed record here (.rsp/.drv/.csv)
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Thresholds [MPa] for a Table-2 sweep, comma separated (e.g. 23,29,36)
     #[arg(long, value_delimiter = ',')]
-    pub sweep: Vec<f64>,
+    pub(crate) sweep: Vec<f64>,
     /// Repeats of the compressed drive on the rig (test time)
     #[arg(long)]
-    pub repeats: Option<f64>,
+    pub(crate) repeats: Option<f64>,
     /// Playback speed factor (1 = real time)
     #[arg(long)]
-    pub speed: Option<f64>,
+    pub(crate) speed: Option<f64>,
     /// Preprocess: cut invalid stretches (NaN, dropouts, spikes; docs/case.md) from all channels
     #[arg(long)]
-    pub remove_invalid: bool,
+    pub(crate) remove_invalid: bool,
     /// Preprocess: de-zero each channel by its mean (`mean`) or a static offset (`static:SECONDS`)
     #[arg(long)]
-    pub dezero: Option<String>,
+    pub(crate) dezero: Option<String>,
     /// Preprocess: zero-phase band-pass LO,HI[,EDGE] in Hz
     #[arg(long, value_delimiter = ',')]
-    pub band: Vec<f64>,
+    pub(crate) band: Vec<f64>,
     /// Preprocess: resample to this sample interval [s]
     #[arg(long)]
-    pub resample_dt: Option<f64>,
+    pub(crate) resample_dt: Option<f64>,
     /// List every kept segment in the JSON output
     #[arg(long)]
-    pub segments: bool,
+    pub(crate) segments: bool,
     /// Print the result as JSON (docs/json.md)
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// Opens a time-history file as a stream with a progress bar labelled `what` (stderr; hidden
 /// when not a TTY or with --json).
-pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dyn BlockSource>, FileError> {
+pub(crate) fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dyn BlockSource>, FileError> {
     let inner = signals::file::open(path)?;
     let bar = if quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -86,21 +86,21 @@ pub fn open_with_progress(path: &Path, what: &str, quiet: bool) -> Result<Box<dy
     })))
 }
 
-pub use railrig::case::CompressCase;
+pub(crate) use railrig::case::CompressCase;
 
 /// The tables of the case file that compress and damage read (the schema is railrig::case;
 /// docs/case.md).
 #[derive(Debug, Default)]
-pub struct Case {
-    pub compress: CompressCase,
+pub(crate) struct Case {
+    pub(crate) compress: CompressCase,
     /// `[defaults]` and `[channels.NAME]`.
-    pub tables: ChannelTables,
+    pub(crate) tables: ChannelTables,
     /// Preprocessing steps (signals::preprocess::Steps).
-    pub preprocess: signals::preprocess::Steps,
+    pub(crate) preprocess: signals::preprocess::Steps,
 }
 
 impl Case {
-    pub fn read(path: &Path) -> Result<Case> {
+    pub(crate) fn read(path: &Path) -> Result<Case> {
         let c = railrig::case::CaseFile::read(path).map_err(anyhow::Error::msg)?;
         Ok(Case {
             compress: c.compress.unwrap_or_default(),
@@ -130,7 +130,7 @@ impl compress::BlockSink for Out {
     }
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let case = match &a.case {
         Some(p) => Some(Case::read(p)?),
         None => None,

@@ -10,42 +10,42 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Time-history file: RPC III (.rsp/.drv/.tim/.rpc) or CSV (.csv)
-    pub file: PathBuf,
+    pub(crate) file: PathBuf,
     /// S-N curve: en1993:DSC, en1993-nocutoff:DSC, iiw:FAT, basquin:S,N,M, curve:S,N,M1/M2,NK,NCUT
     #[arg(long)]
-    pub sn: Option<String>,
+    pub(crate) sn: Option<String>,
     /// Case file (TOML) with per-channel curves (docs/case.md)
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Channel (repeatable; default: all)
     #[arg(long)]
-    pub channel: Vec<String>,
+    pub(crate) channel: Vec<String>,
     /// Miner rule below the first knee: curve, elementary, original, haibach
     #[arg(long, default_value = "curve")]
-    pub rule: MinerRule,
+    pub(crate) rule: MinerRule,
     /// Goodman mean-stress correction with this ultimate strength (channel unit)
     #[arg(long)]
-    pub goodman: Option<f64>,
+    pub(crate) goodman: Option<f64>,
     /// Apply the Goodman correction to compressive means too
     #[arg(long)]
-    pub goodman_compressive: bool,
+    pub(crate) goodman_compressive: bool,
     /// Reference cycles of the equivalent range
     #[arg(long, default_value_t = 2e6)]
-    pub nref: f64,
+    pub(crate) nref: f64,
     /// Exponent of the pseudo-damage Σ n·S^m
     #[arg(long, default_value_t = 5.0)]
-    pub pseudo_m: f64,
+    pub(crate) pseudo_m: f64,
     /// Residue treatment: half, repeat, discard
     #[arg(long, default_value = "half")]
-    pub residue: Residue,
+    pub(crate) residue: Residue,
     /// Print the result as JSON (docs/json.md)
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     if a.sn.is_none() && a.case.is_none() {
         bail!("give --sn SPEC (e.g. en1993:71) or --case FILE");
     }

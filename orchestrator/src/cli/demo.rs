@@ -8,15 +8,15 @@ use std::process::ExitCode;
 const DEMO_CASE: &str = include_str!("../../../cases/demo.toml");
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Output folder (an existing one is resumed).
     #[arg(long, default_value = "railrig-demo")]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     #[command(flatten)]
-    pub common: super::pipeline::Common,
+    pub(crate) common: super::pipeline::Common,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let case = a.out.join("demo.toml");
     // written only when it differs, so a resumed demo sees the same case file

@@ -14,47 +14,47 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Rig response to one pass of the drive: RPC III (.rsp/.drv/.tim/.rpc) or CSV
-    pub response: Option<PathBuf>,
+    pub(crate) response: Option<PathBuf>,
     /// Line record (uncompressed, preprocessed) the drive was made from
-    pub line: Option<PathBuf>,
+    pub(crate) line: Option<PathBuf>,
     /// Compressed drive target, for the compression's own damage retention
     #[arg(long)]
-    pub target: Option<PathBuf>,
+    pub(crate) target: Option<PathBuf>,
     /// Case file (TOML): [fatigue], [defaults], [channels.NAME], [limits] (docs/case.md)
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// S-N curve of the stress channels without one in the case file (e.g. en1993:71, iiw:90)
     #[arg(long)]
-    pub sn: Option<String>,
+    pub(crate) sn: Option<String>,
     /// Measuring points (default: every response channel the line record has too)
     #[arg(long, num_args = 1..)]
-    pub channels: Vec<String>,
+    pub(crate) channels: Vec<String>,
     /// Target service mileage [km] (default 3.125e6)
     #[arg(long)]
-    pub target_km: Option<f64>,
+    pub(crate) target_km: Option<f64>,
     /// Passes of the drive (default: the target mileage in whole passes)
     #[arg(long)]
-    pub repeats: Option<f64>,
+    pub(crate) repeats: Option<f64>,
     /// Playback-speed factor (1 = real time; 0.5 = half speed, twice the time)
     #[arg(long)]
-    pub speed: Option<f64>,
+    pub(crate) speed: Option<f64>,
     /// Mean speed of the line record [km/h] when it has no distance or speed channel
     #[arg(long)]
-    pub speed_kmh: Option<f64>,
+    pub(crate) speed_kmh: Option<f64>,
     /// Odometer channel of the line record (unit km or m)
     #[arg(long)]
-    pub distance_channel: Option<String>,
+    pub(crate) distance_channel: Option<String>,
     /// Speed channel of the line record (unit km/h or m/s)
     #[arg(long)]
-    pub speed_channel: Option<String>,
+    pub(crate) speed_channel: Option<String>,
     /// Print the result as JSON (docs/json.md)
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// Write an HTML report
     #[arg(long, value_name = "OUT.html")]
-    pub html: Option<PathBuf>,
+    pub(crate) html: Option<PathBuf>,
 }
 
 /// Counts samples through a progress bar (stderr; hidden when not a terminal or with --json).
@@ -98,7 +98,7 @@ fn open(path: &Path, what: &str, quiet: bool) -> Result<Box<dyn BlockSource>, St
     Ok(Box::new(Progress { inner, bar }))
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let case = match &a.case {
         Some(p) => CaseFile::read(p).map_err(anyhow::Error::msg)?,
         None => CaseFile::default(),

@@ -12,15 +12,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// The iteration-history directory (`railrig iterate --history DIR`).
-    pub history: PathBuf,
+    pub(crate) history: PathBuf,
     /// Print the manifest as JSON (docs/twr.md "Iteration history").
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     list(&a.history, a.json)
 }
 
@@ -29,7 +29,7 @@ fn opt_pct(x: Option<f64>) -> String {
 }
 
 /// Prints a history's passes (or its manifest as JSON).
-pub fn list(dir: &Path, json: bool) -> Result<ExitCode> {
+pub(crate) fn list(dir: &Path, json: bool) -> Result<ExitCode> {
     let m: Manifest = hist::read_manifest(dir)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&m)?);
@@ -122,7 +122,7 @@ struct Report {
 }
 
 /// `railrig iterate --history H` without a system.
-pub fn offline(a: &iterate::Args, h: &Path) -> Result<ExitCode> {
+pub(crate) fn offline(a: &iterate::Args, h: &Path) -> Result<ExitCode> {
     let exists = h.join("manifest.json").exists();
     let mut notes = Vec::new();
     let mut rolled = None;

@@ -15,29 +15,29 @@ use std::process::ExitCode;
 
 /// How a system is run as a rig (shared by `identify` and `iterate`).
 #[derive(clap::Args, Debug, Clone)]
-pub struct RigArgs {
+pub(crate) struct RigArgs {
     /// Drive mapping `CHANNEL=component.input` (or `=systemInput`), repeatable; unmapped channels go to the
     /// input of the same name, else to the open inputs in order.
     #[arg(long = "map", value_name = "CHANNEL=INPUT")]
-    pub map: Vec<String>,
+    pub(crate) map: Vec<String>,
     /// Response channel `component.variable`, repeatable (default: every Real output of the system; for
     /// measured files: channel names of the response file, default all).
     #[arg(long = "record", value_name = "NAME")]
-    pub record: Vec<String>,
+    pub(crate) record: Vec<String>,
     /// Master step [s] (default: the system file's base step — 0.125 ms for `railrig rig` — else the drive's
     /// sample interval; must divide the drive interval). Responses are recorded at it and decimated to the
     /// drive interval through an anti-alias filter (docs/twr.md).
     #[arg(long)]
-    pub step: Option<f64>,
+    pub(crate) step: Option<f64>,
     /// Master algorithm, fixed step: jacobi or gauss-seidel, each with its default inputs. Default for an
     /// .ssp/.ssd: Gauss-Seidel with linear inputs (the rig's stable choice, docs/rig.md; SSP does not carry
     /// the algorithm); for a single .fmu: Jacobi with held inputs (one FMU has no coupling to order; the drive
     /// is held over each sample).
     #[arg(long, value_parser = fixed_step_algorithm)]
-    pub algorithm: Option<AlgorithmName>,
+    pub(crate) algorithm: Option<AlgorithmName>,
     /// Parameter override `component.variable=value` (Real), repeatable.
     #[arg(long = "set")]
-    pub sets: Vec<String>,
+    pub(crate) sets: Vec<String>,
 }
 
 /// `--algorithm`: the master's one name parser, refused at parse time when the name is not fixed-step (the
@@ -48,7 +48,7 @@ fn fixed_step_algorithm(s: &str) -> std::result::Result<AlgorithmName, String> {
 }
 
 impl RigArgs {
-    pub fn options(&self, system: Option<&std::path::Path>) -> Result<RigOptions> {
+    pub(crate) fn options(&self, system: Option<&std::path::Path>) -> Result<RigOptions> {
         let single_fmu = system.and_then(|p| p.extension()).is_some_and(|e| e.eq_ignore_ascii_case("fmu"));
         let name =
             self.algorithm.unwrap_or(if single_fmu { AlgorithmName::Jacobi } else { AlgorithmName::GaussSeidel });
@@ -75,66 +75,66 @@ impl RigArgs {
 }
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played. Omit it with --drive/--response.
-    pub system: Option<PathBuf>,
+    pub(crate) system: Option<PathBuf>,
     /// FRF file to write (docs/twr.md, `.frf`).
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Noise drive file (RPC III or CSV, e.g. from `railrig noise`); default: generated from --case.
     #[arg(long)]
-    pub noise: Option<PathBuf>,
+    pub(crate) noise: Option<PathBuf>,
     /// Case file: `[noise]` (when --noise is not given) and `[limits]` (checked before the noise is played).
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Measured drive file of a physical rig's noise run (with --response, no system).
     #[arg(long, requires = "response", conflicts_with_all = ["system", "noise"])]
-    pub drive: Option<PathBuf>,
+    pub(crate) drive: Option<PathBuf>,
     /// Measured response file recorded with --drive.
     #[arg(long, requires = "drive")]
-    pub response: Option<PathBuf>,
+    pub(crate) response: Option<PathBuf>,
     #[command(flatten)]
-    pub rig: RigArgs,
+    pub(crate) rig: RigArgs,
     #[command(flatten)]
-    pub welch: WelchArgs,
+    pub(crate) welch: WelchArgs,
     /// Control band [Hz] of the coherence / condition summary, `LO,HI` (the one control band, docs/twr.md).
     #[arg(long, default_value = "0.5,30")]
-    pub band: String,
+    pub(crate) band: String,
     /// Print the summary as JSON (docs/json.md, TWR).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 #[derive(clap::Args, Debug, Clone)]
-pub struct WelchArgs {
+pub(crate) struct WelchArgs {
     /// Frame length [samples] (even); default from --zeta and --f-min (Δf ≤ ζ·f_min/2), limited by the record.
     #[arg(long)]
-    pub nfft: Option<usize>,
+    pub(crate) nfft: Option<usize>,
     /// Overlap of consecutive frames (fraction).
     #[arg(long, default_value_t = 0.5)]
-    pub overlap: f64,
+    pub(crate) overlap: f64,
     #[arg(long, value_enum, default_value_t = Win::Hann)]
-    pub window: Win,
+    pub(crate) window: Win,
     #[arg(long, value_enum, default_value_t = Est::H1)]
-    pub estimator: Est,
+    pub(crate) estimator: Est,
     /// Lowest modal damping ratio expected (frame length rule).
     #[arg(long, default_value_t = 0.02)]
-    pub zeta: f64,
+    pub(crate) zeta: f64,
     /// Lowest mode frequency expected [Hz] (frame length rule).
     #[arg(long, default_value_t = 1.0)]
-    pub f_min: f64,
+    pub(crate) f_min: f64,
     /// Fewest frames averaged when the frame length is chosen automatically.
     #[arg(long, default_value_t = 32)]
-    pub min_averages: usize,
+    pub(crate) min_averages: usize,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Win {
+pub(crate) enum Win {
     Hann,
     Rect,
 }
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Est {
+pub(crate) enum Est {
     H1,
     H2,
     Hv,
@@ -179,7 +179,7 @@ impl WelchArgs {
     }
 }
 
-pub fn parse_band(s: &str) -> Result<(f64, f64)> {
+pub(crate) fn parse_band(s: &str) -> Result<(f64, f64)> {
     let (a, b) = s.split_once(',').with_context(|| format!("band '{s}': expected LO,HI in Hz"))?;
     let (lo, hi): (f64, f64) = (
         a.trim().parse().with_context(|| format!("band '{s}'"))?,
@@ -258,7 +258,7 @@ fn noise_history(a: &Args) -> Result<(TimeHistory, Option<::twr::DriveLimits>)> 
     Ok((th, limits))
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let (lo, hi) = parse_band(&a.band)?;
     let mut master = None;
     let (frf, mut notes, source): (Frf, Vec<String>, String) = match (&a.system, &a.drive, &a.response) {

@@ -12,18 +12,18 @@ use std::path::Path;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// An .fmu archive, a modelDescription.xml or an .ssp archive
-    pub file: std::path::PathBuf,
+    pub(crate) file: std::path::PathBuf,
     /// Print the report as JSON
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// Every broken rule counts as an error (exit code 1), as `railrig simulate --strict` refuses it
     #[arg(long)]
-    pub strict: bool,
+    pub(crate) strict: bool,
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(crate) fn run(a: Args) -> anyhow::Result<ExitCode> {
     if a.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("ssp")) {
         return run_ssp(&a);
     }

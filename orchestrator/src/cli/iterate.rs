@@ -22,107 +22,107 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// The system (.ssp, .ssd or .fmu) whose open drive inputs are played. Omit it with --drive/--response
     /// or for an offline --history.
-    pub system: Option<PathBuf>,
+    pub(crate) system: Option<PathBuf>,
     /// Offline step: the drive last played on a physical rig (RPC III or CSV, at the FRF's rate). With
     /// --history: checked to be the history's next drive (to 1e-4 of each channel's peak: int16 files pass).
     #[arg(long, requires = "response", conflicts_with = "system")]
-    pub drive: Option<PathBuf>,
+    pub(crate) drive: Option<PathBuf>,
     /// Offline step: the response measured to --drive (one channel per FRF response, same length). With
     /// --history: the response to the history's next drive, recorded as its next pass.
     #[arg(long, conflicts_with = "system")]
-    pub response: Option<PathBuf>,
+    pub(crate) response: Option<PathBuf>,
     /// FRF file from `railrig identify` (its response names are the channels recorded). With an existing
     /// --history only together with --branch (the history keeps its own).
     #[arg(long)]
-    pub frf: Option<PathBuf>,
+    pub(crate) frf: Option<PathBuf>,
     /// Target time history (RPC III or CSV), one channel per FRF response; resampled to the FRF rate.
     #[arg(long)]
-    pub target: Option<PathBuf>,
+    pub(crate) target: Option<PathBuf>,
     /// Maximum passes (drives played), default 10; not used by the history-free offline step. May be raised
     /// when an offline --history is continued.
     #[arg(long)]
-    pub iterations: Option<usize>,
+    pub(crate) iterations: Option<usize>,
     /// Output drive file: .drv (RPC III) or .csv. On a system: the best drive; offline: the next drive to play
     /// (the best one once the iteration has stopped). Optional with --history (the history holds
     /// next_drive.csv).
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Iteration-history directory (docs/twr.md "Iteration history"). With a system: written as each pass
     /// ends (a new directory, or this same command's unfinished one, continued after its last pass).
     /// Without: created (with --frf, --target) or continued offline.
     #[arg(long)]
-    pub history: Option<PathBuf>,
+    pub(crate) history: Option<PathBuf>,
     /// Offline --history: go on from this pass; the passes after it are set aside (rolled-back-K/), 0 = from
     /// the first drive. With --branch: the pass the branch starts from (default: the best pass).
     #[arg(long, requires = "history")]
-    pub from_pass: Option<usize>,
+    pub(crate) from_pass: Option<usize>,
     /// Offline --history: start a new history in this directory from one pass of --history, with the
     /// settings given here (the others as in --history).
     #[arg(long, requires = "history", conflicts_with_all = ["system", "response"])]
-    pub branch: Option<PathBuf>,
+    pub(crate) branch: Option<PathBuf>,
     /// List the passes of --history (as `railrig history`).
     #[arg(long, requires = "history")]
-    pub list: bool,
+    pub(crate) list: bool,
     /// Case file: `[limits]` (drive displacement/velocity, response force limits).
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// First-drive gain α (Eq. 3), default 0.7.
     #[arg(long)]
-    pub alpha: Option<f64>,
+    pub(crate) alpha: Option<f64>,
     /// Update gain β (Eq. 4), default 0.8.
     #[arg(long)]
-    pub beta: Option<f64>,
+    pub(crate) beta: Option<f64>,
     /// Stop when every weighted channel's RMS error is below this (fraction), default 0.01.
     #[arg(long)]
-    pub tol: Option<f64>,
+    pub(crate) tol: Option<f64>,
     /// Fixed gain: no back-off to the best drive on divergence.
     #[arg(long)]
-    pub no_backoff: bool,
+    pub(crate) no_backoff: bool,
     /// Back-off factor on β (and on a channel's gain), default 0.5.
     #[arg(long)]
-    pub backoff_factor: Option<f64>,
+    pub(crate) backoff_factor: Option<f64>,
     /// Stop (stalled) when β would fall below this, default 0.02.
     #[arg(long)]
-    pub min_beta: Option<f64>,
+    pub(crate) min_beta: Option<f64>,
     /// Ramp in/out of every drive [s], default 1.
     #[arg(long)]
-    pub ramp: Option<f64>,
+    pub(crate) ramp: Option<f64>,
     /// Control band [Hz] of the inverse and of the errors (mean removed), `LO,HI`, default 0.5,30.
     #[arg(long)]
-    pub band: Option<String>,
+    pub(crate) band: Option<String>,
     /// Judge a pass by its worst channel and use one gain for all (the paper's law); default: per-channel
     /// gains, a channel whose error grew gets its share of the update backed off (docs/twr.md).
     #[arg(long)]
-    pub worst_channel: bool,
+    pub(crate) worst_channel: bool,
     /// Update the FRF the iteration inverts from every pass's own drive and response (the model update,
     /// docs/twr.md, with `twr::ModelUpdate`'s defaults); recorded in the --history manifest. On a system only.
     #[arg(long)]
-    pub model_update: bool,
+    pub(crate) model_update: bool,
     /// Target channel the coupler actuator (u7) plays in every pass as it is, not iterated (the line's coupler
     /// force, e.g. FC [N]); it leaves the target and joins the written drive. On a system only.
     #[arg(long, value_name = "CHANNEL")]
-    pub coupler: Option<String>,
+    pub(crate) coupler: Option<String>,
     /// Split the update into frequency bands at these inner edges [Hz] (`2,10`: 3 bands), each backed off on
     /// its own per channel (crossovers 0.5 Hz wide; docs/twr.md); recorded in the --history manifest.
     #[arg(long, value_name = "HZ,HZ,...")]
-    pub band_edges: Option<String>,
+    pub(crate) band_edges: Option<String>,
     /// Width of the band's cosine edges [Hz], default 0.5.
     #[arg(long)]
-    pub taper: Option<f64>,
+    pub(crate) taper: Option<f64>,
     /// Regularisation: `tikhonov:EPS`, `truncation:KAPPA` or `none`; default tikhonov:1e-3.
     #[arg(long)]
-    pub reg: Option<String>,
+    pub(crate) reg: Option<String>,
     /// Response weights (inverse and pass score), comma-separated, one per response.
     #[arg(long)]
-    pub weights: Option<String>,
+    pub(crate) weights: Option<String>,
     #[command(flatten)]
-    pub rig: RigArgs,
+    pub(crate) rig: RigArgs,
     /// Print the result as JSON (docs/json.md, TWR).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// The iteration settings the flags give, starting from `base` (a history's) or the defaults.
@@ -443,7 +443,7 @@ fn run_offline(
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     if a.iterations == Some(0) {
         bail!("--iterations must be at least 1");
     }

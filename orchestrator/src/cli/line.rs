@@ -10,31 +10,31 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Case file (TOML) with a `[line]` table (docs/case.md); without it the defaults apply.
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Record length [h].
     #[arg(long, required_unless_present = "bench")]
-    pub hours: Option<f64>,
+    pub(crate) hours: Option<f64>,
     /// Output file: .rsp/.drv/.tim/.rpc (RPC III, float32) or .csv.
     #[arg(long, required_unless_present = "bench")]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Override the case's seed.
     #[arg(long)]
-    pub seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Print the summary as JSON (docs/json.md, line).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// Benchmark instead of writing a record: generate SECONDS of the case's line data (in memory, one
     /// thread), then play SECONDS of a zero drive through the virtual rig (loaded, docs/rig.md defaults) in
     /// the same process; prints simulated seconds per CPU second of each and their ratio.
     #[arg(long, value_name = "SECONDS", conflicts_with_all = ["hours", "out"])]
-    pub bench: Option<f64>,
+    pub(crate) bench: Option<f64>,
     /// With --bench: folder holding rr_actuator.fmu, rr_bolster.fmu and rr_carbody.fmu (default: packaged from
     /// the source tree into target/fmu).
     #[arg(long, requires = "bench")]
-    pub fmus: Option<PathBuf>,
+    pub(crate) fmus: Option<PathBuf>,
 }
 
 fn settings(case: Option<&Path>) -> Result<LineSettings> {
@@ -53,7 +53,7 @@ enum Writer {
     Csv(signals::csvfile::CsvWriter),
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let mut s = settings(a.case.as_deref())?;
     if let Some(seed) = a.seed {
         s.seed = seed;

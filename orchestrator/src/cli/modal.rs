@@ -8,31 +8,31 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum CaseArg {
+pub(crate) enum CaseArg {
     Empty,
     Loaded,
 }
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Empty body, or loaded with the cargo as mass elements on the floor.
     #[arg(long, value_enum, default_value = "loaded")]
-    pub case: CaseArg,
+    pub(crate) case: CaseArg,
     /// Cargo mass for the loaded case, kg (default 70 000).
     #[arg(long, value_name = "KG")]
-    pub cargo_mass: Option<f64>,
+    pub(crate) cargo_mass: Option<f64>,
     /// Keep the free-free elastic modes up to this frequency, Hz.
     #[arg(long, value_name = "HZ", default_value_t = 200.0)]
-    pub max_frequency: f64,
+    pub(crate) max_frequency: f64,
     /// Where to write the modal file (default target/modal/c70e_<case>.json).
     #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Print the figures as JSON on stdout (progress stays on stderr).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(crate) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let case = match a.case {
         CaseArg::Empty => Case::Empty,
         CaseArg::Loaded => Case::Loaded,

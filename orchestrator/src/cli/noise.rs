@@ -9,19 +9,19 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Case file (TOML) with `[noise]` and `[limits]` (docs/case.md); without it the defaults apply.
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Output drive file: .drv (RPC III, default noise.drv) or .csv.
     #[arg(long, default_value = "noise.drv")]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Override the case's seed.
     #[arg(long)]
-    pub seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Print the summary as JSON (docs/json.md, TWR).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 #[derive(serde::Serialize)]
@@ -51,7 +51,7 @@ struct Report {
     channels: Vec<Channel>,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let case = match &a.case {
         Some(p) => TwrCase::read(p)?,
         None => TwrCase::default(),

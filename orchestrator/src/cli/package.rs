@@ -6,23 +6,23 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Output directory (default: <workspace>/target/fmu)
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Workspace root (default: the Cargo workspace containing the current directory)
     #[arg(long)]
-    pub workspace: Option<PathBuf>,
+    pub(crate) workspace: Option<PathBuf>,
     /// Print the written FMUs as JSON
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// Build only rr_carbody, with this modal file as its resources/modal.json (its measuring points, gauges
     /// and modes); default output directory target/fmu/<file stem>
     #[arg(long, value_name = "FILE")]
-    pub modal: Option<PathBuf>,
+    pub(crate) modal: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let root = match a.workspace {
         Some(w) => w,
         None => {

@@ -12,29 +12,29 @@ use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Case file (TOML): `[pipeline]` and every table the stages read (docs/pipeline.md, docs/case.md).
-    pub case: PathBuf,
+    pub(crate) case: PathBuf,
     /// Output folder (created; an existing one is resumed).
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     #[command(flatten)]
-    pub common: Common,
+    pub(crate) common: Common,
     /// Stop after this stage with its state saved: line, compress, identify, iterate, fatigue, report.
     #[arg(long, value_name = "STAGE")]
-    pub stop_after: Option<String>,
+    pub(crate) stop_after: Option<String>,
 }
 
 /// What `pipeline` and `demo` share.
 #[derive(clap::Args, Debug)]
-pub struct Common {
+pub(crate) struct Common {
     /// Folder holding rr_actuator.fmu, rr_bolster.fmu and rr_carbody.fmu; default: packaged from the workspace
     /// into target/fmu (as `railrig rig` does).
     #[arg(long)]
-    pub fmus: Option<PathBuf>,
+    pub(crate) fmus: Option<PathBuf>,
     /// Print the summary as JSON (docs/json.md, pipeline).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// The workspace the FMUs are packaged from: the one around the current directory, else the one this binary
@@ -102,7 +102,7 @@ fn bars(quiet: bool) -> Progress {
 }
 
 /// Runs the pipeline and prints its summary; shared with `railrig demo`.
-pub fn run_case(case: &Path, out: &Path, common: &Common, stop_after: Option<String>) -> Result<ExitCode> {
+pub(crate) fn run_case(case: &Path, out: &Path, common: &Common, stop_after: Option<String>) -> Result<ExitCode> {
     let mut fmus = |load: LoadCase| -> Result<Fmus> {
         match &common.fmus {
             Some(d) => Ok(Fmus::in_dir(d)),
@@ -131,7 +131,7 @@ fn pct(v: &Value) -> String {
 }
 
 /// The short text summary: compression, passes, worst errors, convergence, damage, mileage, report path.
-pub fn print_summary(s: &Value, out: &Path) {
+pub(crate) fn print_summary(s: &Value, out: &Path) {
     let c = &s["compression"];
     println!(
         "compression: {:.4} h -> {:.4} h ({:.2} % kept, {} segments)",
@@ -184,6 +184,6 @@ pub fn print_summary(s: &Value, out: &Path) {
     println!("report: {}", out.join("report.html").display());
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     run_case(&a.case, &a.out, &a.common, a.stop_after)
 }

@@ -11,30 +11,30 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Time-history file: RPC III (.rsp/.drv/.tim/.rpc) or CSV (.csv)
-    pub file: PathBuf,
+    pub(crate) file: PathBuf,
     /// Channel to count (repeatable; default: all)
     #[arg(long)]
-    pub channel: Vec<String>,
+    pub(crate) channel: Vec<String>,
     /// Hysteresis gate in the channel's unit: reversals retreating by ≤ this are ignored
     #[arg(long, default_value_t = 0.0)]
-    pub gate: f64,
+    pub(crate) gate: f64,
     /// Residue treatment: half (ASTM / `rainflow` package), repeat (closed as fatpack), discard
     #[arg(long, default_value = "half")]
-    pub residue: Residue,
+    pub(crate) residue: Residue,
     /// Histogram bin width in the channel's unit (default: signal range / 50)
     #[arg(long)]
-    pub bin: Option<f64>,
+    pub(crate) bin: Option<f64>,
     /// Number of largest cycles listed
     #[arg(long, default_value_t = 20)]
-    pub table: usize,
+    pub(crate) table: usize,
     /// Write every cycle to this CSV (channel, range, mean, count, i_start, i_end, t_start_s, t_end_s)
     #[arg(long)]
-    pub cycles_csv: Option<PathBuf>,
+    pub(crate) cycles_csv: Option<PathBuf>,
     /// Print the result as JSON (docs/json.md)
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// The `--cycles-csv` table: one row per cycle, channel by channel within each block read.
@@ -66,7 +66,7 @@ impl CycleSink for CycleTable<'_> {
     }
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     if !(a.gate >= 0.0 && a.gate.is_finite()) {
         bail!("--gate must be a finite range ≥ 0");
     }

@@ -21,33 +21,33 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// The rig system (.ssp from `railrig rig`, .ssd or .fmu).
-    pub system: PathBuf,
+    pub(crate) system: PathBuf,
     /// Drive file (RPC III or CSV), channels named as the system's drive inputs (u1..u7 on the rig).
-    pub drive: PathBuf,
+    pub(crate) drive: PathBuf,
     /// Response file to write: .csv (every digit) or RPC III (.rsp, float32).
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Component whose `acc.*` and `stress.*` outputs are recorded (the car body of `railrig rig`).
     #[arg(long, default_value = railrig::rig::CARBODY)]
-    pub body: String,
+    pub(crate) body: String,
     /// S-N curve of the stress channels (en1993:DSC, iiw:FAT, basquin:S,N,M, ...); the case file's
     /// `[channels]`/`[defaults]` take precedence per channel. Without one, stress points get pseudo-damage only.
     #[arg(long)]
-    pub sn: Option<String>,
+    pub(crate) sn: Option<String>,
     /// Case file: `[limits]` (the drive is refused over them), `[channels]`/`[defaults]` (S-N curve,
     /// pseudo_m per point).
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// Residue of the rainflow count: repeat (the drive is played again and again), half or discard.
     #[arg(long, default_value = "repeat")]
-    pub residue: Residue,
+    pub(crate) residue: Residue,
     #[command(flatten)]
-    pub rig: RigArgs,
+    pub(crate) rig: RigArgs,
     /// Print the result as JSON (docs/json.md "railrig replay").
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// One measuring point's figures (docs/json.md "railrig replay").
@@ -140,7 +140,7 @@ fn units_of(sys: &cosim::system::SystemStructure, names: &[String]) -> Vec<Strin
         .collect()
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let drive = TimeHistory::read(&a.drive).with_context(|| format!("drive file {}", a.drive.display()))?;
     let (sys, _guard) = railrig::twr::rig::load_system(&a.system)?;
     let case = a.case.as_ref().map(|p| TwrCase::read(p)).transpose()?;

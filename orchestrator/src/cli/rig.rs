@@ -8,61 +8,61 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Case file (TOML) with a `[rig]` table (docs/case.md); without it the defaults: 1 mm gap, loaded, 0.125 ms, Gauss-Seidel with linear inputs.
     #[arg(long)]
-    pub case: Option<PathBuf>,
+    pub(crate) case: Option<PathBuf>,
     /// The SSP archive to write.
     #[arg(long, required_unless_present_any = ["modes", "reference"])]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Print the rig-supported modes below 60 Hz beside the car body's free-free ones (the rig linearised about
     /// its rest state, docs/rig.md "Rig-supported modes") instead of writing the archive.
     #[arg(long)]
-    pub modes: bool,
+    pub(crate) modes: bool,
     /// Measure the co-simulation error against the reference solution under the identification noise, per
     /// algorithm and step (docs/rig.md "Reference solution"), instead of writing the archive.
     #[arg(long)]
-    pub reference: bool,
+    pub(crate) reference: bool,
     /// Length of the noise record of --reference [s].
     #[arg(long, default_value_t = 1.0, requires = "reference")]
-    pub reference_s: f64,
+    pub(crate) reference_s: f64,
     /// Folder holding rr_actuator.fmu, rr_bolster.fmu and rr_carbody.fmu (the car body with the case's modal
     /// file), and rr_player.fmu for --drive. Default: $RAILRIG_FMUS; else, inside the RailRig source tree,
     /// packaged from it into target/fmu (empty case: target/fmu/empty); else the folder `fmu` next to the
     /// railrig binary, then `../share/railrig/fmu` from it (docs/rig.md, "Where the FMUs come from").
     #[arg(long)]
-    pub fmus: Option<PathBuf>,
+    pub(crate) fmus: Option<PathBuf>,
     /// Workspace root for packaging (default: the Cargo workspace containing the current directory).
     #[arg(long)]
-    pub workspace: Option<PathBuf>,
+    pub(crate) workspace: Option<PathBuf>,
     /// Leave out the drive inputs u1..u7 (commands stay at rest): for masters that cannot read SSP system-level
     /// connectors (libcosim).
     #[arg(long, conflicts_with = "drive")]
-    pub no_drive_inputs: bool,
+    pub(crate) no_drive_inputs: bool,
     /// Play this drive file (RPC III or .csv, channels among u1..u7) into the rig through rr_player, packaged
     /// with the file in its resources: the archive then runs as it stands in any FMI tool, to the drive's end
     /// (docs/rig.md, "Playing a drive").
     #[arg(long, value_name = "FILE")]
-    pub drive: Option<PathBuf>,
+    pub(crate) drive: Option<PathBuf>,
     /// Put the TWR controller rr_twr inside the rig (its drives into the actuators, the rig's outputs named by
     /// its target's channels into its responses), so identification and iteration run in any FMI tool
     /// (docs/rig.md, "TWR inside"). The archive stops when the controller's default run has played.
     #[arg(long, conflicts_with_all = ["drive", "no_drive_inputs"])]
-    pub twr: bool,
+    pub(crate) twr: bool,
     /// With --twr: the target (RPC III or .csv, channels named as rig outputs, e.g. car.acc.AZN11, plus the
     /// optional coupler channel FC), packaged into rr_twr's resources in place of its bundled one.
     #[arg(long, value_name = "FILE", requires = "twr")]
-    pub twr_target: Option<PathBuf>,
+    pub(crate) twr_target: Option<PathBuf>,
     /// Print the rest state as JSON (docs/rig.md, "--json").
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// The FMUs of the rig proper, and what else a run needs.
 const RIG_FMUS: [&str; 3] = ["rr_actuator", "rr_bolster", "rr_carbody"];
 
 /// Packages the three FMUs; the empty case builds the empty car's modal file and a car body FMU around it.
-pub fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
+pub(crate) fn package_fmus(root: &Path, load: LoadCase) -> Result<Fmus> {
     package_fmus_with(root, load, &[]).map(|(f, _)| f)
 }
 
@@ -95,7 +95,7 @@ fn empty_modal(dir: &Path) -> Result<PathBuf> {
 
 /// The installed locations searched when neither --fmus nor a source tree gives the FMUs: `fmu` next to the
 /// binary, then `../share/railrig/fmu` from the binary's folder.
-pub fn installed_fmu_dirs() -> Vec<PathBuf> {
+pub(crate) fn installed_fmu_dirs() -> Vec<PathBuf> {
     let Some(bin) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) else {
         return Vec::new();
     };
@@ -263,7 +263,7 @@ fn algorithm_flag(a: AlgorithmChoice) -> String {
     }
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let settings: RigSettings = match &a.case {
         Some(p) => {
             let c = railrig::case::CaseFile::read(p).map_err(|e| anyhow!(e))?;

@@ -10,11 +10,11 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 
 /// The steps of the table in docs/rig.md [s].
-pub const STEPS: [f64; 4] = [6.25e-5, 1.25e-4, 2.5e-4, 5e-4];
+pub(crate) const STEPS: [f64; 4] = [6.25e-5, 1.25e-4, 2.5e-4, 5e-4];
 
 /// Measures Jacobi (held inputs) and Gauss-Seidel (linear inputs) at every step of [`STEPS`] and the rig's
 /// own algorithm and step, `record_s` seconds of noise with 0.1 s ramps (seed 1).
-pub fn run(r: &Rig, record_s: f64, json: bool) -> Result<ExitCode> {
+pub(crate) fn run(r: &Rig, record_s: f64, json: bool) -> Result<ExitCode> {
     anyhow::ensure!(record_s.is_finite() && record_s >= 0.2, "--reference-s {record_s}: at least 0.2 s");
     let mut masters = vec![(r.settings.algorithm, r.settings.step)];
     for alg in [AlgorithmChoice::Jacobi(InputApprox::Hold), AlgorithmChoice::GaussSeidel(InputApprox::Linear)] {

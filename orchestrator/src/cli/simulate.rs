@@ -10,71 +10,71 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// The system: an .ssp archive, an .ssd file (FMUs relative to it) or one .fmu.
-    pub system: PathBuf,
+    pub(crate) system: PathBuf,
     /// Stop time [s] (default: with --drive the drive's last sample, else the system's DefaultExperiment, else
     /// the FMU's, else 1).
     #[arg(long)]
-    pub stop: Option<f64>,
+    pub(crate) stop: Option<f64>,
     /// Start time [s] (default: the system's, else 0).
     #[arg(long)]
-    pub start: Option<f64>,
+    pub(crate) start: Option<f64>,
     /// Base communication step [s] (default: the system's annotation, else the FMU's DefaultExperiment, else
     /// stop/1000). With --algorithm variable: the initial step.
     #[arg(long)]
-    pub step: Option<f64>,
+    pub(crate) step: Option<f64>,
     /// jacobi, gauss-seidel or variable (default: the algorithm the system's SSP annotation names, else jacobi).
     #[arg(long)]
-    pub algorithm: Option<AlgorithmName>,
+    pub(crate) algorithm: Option<AlgorithmName>,
     /// Input approximation over a step: hold (zero-order) or linear (extrapolation / interpolation through
     /// fmi2SetRealInputDerivatives, for FMUs with canInterpolateInputs). Default: the SSP annotation's when it
     /// names the algorithm used, else hold for jacobi, linear for gauss-seidel.
     #[arg(long)]
-    pub inputs: Option<InputApprox>,
+    pub(crate) inputs: Option<InputApprox>,
     /// Variable step: relative and absolute tolerance of the coupling error, minimum and maximum step [s].
     #[arg(long, default_value_t = 1e-4)]
-    pub rtol: f64,
+    pub(crate) rtol: f64,
     #[arg(long, default_value_t = 1e-8)]
-    pub atol: f64,
+    pub(crate) atol: f64,
     #[arg(long)]
-    pub min_step: Option<f64>,
+    pub(crate) min_step: Option<f64>,
     #[arg(long)]
-    pub max_step: Option<f64>,
+    pub(crate) max_step: Option<f64>,
     /// Time history (.csv or RPC III) played into the system's inputs (channel → input by name, else in order).
     #[arg(long)]
-    pub drive: Option<PathBuf>,
+    pub(crate) drive: Option<PathBuf>,
     /// Drive mapping `CHANNEL=component.input` (or `=systemInput`); repeatable.
     #[arg(long = "map", value_name = "CHANNEL=INPUT")]
-    pub map: Vec<String>,
+    pub(crate) map: Vec<String>,
     /// Results file: .csv (default results.csv) or an RPC III extension (.rsp, .drv, ...).
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Record only these variables (component.variable), repeatable; default: every output (Real, Integer, Boolean).
     #[arg(long = "var")]
-    pub vars: Vec<String>,
+    pub(crate) vars: Vec<String>,
     /// Selection file: one component.variable per line, optional `decimation = N`.
     #[arg(long)]
-    pub vars_file: Option<PathBuf>,
+    pub(crate) vars_file: Option<PathBuf>,
     /// Record every N-th communication point.
     #[arg(long)]
-    pub decimation: Option<u64>,
+    pub(crate) decimation: Option<u64>,
     /// Power bond `NAME=a_in,a_out,b_in,b_out` (four component.variable names): energy residual reported.
     #[arg(long = "power-bond")]
-    pub power_bonds: Vec<String>,
+    pub(crate) power_bonds: Vec<String>,
     /// Component step multiple `component=N` (Jacobi multirate), repeatable.
     #[arg(long = "multiple")]
-    pub multiples: Vec<String>,
+    pub(crate) multiples: Vec<String>,
     /// Parameter override `component.variable=value` (Real), repeatable.
     #[arg(long = "set")]
-    pub sets: Vec<String>,
+    pub(crate) sets: Vec<String>,
     /// Refuse FMUs that break any FMI 2.0 rule; by default minor ones (bounds, units, InitialUnknowns, ...)
     /// are reported as warnings and accepted (docs/master.md, "Import").
     #[arg(long)]
-    pub strict: bool,
+    pub(crate) strict: bool,
     /// Print the run summary as JSON (docs/json.md).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// What the JSON output says (docs/json.md, "simulate").
@@ -133,7 +133,7 @@ fn default_experiment(sys: &SystemStructure) -> (Option<f64>, Option<f64>, Optio
     }
 }
 
-pub fn run(a: Args) -> Result<ExitCode> {
+pub(crate) fn run(a: Args) -> Result<ExitCode> {
     let (mut sys, loaded) = load(&a.system)?;
     // messages name an .ssp's files by their path in the archive, not by the folder it was unpacked into
     let in_archive = |text: String| loaded.as_ref().map_or_else(|| text.clone(), |l| l.in_archive(&text));
