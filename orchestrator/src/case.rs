@@ -7,10 +7,10 @@
 //! | `[compress]` | compress | [`CompressCase`] |
 //! | `[defaults]`, `[channels.NAME]` | compress, damage | [`ChannelCase`] |
 //! | `[preprocess]` | compress | `signals::preprocess::Steps` |
-//! | `[noise]`, `[limits]` | noise, identify, iterate | [`crate::twr::case::tables::NoiseCase`], [`crate::twr::case::tables::LimitsCase`] |
-//! | `[rig]` | rig | [`crate::rig::RigCase`] |
-//! | `[fatigue]` | fatigue | [`crate::fatigue::case::FatigueCase`] |
-//! | `[pipeline]` | pipeline (read by it, docs/pipeline.md) | [`crate::pipeline::case::PipelineCase`] |
+//! | `[noise]`, `[limits]` | noise, identify, iterate | `crate::twr::case::tables::NoiseCase`, `crate::twr::case::tables::LimitsCase` |
+//! | `[rig]` | rig | `crate::rig::RigCase` |
+//! | `[fatigue]` | fatigue | `crate::fatigue::case::FatigueCase` |
+//! | `[pipeline]` | pipeline (read by it, docs/pipeline.md) | `crate::pipeline::case::PipelineCase` |
 use crate::twr::case::tables::{LimitsCase, NoiseCase};
 use serde::Deserialize;
 use std::collections::BTreeMap;

@@ -32,7 +32,7 @@ pub enum MasterError {
     Terminated { component: String, at: crate::time::Time, log: String },
     #[error("{what}: {message}")]
     Io { what: String, message: String },
-    /// The application asked the run to stop ([`crate::interrupt::request_stop`]); it stopped at `at` [s],
+    /// The application asked the run to stop ([`crate::interrupt::request_stop`]); it stopped at `at` \[s\],
     /// after its observers recorded that point.
     #[error("stopped on request at t = {at} s")]
     Interrupted { at: f64 },

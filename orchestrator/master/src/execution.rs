@@ -8,7 +8,7 @@
 //!
 //! An FMU may end the simulation before the stop time (fmi2Discard with fmi2Terminated = true, FMI 2.0
 //! §4.2.3): that is the run's normal end, not an error. The run stops at the last communication point every
-//! FMU reached, the observers keep what they recorded, and [`Execution::ended_by`] says who stopped it and
+//! FMU reached, the observers keep what they recorded, and `RunSummary::ended_by` says who stopped it and
 //! when; stepping on from there is an error.
 use crate::algorithm::{Algorithm, GaussSeidel, Jacobi, VariableStep, VariableStepOptions};
 use crate::coupling::{Coupling, DiscreteLink, DriveSignal, InputApprox, InputSource, Member};
@@ -687,7 +687,7 @@ impl Execution {
     }
 
     /// One macro step (as the algorithm defines it), up to the stop time. A step in which an FMU ends the
-    /// simulation returns where the run stopped ([`Execution::ended_by`]); a step after that is an error.
+    /// simulation returns where the run stopped (`RunSummary::ended_by`); a step after that is an error.
     pub fn step(&mut self) -> Result<Time> {
         if !self.initialized {
             return Err(MasterError::Unsupported("Execution::step before initialize".into()));

@@ -19,14 +19,14 @@ use signals::TimeHistory;
 /// Settings of a comparison.
 #[derive(Debug, Clone)]
 pub struct Options {
-    /// Control band [Hz].
+    /// Control band \[Hz\].
     pub band: (f64, f64),
-    /// Width of the band mask's cosine edges [Hz] (0: ideal mask).
+    /// Width of the band mask's cosine edges \[Hz\] (0: ideal mask).
     pub edge_hz: f64,
     /// (spec, curve) pairs the damage ratio is computed on.
     pub curves: Vec<(String, SnCurve)>,
     pub residue: Residue,
-    /// PSD frame length [samples]; None: from the record length (at most 8192).
+    /// PSD frame length \[samples\]; None: from the record length (at most 8192).
     pub nfft: Option<usize>,
 }
 

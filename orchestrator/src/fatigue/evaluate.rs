@@ -1,6 +1,6 @@
 //! The fatigue test evaluation of `railrig fatigue` over files: every block's line record,
-//! compressed target (optional) and rig response are read once each ([`record::scan`]), the
-//! measuring points' damages go into the mileage arithmetic ([`mileage::evaluate`]), and the
+//! compressed target (optional) and rig response are read once each (`record::scan`), the
+//! measuring points' damages go into the mileage arithmetic (`mileage::evaluate`), and the
 //! result is one serialisable [`Evaluation`] (docs/json.md "railrig fatigue").
 use super::mileage::{self, Block};
 use super::record::{self, AlarmChannel, AlarmRule, Distance, LimitCheck, Point};
@@ -9,7 +9,7 @@ use signals::sn::SnCurve;
 use signals::ChannelInfo;
 use std::path::{Path, PathBuf};
 
-/// Default target mileage [km]: 25 years at 125 000 km a year.
+/// Default target mileage \[km\]: 25 years at 125 000 km a year.
 pub const TARGET_KM: f64 = 3.125e6;
 
 /// How a measuring point's damage is measured.
@@ -105,9 +105,9 @@ pub struct BlockResult {
     /// Where km_per_pass came from.
     pub km_from: String,
     pub line_duration_s: f64,
-    /// Duration of one pass of the drive as recorded (the response file) [s].
+    /// Duration of one pass of the drive as recorded (the response file) \[s\].
     pub drive_s: f64,
-    /// drive_s / speed [s].
+    /// drive_s / speed \[s\].
     pub pass_time_s: f64,
     pub passes: f64,
     pub channels: Vec<BlockChannel>,

@@ -22,7 +22,7 @@ pub struct AlarmRule {
     /// Alarm channels by name; `None`: every channel named `alarm` or ending in `.alarm`
     /// (the actuator FMU's output as the master records it).
     pub channels: Option<Vec<String>>,
-    /// (channel, largest allowed |value|) pairs, e.g. actuator forces [N].
+    /// (channel, largest allowed |value|) pairs, e.g. actuator forces \[N\].
     pub limits: Vec<(String, f64)>,
 }
 
@@ -58,7 +58,7 @@ pub struct AlarmChannel {
     /// Union of every bit seen.
     pub(crate) bits_seen: i64,
     pub what: Vec<String>,
-    /// Samples with any bit set, as time [s].
+    /// Samples with any bit set, as time \[s\].
     pub active_s: f64,
     /// The first `MAX_EVENTS` rises.
     pub(crate) events: Vec<AlarmEvent>,

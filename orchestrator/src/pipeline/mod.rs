@@ -9,7 +9,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`case`] | the `[pipeline]` table |
+//! | `case` | the `[pipeline]` table |
 //! | `stages` | the stages |
 //! | `html` | the report page |
 pub(crate) mod case;

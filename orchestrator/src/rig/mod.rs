@@ -5,7 +5,7 @@
 //!
 //! Format-neutral: [`build`] returns a [`SystemStructure`]; `ssp::write_ssp` writes it, [`cosim::execution`]
 //! runs it. The equilibrium is solved with the FMUs' own model libraries and checked by an initial exchange of
-//! the assembled FMUs ([`rest`]).
+//! the assembled FMUs (`rest`).
 mod case;
 mod modes;
 mod player;
@@ -121,10 +121,10 @@ impl Fmus {
 /// The rig's settings (the case file's `[rig]` table, docs/case.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigSettings {
-    /// Radial center-plate clearance of both bolsters [m] (1 mm after the fix, 2 mm as built).
+    /// Radial center-plate clearance of both bolsters \[m\] (1 mm after the fix, 2 mm as built).
     pub gap: f64,
     pub load: LoadCase,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
     /// Master algorithm the rig is run with (the SSP carries the step; `railrig simulate` takes the algorithm
     /// as `--algorithm`, see docs/rig.md).
@@ -283,7 +283,7 @@ pub(crate) fn assemble(fmus: &Fmus, s: &RigSettings, h: &Heights, start: &[(Stri
     sys
 }
 
-/// Builds the rig: finds the rest state ([`rest::solve`]) and assembles the system with it, start values
+/// Builds the rig: finds the rest state (`rest::solve`) and assembles the system with it, start values
 /// included. `progress` hears about each equilibrium iteration.
 pub fn build(fmus: &Fmus, s: &RigSettings, progress: &mut dyn FnMut(&str)) -> Result<Rig, RigError> {
     fmus.check().map_err(RigError::Setup)?;

@@ -17,7 +17,7 @@ use faer::Mat;
 /// One mode of the linearised rig.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RigMode {
-    /// Damped natural frequency |λ|/2π [Hz] and damping ratio −Re λ/|λ|.
+    /// Damped natural frequency |λ|/2π \[Hz\] and damping ratio −Re λ/|λ|.
     pub frequency_hz: f64,
     pub damping: f64,
     /// Acceleration amplitude at each measuring point (`points` order), normalised to the largest, signed by

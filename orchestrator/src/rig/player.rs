@@ -9,7 +9,7 @@ use std::path::Path;
 pub const PLAYER: &str = "drive";
 
 /// What the rig needs to know of a drive file: the channels it plays (a subset of `u1..u7`, file order) and the
-/// time of its last sample [s] (the run's default stop time).
+/// time of its last sample \[s\] (the run's default stop time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drive {
     pub(crate) channels: Vec<String>,

@@ -24,11 +24,11 @@ use std::rc::Rc;
 /// How the reference is computed.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ReferenceSettings {
-    /// Reference step [s]: 15.625 µs is 1/16 of 0.25 ms and 1/4 of 0.0625 ms, the finest step of the table
+    /// Reference step \[s\]: 15.625 µs is 1/16 of 0.25 ms and 1/4 of 0.0625 ms, the finest step of the table
     /// (docs/rig.md); it must be a whole number of nanoseconds and divide the sampling interval.
     pub step: f64,
     /// Sweeps stop when every connected output moved by at most `rtol·(|y| + max |y| so far) + atol·c`, with
-    /// `c` the rig's characteristic magnitude of the output's unit ([`unit_magnitude`]: 1 kN, 1 mm, ...).
+    /// `c` the rig's characteristic magnitude of the output's unit (`unit_magnitude`: 1 kN, 1 mm, ...).
     pub rtol: f64,
     pub atol: f64,
     /// Sweeps allowed per step. Non-smooth laws (friction stick/slip, the draft gear's loading and unloading
@@ -283,7 +283,7 @@ pub(crate) fn units_of(sys: &SystemStructure) -> Result<std::collections::HashMa
 /// Which master a record is taken with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Master {
-    /// One of the master's fixed-step algorithms at a communication step [s].
+    /// One of the master's fixed-step algorithms at a communication step \[s\].
     CoSim {
         algorithm: AlgorithmChoice,
         step: f64,

@@ -13,7 +13,7 @@ pub const TWR: &str = "twr";
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwrTarget {
     pub(crate) responses: Vec<String>,
-    /// One pass of the target [s] (samples × interval).
+    /// One pass of the target \[s\] (samples × interval).
     pub length: f64,
 }
 
@@ -51,7 +51,7 @@ impl TwrTarget {
 impl Rig {
     /// The rig with `twr` (an rr_twr FMU) connected: its drive `u<k>` plays into drive input k's actuator (the
     /// vertical ones offset to the bolster's rest height by an SSP LinearTransformation, as the drive inputs
-    /// are), `u7` into the coupler actuator, and `target`'s responses into `y1..`. The DefaultExperiment stops after `duration` [s].
+    /// are), `u7` into the coupler actuator, and `target`'s responses into `y1..`. The DefaultExperiment stops after `duration` \[s\].
     pub fn with_twr(&self, twr: &Path, target: &TwrTarget, duration: f64) -> SystemStructure {
         let mut s = self.without_drive_inputs();
         let h = &self.rest.heights;

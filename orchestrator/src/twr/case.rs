@@ -1,4 +1,4 @@
-//! The TWR commands' view of a case file: the `[noise]` and `[limits]` tables ([`tables`]) read through the one
+//! The TWR commands' view of a case file: the `[noise]` and `[limits]` tables (`tables`) read through the one
 //! case-file schema (`crate::case`), which refuses unknown tables.
 pub(crate) mod tables;
 

@@ -8,7 +8,7 @@
 //! | [`rig`] | [`rig::SystemRig`]: one drive → one fresh run of the system → responses; limits checked before playing |
 //! | [`history`] | the iteration-history directory: FRF, target, every pass's drive, response and errors |
 //! | [`identify`] | noise run → FRF; or a measured drive/response pair → FRF; band summary |
-//! | [`level`] | identification noise whose level and spectrum per drive follow the first drive |
+//! | `level` | identification noise whose level and spectrum per drive follow the first drive |
 //! | [`run`] | the iteration loop over passes, failed runs handled as rejected passes |
 //! | [`case`] | the `[noise]` and `[limits]` tables of a case file |
 //!

@@ -29,7 +29,7 @@ use std::path::Path;
 pub struct RigOptions {
     /// Master algorithm (a fixed-step one: the responses are sampled at the drive rate).
     pub algorithm: AlgorithmChoice,
-    /// Communication step [s]; `None` = the drive's sample interval. Must divide the drive interval.
+    /// Communication step \[s\]; `None` = the drive's sample interval. Must divide the drive interval.
     pub step: Option<f64>,
     /// Drive channel → input (`channel=component.input` or a system input), as `railrig simulate --map`.
     pub drive_map: Vec<(String, String)>,

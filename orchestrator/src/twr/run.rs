@@ -88,7 +88,7 @@ pub fn band_split(edges_hz: Vec<f64>) -> ::twr::iterate::BandGains {
     ::twr::iterate::BandGains { edges_hz, beta: Vec::new(), crossover_hz: BAND_CROSSOVER_HZ }
 }
 
-/// Channel `name` of `th` as the coupler actuator's drive ([`fixed_drive`] at `dt` with the drives' ramp):
+/// Channel `name` of `th` as the coupler actuator's drive (`fixed_drive` at `dt` with the drives' ramp):
 /// an error naming the channel when `th` lacks it or holds it in a unit other than N (or none).
 pub fn coupler_drive(th: &TimeHistory, name: &str, dt: f64, ramp_s: f64) -> Result<Vec<f64>, String> {
     let i = th.channel_index(name).ok_or_else(|| format!("channel {name}: no such channel"))?;

@@ -1,5 +1,5 @@
 //! FMU import: safe unzip, modelDescription through `modeldesc` (read + the standard's rules), the linux64
-//! binary through libloading, and in-process instances ([`instance::Fmi2Slave`]).
+//! binary through libloading, and in-process instances (`instance::Fmi2Slave`).
 //!
 //! Call order: [`Fmu::open`] → [`Fmu::instantiate`] (any number of times) → use the slaves; the `Fmu` (its
 //! extraction folder and library) lives as long as its last instance, through an `Arc`.
@@ -166,7 +166,7 @@ impl Fmu {
         }
     }
 
-    /// Whether output `output` may depend directly on input `input` (see [`output_depends_on`]); always true
+    /// Whether output `output` may depend directly on input `input` (see `output_depends_on`); always true
     /// when the ModelStructure breaks a rule.
     pub fn output_depends_on(&self, output: &str, input: &str) -> bool {
         !self.dependencies_trusted || output_depends_on(&self.md, output, input)

@@ -19,11 +19,11 @@ pub struct PowerBond {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PowerBondReport {
     pub name: String,
-    /// ∫(P_a − P_b) dt [J].
+    /// ∫(P_a − P_b) dt \[J\].
     pub energy_residual: f64,
-    /// ∫|P_a − P_b| dt [J].
+    /// ∫|P_a − P_b| dt \[J\].
     pub absolute_residual: f64,
-    /// ∫|P_a| dt [J].
+    /// ∫|P_a| dt \[J\].
     pub transmitted: f64,
     /// absolute_residual / transmitted (0 when nothing was transmitted).
     pub relative_residual: f64,

@@ -1,4 +1,4 @@
-//! SSP 1.0: `.ssp` archives and `.ssd` files into the format-neutral [`SystemStructure`], and back.
+//! SSP 1.0: `.ssp` archives and `.ssd` files into the format-neutral `SystemStructure`, and back.
 //!
 //! Read: an `ssd:System` with nested sub-systems, flattened (a sub-system `sub`'s components become
 //! `sub.component`; connections through sub-system connectors are resolved to the component outputs that feed

@@ -153,7 +153,7 @@ impl SystemStructure {
 
     /// `"comp.var"` against this system's component names: the longest component name followed by a dot
     /// wins, so the components of a flattened nested system (`"sub.gain"`, see `ssp`) resolve as well as
-    /// FMI structured variable names (`"gain.der(x)"`, `"a.b[1]"`); no match → [`parse_endpoint`].
+    /// FMI structured variable names (`"gain.der(x)"`, `"a.b[1]"`); no match → `parse_endpoint`.
     pub fn resolve_endpoint(&self, s: &str) -> Endpoint {
         let owner = self
             .components
